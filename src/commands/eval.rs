@@ -1,0 +1,309 @@
+//! `hexnav eval`: the paper's tables. Fresh test sets from the environment
+//! generators (or a GPPN / terrain `.npz`), planned with the learned capability
+//! module, scored with GPPN's %Opt and %Suc against Dijkstra.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use hexnav::core::actions::Mechanism;
+use hexnav::core::capability::CapabilityModel;
+use hexnav::core::dijkstra;
+use hexnav::core::env::{maze, terrain, Dynamics};
+use hexnav::core::grid::{Cell, Grid, HeightMap};
+use hexnav::core::kernels::{KernelOptions, Kernels, PatchCache};
+use hexnav::core::metrics::{score_policy, Score};
+use hexnav::core::value_iteration::{value_iteration, Schedule, ViOptions};
+use hexnav::formats;
+
+use super::{EnvName, InputError, MechanismName};
+
+/// Value-iteration schedule on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ScheduleName {
+    /// Value-ordered asynchronous backups (fast; same fixed point).
+    Prioritised,
+    /// The paper's synchronous sweeps.
+    Jacobi,
+}
+
+/// Score the planner with GPPN's metrics on fresh test sets or a dataset file.
+///
+/// For every free state from which the goal is reachable, the argmax policy is
+/// followed under the true dynamics: %Suc = reaches the goal, %Opt = reaches it
+/// in exactly the Dijkstra number of steps (no step cap; loops fail).
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// Environment.
+    #[arg(long, value_enum, default_value = "maze")]
+    env: EnvName,
+    /// Maze action set.
+    #[arg(long, value_enum, default_value = "news")]
+    mechanism: MechanismName,
+    /// Map sizes of the generated test sets.
+    #[arg(long, value_delimiter = ',', default_value = "8,15,28,45")]
+    sizes: Vec<usize>,
+    /// Test maps per size.
+    #[arg(long, default_value_t = 1000)]
+    n: usize,
+    /// Seed of the test sets.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Climb limit of generated terrain, metres.
+    #[arg(long, default_value_t = 0.25)]
+    max_climb: f32,
+    /// Read the test split of this `.npz` instead of generating (GPPN's maze
+    /// format, or heights/goals/max_climb for terrain).
+    #[arg(long)]
+    dataset: Option<PathBuf>,
+    /// Capability weights (default: the bundled ones for the environment).
+    #[arg(long)]
+    weights: Option<PathBuf>,
+    /// Use the exact ground-truth kernels instead of the learned module
+    /// (a reference run; rows are labelled `ground-truth`).
+    #[arg(long)]
+    ground_truth: bool,
+    /// Write the argmax action of every cell of every map, `(N, m, m)` int8.
+    #[arg(long)]
+    policies_out: Option<PathBuf>,
+    /// Value-iteration schedule.
+    #[arg(long, value_enum, default_value = "prioritised")]
+    schedule: ScheduleName,
+    /// Drop kernel probabilities below this.
+    #[arg(long, default_value_t = 0.02)]
+    prune: f32,
+    /// One JSON object per line instead of a markdown table.
+    #[arg(long)]
+    json: bool,
+}
+
+struct TestMap {
+    heights: HeightMap,
+    goal: Cell,
+}
+
+struct Row {
+    size: usize,
+    n: usize,
+    score: Score,
+    plan_ms_median: f64,
+    policies: Vec<Grid<i8>>,
+}
+
+pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
+    let mechanism: Mechanism = args.mechanism.into();
+    let env_name = match args.env {
+        EnvName::Maze => "maze",
+        EnvName::Terrain => "terrain",
+        EnvName::Hexapod => {
+            return Err(InputError("eval covers the paper's benchmarks: --env maze or terrain".into()).into())
+        }
+    };
+    let reference = match args.env {
+        EnvName::Maze => Dynamics::maze(mechanism),
+        _ => Dynamics::terrain(1.0),
+    };
+    let model = if args.ground_truth {
+        None
+    } else {
+        let path = args.weights.clone().unwrap_or_else(|| {
+            let file = match args.env {
+                EnvName::Maze => format!("capability-maze-{}.safetensors", mechanism.name()),
+                _ => "capability-terrain.safetensors".into(),
+            };
+            super::params_dir().join(file)
+        });
+        Some(super::load_model(&path, env_name, &reference.actions, None)?)
+    };
+    let schedule = match args.schedule {
+        ScheduleName::Prioritised => Schedule::Prioritised,
+        ScheduleName::Jacobi => Schedule::Jacobi,
+    };
+    let vi = ViOptions {
+        schedule,
+        ..ViOptions::default()
+    };
+    let kernel_options = KernelOptions {
+        prune_below: args.prune,
+    };
+
+    // The test sets: (size, climb, maps).
+    let sets: Vec<(usize, f32, Vec<TestMap>)> = match &args.dataset {
+        Some(path) => vec![load_dataset(path, args.env, mechanism)?],
+        None => {
+            if args.sizes.is_empty() || args.sizes.iter().any(|&m| m < 4 || m > 2000) {
+                return Err(InputError(format!("--sizes must be between 4 and 2000, got {:?}", args.sizes)).into());
+            }
+            if !(args.max_climb.is_finite() && args.max_climb > 0.0) {
+                return Err(InputError(format!("--max-climb must be positive, got {}", args.max_climb)).into());
+            }
+            args.sizes
+                .iter()
+                .map(|&m| (m, args.max_climb, generate(args.env, mechanism, m, args.n, args.seed, args.max_climb)))
+                .collect()
+        }
+    };
+    if args.policies_out.is_some() && sets.len() != 1 {
+        return Err(InputError("--policies-out needs one test set: a single --sizes value or --dataset".into()).into());
+    }
+
+    let kernels_label = if model.is_some() { "learned" } else { "ground-truth" };
+    if !args.json {
+        println!(
+            "| env | mechanism | m | n | %Opt | %Suc | plan ms (median) | kernels |\n|---|---|---|---|---|---|---|---|"
+        );
+    }
+    for (size, climb, maps) in &sets {
+        let row = evaluate(*size, *climb, maps, args.env, mechanism, model.as_ref(), kernel_options, vi, quiet);
+        if args.json {
+            println!(
+                "{}",
+                serde_json::json!({
+                    "env": env_name,
+                    "mechanism": if args.env == EnvName::Maze { mechanism.name() } else { "moore" },
+                    "size": row.size,
+                    "n": row.n,
+                    "states": row.score.states,
+                    "pct_opt": row.score.pct_opt(),
+                    "pct_suc": row.score.pct_suc(),
+                    "plan_ms_median": row.plan_ms_median,
+                    "kernels": kernels_label,
+                    "schedule": format!("{:?}", schedule).to_lowercase(),
+                })
+            );
+        } else {
+            println!(
+                "| {env_name} | {} | {} | {} | {:.2} | {:.2} | {:.3} | {kernels_label} |",
+                if args.env == EnvName::Maze { mechanism.name() } else { "moore" },
+                row.size,
+                row.n,
+                row.score.pct_opt(),
+                row.score.pct_suc(),
+                row.plan_ms_median
+            );
+        }
+        if let Some(out) = &args.policies_out {
+            let m = row.size;
+            let flat: Vec<i8> = row.policies.iter().flat_map(|p| p.as_slice().iter().copied()).collect();
+            let bytes = formats::npy::write_npy_i8(&[row.policies.len(), m, m], &flat);
+            std::fs::write(out, bytes).with_context(|| format!("writing {}", out.display()))?;
+        }
+    }
+    Ok(())
+}
+
+fn generate(env: EnvName, mechanism: Mechanism, m: usize, n: usize, seed: u64, climb: f32) -> Vec<TestMap> {
+    // One stream per (seed, size, mechanism): sets are reproducible and disjoint.
+    let stream = seed
+        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        .wrapping_add(m as u64 * 1_000_003 + mechanism as u64);
+    let mut rng = ChaCha8Rng::seed_from_u64(stream ^ 0xE7A1_0000);
+    (0..n)
+        .map(|_| match env {
+            EnvName::Maze => {
+                let mz = maze::generate(m, &mut rng);
+                TestMap {
+                    heights: mz.heights(),
+                    goal: mz.goal,
+                }
+            }
+            _ => {
+                let t = terrain::generate(m, terrain::TerrainOptions { climb_m: climb }, &mut rng);
+                TestMap {
+                    heights: t.heights,
+                    goal: t.goal,
+                }
+            }
+        })
+        .collect()
+}
+
+fn load_dataset(path: &std::path::Path, env: EnvName, mechanism: Mechanism) -> anyhow::Result<(usize, f32, Vec<TestMap>)> {
+    let bytes = super::read_file(path)?;
+    match env {
+        EnvName::Maze => {
+            let data = formats::gppn::parse_gppn_npz(&bytes).with_context(|| format!("reading {}", path.display()))?;
+            let split = data.test;
+            let want = if mechanism == Mechanism::News { 4 } else { 8 };
+            if split.num_actions != 0 && split.num_actions != want {
+                return Err(InputError(format!(
+                    "{}: the dataset's policies have {} actions but --mechanism {} has {want}",
+                    path.display(),
+                    split.num_actions,
+                    mechanism.name()
+                ))
+                .into());
+            }
+            let maps = split
+                .mazes
+                .iter()
+                .zip(&split.goals)
+                .map(|(free, &goal)| TestMap {
+                    heights: maze::occupancy_to_heights(free),
+                    goal,
+                })
+                .collect();
+            Ok((split.size, f32::INFINITY, maps))
+        }
+        _ => {
+            let data = formats::terrain_npz::parse_terrain_npz(&bytes).with_context(|| format!("reading {}", path.display()))?;
+            let size = data.maps.first().map_or(0, |m| m.rows());
+            let maps = data
+                .maps
+                .into_iter()
+                .zip(data.goals)
+                .map(|(heights, goal)| TestMap { heights, goal })
+                .collect();
+            Ok((size, data.max_climb, maps))
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn evaluate(
+    size: usize,
+    climb: f32,
+    maps: &[TestMap],
+    env: EnvName,
+    mechanism: Mechanism,
+    model: Option<&CapabilityModel>,
+    kernel_options: KernelOptions,
+    vi: ViOptions,
+    quiet: bool,
+) -> Row {
+    let dynamics = match env {
+        EnvName::Maze => Dynamics::maze(mechanism),
+        _ => Dynamics::terrain(climb),
+    };
+    let mut cache = PatchCache::new();
+    let mut score = Score::default();
+    let mut times = Vec::with_capacity(maps.len());
+    let mut policies = Vec::with_capacity(maps.len());
+    let bar = super::progress_bar(maps.len() as u64, quiet, &format!("m={size}"));
+    for map in maps {
+        let started = Instant::now();
+        let kernels = match model {
+            Some(model) => Kernels::from_model(&map.heights, model, climb, kernel_options, &mut cache),
+            None => Kernels::from_dynamics(&map.heights, &dynamics),
+        };
+        let values = value_iteration(&kernels, map.goal, vi, None);
+        times.push(started.elapsed().as_secs_f64() * 1e3);
+        let dist = dijkstra::distances(&map.heights, &dynamics, map.goal);
+        score.add(score_policy(&map.heights, &dynamics, map.goal, &values.policy, &dist));
+        policies.push(values.policy);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    times.sort_by(f64::total_cmp);
+    Row {
+        size,
+        n: maps.len(),
+        score,
+        plan_ms_median: times.get(times.len() / 2).copied().unwrap_or(0.0),
+        policies,
+    }
+}

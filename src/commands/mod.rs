@@ -1,0 +1,167 @@
+//! Subcommands: the only layer that knows clap, anyhow, files and clocks.
+
+mod eval;
+mod plan;
+mod train;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use clap::{Parser, Subcommand, ValueEnum};
+
+use hexnav::core::actions::Mechanism;
+use hexnav::core::capability::{CapabilityError, CapabilityModel};
+use hexnav::core::path::RolloutError;
+use hexnav::core::planner::PlanError;
+use hexnav::formats::FormatError;
+
+/// hexnav: plan for a hexapod robot with a Capability Iteration Network.
+///
+/// A learned capability module turns each cell's neighbourhood into transition
+/// probabilities; value iteration with a sparse reward plans over them.
+#[derive(Debug, Parser)]
+#[command(name = "hexnav", version, about, long_about = None, after_help = EXIT_CODES)]
+pub struct Cli {
+    /// More log output on stderr (-v info, -vv debug).
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    pub verbose: u8,
+    /// Only errors on stderr.
+    #[arg(short, long, global = true)]
+    pub quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+const EXIT_CODES: &str = "Exit codes: 0 ok, 1 other error, 2 bad command line, 3 bad input file, \
+4 planning failed (start/goal invalid, no path), 5 weights do not fit the run.";
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Train the capability module alone (supervised, on random-policy transitions).
+    Train(train::TrainArgs),
+    /// Reproduce the paper's benchmark tables (%Opt, %Suc) on fresh or GPPN test sets.
+    Eval(eval::EvalArgs),
+    /// Plan on one map and print the result as JSON.
+    Plan(plan::PlanArgs),
+}
+
+/// Benchmark environment names on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum EnvName {
+    /// GPPN mazes.
+    Maze,
+    /// Height maps with one climb limit.
+    Terrain,
+    /// The hexapod: 8 directions x 3 gaits.
+    Hexapod,
+}
+
+/// Maze mechanisms on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MechanismName {
+    /// N, E, W, S.
+    News,
+    /// N, E, W, S, NE, NW, SE, SW.
+    Moore,
+}
+
+impl From<MechanismName> for Mechanism {
+    fn from(m: MechanismName) -> Self {
+        match m {
+            MechanismName::News => Mechanism::News,
+            MechanismName::Moore => Mechanism::Moore,
+        }
+    }
+}
+
+/// Runs the parsed command.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Train(args) => train::run(args, cli.quiet),
+        Command::Eval(args) => eval::run(args, cli.quiet),
+        Command::Plan(args) => plan::run(args),
+    }
+}
+
+/// Sets up `tracing` on stderr.
+pub fn init_logging(verbose: u8, quiet: bool) {
+    let level = match (quiet, verbose) {
+        (true, _) => "error",
+        (_, 0) => "warn",
+        (_, 1) => "info",
+        _ => "debug",
+    };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
+}
+
+/// The error and its causes on one line.
+pub fn one_line(err: &anyhow::Error) -> String {
+    err.chain().map(|e| e.to_string()).collect::<Vec<_>>().join(": ")
+}
+
+/// A user-facing input error (bad argument values that clap cannot check).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct InputError(pub String);
+
+/// Exit code for an error, by what kind of thing failed.
+pub fn exit_code(err: &anyhow::Error) -> u8 {
+    for cause in err.chain() {
+        if cause.is::<CapabilityError>() {
+            return 5;
+        }
+        if cause.is::<PlanError>() || cause.is::<RolloutError>() {
+            return 4;
+        }
+        if cause.is::<FormatError>() || cause.is::<InputError>() || cause.is::<std::io::Error>() {
+            return 3;
+        }
+    }
+    1
+}
+
+/// The bundled parameter directory (`params/` beside Cargo.toml).
+pub fn params_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("params")
+}
+
+/// Reads a file with its path in the error.
+pub fn read_file(path: &Path) -> anyhow::Result<Vec<u8>> {
+    std::fs::read(path).with_context(|| format!("reading {}", path.display()))
+}
+
+/// Loads capability weights and checks they fit `environment` and `actions`.
+pub fn load_model(
+    path: &Path,
+    environment: &str,
+    actions: &hexnav::core::actions::ActionSet,
+    resolution_m: Option<f32>,
+) -> anyhow::Result<CapabilityModel> {
+    let bytes = read_file(path)?;
+    let model = CapabilityModel::from_safetensors(&bytes).with_context(|| format!("loading {}", path.display()))?;
+    model
+        .check_compatible(environment, actions, resolution_m)
+        .with_context(|| format!("weights {}", path.display()))?;
+    Ok(model)
+}
+
+/// A progress bar on stderr when it is a terminal (and not `--quiet`).
+pub fn progress_bar(len: u64, quiet: bool, what: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if quiet || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {msg} ({eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(what.to_string());
+    bar
+}

@@ -1,0 +1,266 @@
+//! `hexnav plan`: plan on one map and print the result as JSON; optionally a
+//! PNG of the map, the value map and the path side by side.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::Args;
+
+use hexnav::core::actions::Mechanism;
+use hexnav::core::env::Dynamics;
+use hexnav::core::grid::{Cell, HeightMap};
+use hexnav::core::kernels::{KernelOptions, Kernels, PatchCache};
+use hexnav::core::planner::plan;
+use hexnav::core::value_iteration::{Schedule, ViOptions};
+use hexnav::formats;
+use hexnav::render::{render_plan, RenderOptions};
+
+use super::eval::ScheduleName;
+use super::{EnvName, InputError, MechanismName};
+
+/// The bundled default map (a real outdoor lidar map rasterised at 0.2 m).
+const DEFAULT_MAP: &str = "maps/hdl_map2.npy";
+const DEFAULT_START: &str = "20,70";
+const DEFAULT_GOAL: &str = "125,70";
+
+/// Plan on one map and print path, actions, iterations and timings as JSON.
+///
+/// Maps: a `.npy` 2-D height map in metres (rows along +y, NaN = no ground;
+/// planned with the hexapod's 24 actions by default), or a `map_server` YAML
+/// with its PGM/PNG occupancy image (planned as a Moore maze by default).
+/// Without --map, plans on the bundled real outdoor map.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// Height map (.npy) or map_server YAML (.yaml/.yml).
+    #[arg(long)]
+    map: Option<PathBuf>,
+    /// Start as x,y: cells (column,row), or metres with --metres.
+    #[arg(long, allow_hyphen_values = true)]
+    start: Option<String>,
+    /// Goal as x,y: cells (column,row), or metres with --metres.
+    #[arg(long, allow_hyphen_values = true)]
+    goal: Option<String>,
+    /// Read --start and --goal in metres in the map frame.
+    #[arg(long)]
+    metres: bool,
+    /// Action set and dynamics (default: hexapod for .npy, maze for YAML).
+    #[arg(long, value_enum)]
+    env: Option<EnvName>,
+    /// Maze action set, with --env maze.
+    #[arg(long, value_enum, default_value = "moore")]
+    mechanism: MechanismName,
+    /// Cell size of a .npy map, metres.
+    #[arg(long, default_value_t = 0.2)]
+    resolution: f32,
+    /// Climb limit with --env terrain, metres.
+    #[arg(long, default_value_t = 0.25)]
+    max_climb: f32,
+    /// Capability weights (default: the bundled ones for the environment).
+    #[arg(long)]
+    weights: Option<PathBuf>,
+    /// Value-iteration schedule.
+    #[arg(long, value_enum, default_value = "prioritised")]
+    schedule: ScheduleName,
+    /// Write map | value map | path side by side to this PNG.
+    #[arg(long)]
+    png: Option<PathBuf>,
+}
+
+struct LoadedMap {
+    heights: HeightMap,
+    resolution_m: f32,
+    origin: (f32, f32),
+    default_env: EnvName,
+}
+
+fn parse_xy(text: &str, what: &str) -> anyhow::Result<(f64, f64)> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let bad = || InputError(format!("--{what} must be x,y (two numbers), got {text:?}"));
+    if parts.len() != 2 {
+        return Err(bad().into());
+    }
+    let x: f64 = parts[0].parse().map_err(|_| bad())?;
+    let y: f64 = parts[1].parse().map_err(|_| bad())?;
+    if !x.is_finite() || !y.is_finite() {
+        return Err(bad().into());
+    }
+    Ok((x, y))
+}
+
+fn load_map(path: &Path, resolution_m: f32) -> anyhow::Result<LoadedMap> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    match ext.as_str() {
+        "npy" => {
+            let bytes = super::read_file(path)?;
+            let array = formats::npy::read_npy(&bytes).with_context(|| format!("reading {}", path.display()))?;
+            let heights = formats::npy::height_map(&array).with_context(|| format!("reading {}", path.display()))?;
+            Ok(LoadedMap {
+                heights,
+                resolution_m,
+                origin: (0.0, 0.0),
+                default_env: EnvName::Hexapod,
+            })
+        }
+        "yaml" | "yml" => {
+            let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+            let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+            let map = formats::map_server::parse_map_server(&text, |name: &str| {
+                let p = Path::new(name);
+                std::fs::read(if p.is_absolute() { p.to_path_buf() } else { dir.join(p) })
+            })
+            .with_context(|| format!("reading {}", path.display()))?;
+            let heights = map.cells.map(|&v| if v == 0 { 0.0 } else { f32::NAN });
+            Ok(LoadedMap {
+                heights,
+                resolution_m: map.resolution_m as f32,
+                origin: (map.origin_x_m as f32, map.origin_y_m as f32),
+                default_env: EnvName::Maze,
+            })
+        }
+        _ => Err(InputError(format!(
+            "{}: unknown map type (expected .npy heights or a map_server .yaml)",
+            path.display()
+        ))
+        .into()),
+    }
+}
+
+pub fn run(args: PlanArgs) -> anyhow::Result<()> {
+    let started = Instant::now();
+    if !(args.resolution.is_finite() && args.resolution > 0.0) {
+        return Err(InputError(format!("--resolution must be positive, got {}", args.resolution)).into());
+    }
+    let (map_path, start_text, goal_text) = match &args.map {
+        Some(p) => (
+            p.clone(),
+            args.start.clone().ok_or_else(|| InputError("--start is required with --map".into()))?,
+            args.goal.clone().ok_or_else(|| InputError("--goal is required with --map".into()))?,
+        ),
+        None => (
+            super::params_dir().join(DEFAULT_MAP),
+            args.start.clone().unwrap_or_else(|| DEFAULT_START.into()),
+            args.goal.clone().unwrap_or_else(|| DEFAULT_GOAL.into()),
+        ),
+    };
+    let map = load_map(&map_path, args.resolution)?;
+    let env = args.env.unwrap_or(map.default_env);
+    let to_cell = |(x, y): (f64, f64), what: &str| -> anyhow::Result<Cell> {
+        let (cx, cy) = if args.metres {
+            (
+                ((x - map.origin.0 as f64) / map.resolution_m as f64).floor(),
+                ((y - map.origin.1 as f64) / map.resolution_m as f64).floor(),
+            )
+        } else {
+            (x, y)
+        };
+        if cx < 0.0 || cy < 0.0 || cx.fract() != 0.0 || cy.fract() != 0.0 || cx > 1e9 || cy > 1e9 {
+            return Err(InputError(format!(
+                "--{what} {x},{y} is outside the {} x {} map (cells are whole numbers from 0)",
+                map.heights.cols(),
+                map.heights.rows()
+            ))
+            .into());
+        }
+        Ok(Cell::new(cy as usize, cx as usize))
+    };
+    let start = to_cell(parse_xy(&start_text, "start")?, "start")?;
+    let goal = to_cell(parse_xy(&goal_text, "goal")?, "goal")?;
+
+    let (dynamics, env_name, default_weights, climb, resolution) = match env {
+        EnvName::Hexapod => (
+            Dynamics::hexapod(map.resolution_m, 0.0),
+            "hexapod",
+            "capability-hexapod.safetensors".to_string(),
+            f32::INFINITY,
+            Some(map.resolution_m),
+        ),
+        EnvName::Terrain => (
+            Dynamics::terrain(args.max_climb),
+            "terrain",
+            "capability-terrain.safetensors".into(),
+            args.max_climb,
+            None,
+        ),
+        EnvName::Maze => {
+            let m: Mechanism = args.mechanism.into();
+            (
+                Dynamics::maze(m),
+                "maze",
+                format!("capability-maze-{}.safetensors", m.name()),
+                f32::INFINITY,
+                None,
+            )
+        }
+    };
+    let weights = args.weights.clone().unwrap_or_else(|| super::params_dir().join(default_weights));
+    let model = super::load_model(&weights, env_name, &dynamics.actions, resolution)?;
+    let loaded_ms = started.elapsed().as_secs_f64() * 1e3;
+
+    let t = Instant::now();
+    let mut cache = PatchCache::new();
+    let kernels = Kernels::from_model(&map.heights, &model, climb, KernelOptions::default(), &mut cache);
+    let kernels_ms = t.elapsed().as_secs_f64() * 1e3;
+    let t = Instant::now();
+    let vi = ViOptions {
+        schedule: match args.schedule {
+            ScheduleName::Prioritised => Schedule::Prioritised,
+            ScheduleName::Jacobi => Schedule::Jacobi,
+        },
+        ..ViOptions::default()
+    };
+    let result = plan(&kernels, start, goal, vi, None);
+    let plan_ms = t.elapsed().as_secs_f64() * 1e3;
+    let result = result.with_context(|| format!("planning on {}", map_path.display()))?;
+
+    let path = &result.path;
+    let cost: f32 = path.actions.iter().map(|&a| dynamics.actions.actions[a].cost).sum();
+    let centre = |c: &Cell| {
+        [
+            map.origin.0 + (c.col as f32 + 0.5) * map.resolution_m,
+            map.origin.1 + (c.row as f32 + 0.5) * map.resolution_m,
+        ]
+    };
+    let out = serde_json::json!({
+        "map": map_path.display().to_string(),
+        "env": env_name,
+        "rows": map.heights.rows(),
+        "cols": map.heights.cols(),
+        "resolution_m": map.resolution_m,
+        "start": [start.col, start.row],
+        "goal": [goal.col, goal.row],
+        "steps": path.actions.len(),
+        "cost": cost,
+        "path": path.cells.iter().map(|c| [c.col, c.row]).collect::<Vec<_>>(),
+        "path_m": path.cells.iter().map(centre).collect::<Vec<_>>(),
+        "actions": path.actions.iter().map(|&a| dynamics.actions.actions[a].name.clone()).collect::<Vec<_>>(),
+        "iterations": result.value_map.iterations,
+        "backups": result.value_map.backups,
+        "converged": result.value_map.converged,
+        "distinct_patches": cache.misses,
+        "timings_ms": {
+            "load": loaded_ms,
+            "kernels": kernels_ms,
+            "value_iteration_and_path": plan_ms,
+            "plan": kernels_ms + plan_ms,
+        },
+    });
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    if let Some(png) = &args.png {
+        let scale = (600 / map.heights.rows().max(map.heights.cols()).max(1)).clamp(1, 16) as u32;
+        let img = render_plan(
+            &map.heights,
+            &result.value_map.values,
+            result.value_map.floor,
+            &path.cells,
+            start,
+            goal,
+            RenderOptions {
+                scale,
+                row0_at_bottom: true,
+            },
+        );
+        img.save(png).with_context(|| format!("writing {}", png.display()))?;
+    }
+    Ok(())
+}

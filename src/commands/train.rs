@@ -1,0 +1,90 @@
+//! `hexnav train`: train the capability module alone and write its weights.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+
+use hexnav::train::supervised::{self, SupervisedOptions, TrainEnv};
+
+use super::{EnvName, MechanismName};
+
+/// Train the capability module on random-policy transitions (MSE, Adam).
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    /// Environment whose dynamics to learn.
+    #[arg(long, value_enum)]
+    env: EnvName,
+    /// Maze action set (maze only).
+    #[arg(long, value_enum, default_value = "news")]
+    mechanism: MechanismName,
+    /// Optimiser steps (default: sized per environment).
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Samples per step.
+    #[arg(long, default_value_t = 1024)]
+    batch: usize,
+    /// Maps to collect random-policy trajectories on (default: per environment).
+    #[arg(long)]
+    maps: Option<usize>,
+    /// Seed for maps, trajectories, initial weights and batches.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Hexapod slip probability (a feasible cycle fails and the robot stays).
+    #[arg(long, default_value_t = 0.0)]
+    slip: f32,
+    /// Output file (default: params/capability-<env>[-<mechanism>].safetensors).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
+    let env = match args.env {
+        EnvName::Maze => TrainEnv::Maze(args.mechanism.into()),
+        EnvName::Terrain => TrainEnv::Terrain,
+        EnvName::Hexapod => TrainEnv::Hexapod {
+            resolution_m: 0.2,
+            slip: args.slip,
+        },
+    };
+    if !(0.0..0.9).contains(&args.slip) {
+        return Err(super::InputError(format!("--slip must be in [0, 0.9), got {}", args.slip)).into());
+    }
+    let mut options = SupervisedOptions::for_env(env);
+    options.batch = args.batch;
+    options.seed = args.seed;
+    if let Some(s) = args.steps {
+        options.steps = s;
+    }
+    if let Some(m) = args.maps {
+        options.maps = m;
+    }
+    let out = args.out.unwrap_or_else(|| super::params_dir().join(env.file_name()));
+    let bar = super::progress_bar(options.steps as u64, quiet, "train");
+    let started = std::time::Instant::now();
+    let (model, report) = supervised::train(&options, |p| {
+        bar.set_position(p.step as u64);
+        bar.set_message(format!("loss {:.2e} stage {}", p.loss, p.stage));
+        tracing::info!(step = p.step, loss = p.loss, stage = p.stage, "training");
+    })?;
+    bar.finish_and_clear();
+    let bytes = model.to_safetensors()?;
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    std::fs::write(&out, bytes).with_context(|| format!("writing {}", out.display()))?;
+    let summary = serde_json::json!({
+        "env": env.name(),
+        "mechanism": model.meta.mechanism,
+        "out": out.display().to_string(),
+        "steps": options.steps,
+        "samples": report.samples,
+        "final_loss": report.final_loss,
+        "heldout_pairs": report.heldout_pairs,
+        "heldout_accuracy": report.heldout_accuracy,
+        "heldout_boundary_accuracy": report.heldout_boundary_accuracy,
+        "seconds": started.elapsed().as_secs_f64(),
+    });
+    println!("{summary}");
+    Ok(())
+}

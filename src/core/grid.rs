@@ -1,0 +1,160 @@
+//! Grid types shared by every planner module.
+//!
+//! Grids are stored row-major. For the robot's own maps rows run along +y (as in
+//! `nav_msgs/OccupancyGrid`); the benchmark environments use the GPPN convention
+//! where "north" is row - 1. The grid itself does not care: it only stores cells.
+
+use serde::Serialize;
+
+/// A cell index `(row, col)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+pub struct Cell {
+    /// Row index (0 = first row in memory).
+    pub row: usize,
+    /// Column index.
+    pub col: usize,
+}
+
+impl Cell {
+    /// A cell from its row and column.
+    pub const fn new(row: usize, col: usize) -> Self {
+        Self { row, col }
+    }
+
+    /// The cell `(row + drow, col + dcol)` if it lies inside a `rows x cols` grid.
+    pub fn offset(self, drow: i32, dcol: i32, rows: usize, cols: usize) -> Option<Cell> {
+        let r = self.row as i64 + drow as i64;
+        let c = self.col as i64 + dcol as i64;
+        (r >= 0 && c >= 0 && (r as usize) < rows && (c as usize) < cols)
+            .then(|| Cell::new(r as usize, c as usize))
+    }
+}
+
+impl std::fmt::Display for Cell {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "(row {}, col {})", self.row, self.col)
+    }
+}
+
+/// A dense row-major 2-D grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grid<T> {
+    rows: usize,
+    cols: usize,
+    data: Vec<T>,
+}
+
+impl<T: Clone> Grid<T> {
+    /// A `rows x cols` grid with every cell set to `fill`.
+    pub fn filled(rows: usize, cols: usize, fill: T) -> Self {
+        Self {
+            rows,
+            cols,
+            data: vec![fill; rows * cols],
+        }
+    }
+}
+
+impl<T> Grid<T> {
+    /// Wraps row-major `data`; `None` if its length is not `rows * cols`.
+    pub fn from_vec(rows: usize, cols: usize, data: Vec<T>) -> Option<Self> {
+        (rows.checked_mul(cols) == Some(data.len())).then_some(Self { rows, cols, data })
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Number of columns.
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.data.len()
+    }
+
+    /// True for a grid with no cells.
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+
+    /// True if `cell` lies inside the grid.
+    pub fn contains(&self, cell: Cell) -> bool {
+        cell.row < self.rows && cell.col < self.cols
+    }
+
+    /// Linear index of `cell` (row-major). The cell must be inside.
+    pub fn index(&self, cell: Cell) -> usize {
+        debug_assert!(self.contains(cell));
+        cell.row * self.cols + cell.col
+    }
+
+    /// The cell at linear index `i`.
+    pub fn cell(&self, i: usize) -> Cell {
+        Cell::new(i / self.cols, i % self.cols)
+    }
+
+    /// The value at `cell`, or `None` outside the grid.
+    pub fn get(&self, cell: Cell) -> Option<&T> {
+        self.contains(cell).then(|| &self.data[self.index(cell)])
+    }
+
+    /// Mutable value at `cell`, or `None` outside the grid.
+    pub fn get_mut(&mut self, cell: Cell) -> Option<&mut T> {
+        if self.contains(cell) {
+            let i = self.index(cell);
+            Some(&mut self.data[i])
+        } else {
+            None
+        }
+    }
+
+    /// The row-major cell values.
+    pub fn as_slice(&self) -> &[T] {
+        &self.data
+    }
+
+    /// The row-major cell values, mutable.
+    pub fn as_mut_slice(&mut self) -> &mut [T] {
+        &mut self.data
+    }
+
+    /// Consumes the grid, returning its row-major values.
+    pub fn into_vec(self) -> Vec<T> {
+        self.data
+    }
+
+    /// A new grid of the same shape with `f` applied to every value.
+    pub fn map<U>(&self, f: impl FnMut(&T) -> U) -> Grid<U> {
+        Grid {
+            rows: self.rows,
+            cols: self.cols,
+            data: self.data.iter().map(f).collect(),
+        }
+    }
+}
+
+impl<T> std::ops::Index<Cell> for Grid<T> {
+    type Output = T;
+    fn index(&self, cell: Cell) -> &T {
+        &self.data[cell.row * self.cols + cell.col]
+    }
+}
+
+impl<T> std::ops::IndexMut<Cell> for Grid<T> {
+    fn index_mut(&mut self, cell: Cell) -> &mut T {
+        &mut self.data[cell.row * self.cols + cell.col]
+    }
+}
+
+/// A height map in metres; `NaN` marks a cell with no usable ground (a wall in a
+/// maze, a hole in terrain, an unknown cell in a live map).
+pub type HeightMap = Grid<f32>;
+
+/// True if the height map has ground at `cell` (inside and finite).
+pub fn has_ground(map: &HeightMap, cell: Cell) -> bool {
+    map.get(cell).is_some_and(|h| h.is_finite())
+}

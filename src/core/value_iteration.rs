@@ -1,0 +1,364 @@
+//! The value-iteration module: `Q(s,a) = R(s,a) + gamma * sum_s' P(s'|s,a) V(s')`,
+//! `V(s) = max_a Q(s,a)`, with a sparse reward (`r_p` at the absorbing goal, a
+//! living cost `r_n` scaled by each action's cost elsewhere).
+//!
+//! Two schedules reach the same fixed point:
+//! - [`Schedule::Jacobi`]: the paper's network, full synchronous sweeps up to `K`
+//!   with early stop at `max |dV| < eps` — the reference.
+//! - [`Schedule::Prioritised`]: asynchronous Bellman backups in order of
+//!   decreasing value, re-evaluating only cells next to a changed one. Each
+//!   backup solves the self-loop term exactly
+//!   (`V = max_a (R + gamma * sum_{s' != s} P V(s')) / (1 - gamma P(s|s,a))`,
+//!   the same fixed point), so under deterministic kernels every cell is backed
+//!   up once and the schedule is Dijkstra's algorithm.
+//!
+//! Cells the goal cannot be reached from hold a floor value worse than any path.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use super::grid::{Cell, Grid};
+use super::kernels::{Kernels, NOT_A_STATE};
+
+/// Sweep schedule.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Schedule {
+    /// Synchronous full sweeps (the paper's network).
+    Jacobi,
+    /// Value-ordered asynchronous backups of changed neighbourhoods.
+    #[default]
+    Prioritised,
+}
+
+/// Value-iteration settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViOptions {
+    /// Reward at the goal, `r_p`.
+    pub goal_reward: f32,
+    /// Living cost per unit of action cost, `r_n` (negative).
+    pub living_cost: f32,
+    /// Discount. 1.0 by default: in f32, gamma < 1 makes distant cells tie.
+    pub gamma: f32,
+    /// Sweep cap `K` (for the prioritised schedule: `K x states` backups).
+    pub max_sweeps: usize,
+    /// Early stop once no value changes by more than this.
+    pub eps: f32,
+    /// Which schedule to run.
+    pub schedule: Schedule,
+}
+
+impl Default for ViOptions {
+    fn default() -> Self {
+        Self {
+            goal_reward: 10.0,
+            living_cost: -0.5,
+            gamma: 1.0,
+            max_sweeps: 100_000,
+            eps: 1e-3,
+            schedule: Schedule::Prioritised,
+        }
+    }
+}
+
+/// The result of value iteration over a whole grid.
+#[derive(Debug, Clone)]
+pub struct ValueMap {
+    /// `V(s)` per cell; non-states and cells with no way to the goal hold `floor`.
+    pub values: Grid<f32>,
+    /// `argmax_a Q(s,a)` per cell; -1 at the goal, non-states and unreachable cells.
+    pub policy: Grid<i8>,
+    /// The floor value.
+    pub floor: f32,
+    /// Sweeps (Jacobi) or backups / states, rounded up (prioritised).
+    pub iterations: usize,
+    /// Cell backups performed.
+    pub backups: usize,
+    /// False if the sweep cap stopped it before `eps` was reached.
+    pub converged: bool,
+}
+
+impl ValueMap {
+    /// True if the goal is reachable from `cell` under the kernels.
+    pub fn reaches_goal(&self, cell: Cell) -> bool {
+        self.values.get(cell).is_some_and(|&v| v > self.floor)
+    }
+}
+
+#[derive(Clone, Copy, PartialEq)]
+struct Entry(f32, u32);
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.0.total_cmp(&other.0).then(other.1.cmp(&self.1))
+    }
+}
+
+struct Solver<'a> {
+    k: &'a Kernels,
+    o: ViOptions,
+    /// Per action: `living_cost * cost`.
+    reward: Vec<f32>,
+    /// Per kernel-action: `1 / (1 - gamma * p_self)`, or 0 if the action never moves.
+    inv_move: Vec<f32>,
+    floor: f32,
+    goal: usize,
+}
+
+impl<'a> Solver<'a> {
+    fn new(k: &'a Kernels, goal: Cell, o: ViOptions) -> Self {
+        let reward: Vec<f32> = k.action_cost.iter().map(|c| o.living_cost * c).collect();
+        let inv_move = k
+            .p_self
+            .iter()
+            .map(|&p| {
+                let m = 1.0 - o.gamma * p;
+                if m > 1e-6 {
+                    1.0 / m
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let max_cost = k.action_cost.iter().copied().fold(1.0f32, f32::max);
+        let states = k.num_states().max(1) as f32;
+        let floor = o.goal_reward + o.living_cost.min(-1e-3) * (max_cost * states * 2.0 + 10.0);
+        Self {
+            k,
+            o,
+            reward,
+            inv_move,
+            floor,
+            goal: k.padded_index(goal),
+        }
+    }
+
+    /// The self-loop-eliminated backup of padded cell `p`.
+    #[inline]
+    fn backup(&self, v: &[f32], p: usize) -> f32 {
+        let k = self.k;
+        let kid = k.kernel_of[p] as usize;
+        let a_count = k.num_actions;
+        let mut best = self.floor;
+        for a in 0..a_count {
+            let ka = kid * a_count + a;
+            let inv = self.inv_move[ka];
+            if inv == 0.0 {
+                continue;
+            }
+            let mut acc = 0.0f32;
+            for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
+                acc += k.prob[e] * v[(p as isize + k.delta[e] as isize) as usize];
+            }
+            let q = (self.reward[a] + self.o.gamma * acc) * inv;
+            if q > best {
+                best = q;
+            }
+        }
+        best
+    }
+
+    /// `Q(s,a)` including the self term, at the fixed point `v`.
+    #[inline]
+    fn q(&self, v: &[f32], p: usize, a: usize) -> f32 {
+        let k = self.k;
+        let ka = k.kernel_of[p] as usize * k.num_actions + a;
+        let mut acc = k.p_self[ka] * v[p];
+        for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
+            acc += k.prob[e] * v[(p as isize + k.delta[e] as isize) as usize];
+        }
+        self.reward[a] + self.o.gamma * acc
+    }
+
+    /// Jacobi sweeps with the self term inside the sum (the paper's network).
+    fn jacobi(&self, v: &mut Vec<f32>, states: &[usize]) -> (usize, usize, bool) {
+        let mut next = v.clone();
+        let mut sweeps = 0;
+        let a_count = self.k.num_actions;
+        while sweeps < self.o.max_sweeps {
+            sweeps += 1;
+            let mut change = 0.0f32;
+            for &p in states {
+                if p == self.goal {
+                    continue;
+                }
+                let mut best = self.floor;
+                for a in 0..a_count {
+                    let q = self.q(v, p, a);
+                    if q > best {
+                        best = q;
+                    }
+                }
+                change = change.max((best - v[p]).abs());
+                next[p] = best;
+            }
+            std::mem::swap(v, &mut next);
+            if change < self.o.eps {
+                return (sweeps, sweeps * states.len(), true);
+            }
+        }
+        (sweeps, sweeps * states.len(), false)
+    }
+
+    /// Offsets of the cells whose kernels can reach a cell (its neighbourhood).
+    fn neighbourhood(&self) -> Vec<isize> {
+        let r = self.k.radius as isize;
+        let pc = self.k.padded_cols() as isize;
+        let mut out = Vec::new();
+        for dr in -r..=r {
+            for dc in -r..=r {
+                if dr != 0 || dc != 0 {
+                    out.push(dr * pc + dc);
+                }
+            }
+        }
+        out
+    }
+
+    /// Prioritised asynchronous backups starting from the cells in `heap`.
+    fn prioritised(&self, v: &mut [f32], mut heap: BinaryHeap<Entry>, n_states: usize) -> (usize, bool) {
+        let nb = self.neighbourhood();
+        let budget = self.o.max_sweeps.saturating_mul(n_states.max(1));
+        let mut backups = 0usize;
+        while let Some(Entry(val, p)) = heap.pop() {
+            let p = p as usize;
+            if val != v[p] {
+                continue; // stale
+            }
+            for &d in &nb {
+                let s = (p as isize + d) as usize;
+                if s == self.goal || self.k.kernel_of[s] == NOT_A_STATE {
+                    continue;
+                }
+                backups += 1;
+                let new = self.backup(v, s);
+                if new > v[s] + self.o.eps {
+                    v[s] = new;
+                    heap.push(Entry(new, s as u32));
+                }
+            }
+            if backups > budget {
+                return (backups, false);
+            }
+        }
+        (backups, true)
+    }
+}
+
+/// Runs value iteration toward `goal` over `kernels`. `warm_start`, if given,
+/// is a previous value map of the same shape to start from.
+pub fn value_iteration(kernels: &Kernels, goal: Cell, options: ViOptions, warm_start: Option<&Grid<f32>>) -> ValueMap {
+    let solver = Solver::new(kernels, goal, options);
+    let n = kernels.kernel_of.len();
+    let states: Vec<usize> = (0..n).filter(|&p| kernels.kernel_of[p] != NOT_A_STATE).collect();
+    let mut v = vec![solver.floor; n];
+    let goal_p = solver.goal;
+    let goal_is_state = kernels.is_state(goal);
+    if let Some(w) = warm_start.filter(|w| w.rows() == kernels.rows && w.cols() == kernels.cols) {
+        for &p in &states {
+            let x = w[kernels.cell_of(p)];
+            v[p] = if x.is_finite() { x.max(solver.floor) } else { solver.floor };
+        }
+    }
+    if goal_is_state {
+        v[goal_p] = options.goal_reward;
+    }
+
+    let (iterations, backups, converged) = if !goal_is_state {
+        for &p in &states {
+            v[p] = solver.floor;
+        }
+        (0, 0, true)
+    } else {
+        match options.schedule {
+            Schedule::Jacobi => solver.jacobi(&mut v, &states),
+            Schedule::Prioritised => {
+                let heap = if warm_start.is_some() {
+                    repair_warm_start(&solver, &mut v, &states)
+                } else {
+                    BinaryHeap::from(vec![Entry(options.goal_reward, goal_p as u32)])
+                };
+                let (backups, converged) = solver.prioritised(&mut v, heap, states.len());
+                (backups.div_ceil(states.len().max(1)), backups, converged)
+            }
+        }
+    };
+
+    // Policy: argmax_a Q(s,a) at the fixed point.
+    let mut policy = Grid::filled(kernels.rows, kernels.cols, -1i8);
+    let mut values = Grid::filled(kernels.rows, kernels.cols, solver.floor);
+    for &p in &states {
+        let cell = kernels.cell_of(p);
+        values[cell] = v[p];
+        if p == goal_p || v[p] <= solver.floor {
+            continue;
+        }
+        let mut best = (f32::NEG_INFINITY, -1i8);
+        for a in 0..kernels.num_actions {
+            let q = solver.q(&v, p, a);
+            if q > best.0 {
+                best = (q, a as i8);
+            }
+        }
+        policy[cell] = best.1;
+    }
+    ValueMap {
+        values,
+        policy,
+        floor: solver.floor,
+        iterations,
+        backups,
+        converged,
+    }
+}
+
+/// Makes a warm-start value map a valid lower bound for the prioritised
+/// schedule: every cell whose value is higher than its backup (an overestimate,
+/// e.g. an obstacle appeared), and every cell whose best action depends on one,
+/// is reset to the floor; then all cells are queued by value.
+fn repair_warm_start(solver: &Solver<'_>, v: &mut [f32], states: &[usize]) -> BinaryHeap<Entry> {
+    let k = solver.k;
+    let tol = solver.o.eps.max(1e-4) * 4.0;
+    // Dependents: reverse edges of each cell's best action.
+    let n = v.len();
+    let mut dependents: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut invalid: Vec<usize> = Vec::new();
+    for &p in states {
+        if p == solver.goal || v[p] <= solver.floor {
+            continue;
+        }
+        let b = solver.backup(v, p);
+        if b < v[p] - tol {
+            invalid.push(p);
+        }
+        let mut best = (f32::NEG_INFINITY, 0usize);
+        for a in 0..k.num_actions {
+            let q = solver.q(v, p, a);
+            if q > best.0 {
+                best = (q, a);
+            }
+        }
+        let ka = k.kernel_of[p] as usize * k.num_actions + best.1;
+        for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
+            let s = (p as isize + k.delta[e] as isize) as usize;
+            dependents[s].push(p as u32);
+        }
+    }
+    let mut stack = invalid;
+    while let Some(p) = stack.pop() {
+        if v[p] <= solver.floor {
+            continue;
+        }
+        v[p] = solver.floor;
+        stack.extend(dependents[p].iter().map(|&d| d as usize));
+    }
+    states
+        .iter()
+        .filter(|&&p| v[p] > solver.floor)
+        .map(|&p| Entry(v[p], p as u32))
+        .collect()
+}

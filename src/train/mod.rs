@@ -1,0 +1,4 @@
+//! Training the capability module. The core never depends on this module: it
+//! reads the weights that training writes.
+
+pub mod supervised;
