@@ -56,6 +56,10 @@ pub struct EvalArgs {
     /// Climb limit of generated terrain, metres.
     #[arg(long, default_value_t = 0.25)]
     max_climb: f32,
+    /// Generated terrain with continuous heights instead of the benchmark's
+    /// quantised ones (steps of 8% of the limit) (see the README).
+    #[arg(long)]
+    continuous: bool,
     /// Read the test split of this `.npz` instead of generating (GPPN's maze
     /// format, or heights/goals/max_climb for terrain).
     #[arg(long)]
@@ -135,7 +139,7 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
     let sets: Vec<(usize, f32, Vec<TestMap>)> = match &args.dataset {
         Some(path) => vec![load_dataset(path, args.env, mechanism)?],
         None => {
-            if args.sizes.is_empty() || args.sizes.iter().any(|&m| m < 4 || m > 2000) {
+            if args.sizes.is_empty() || args.sizes.iter().any(|m| !(4..=2000).contains(m)) {
                 return Err(InputError(format!("--sizes must be between 4 and 2000, got {:?}", args.sizes)).into());
             }
             if !(args.max_climb.is_finite() && args.max_climb > 0.0) {
@@ -143,7 +147,7 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
             }
             args.sizes
                 .iter()
-                .map(|&m| (m, args.max_climb, generate(args.env, mechanism, m, args.n, args.seed, args.max_climb)))
+                .map(|&m| (m, args.max_climb, generate(args.env, mechanism, m, args.n, args.seed, args.max_climb, args.continuous)))
                 .collect()
         }
     };
@@ -196,7 +200,7 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn generate(env: EnvName, mechanism: Mechanism, m: usize, n: usize, seed: u64, climb: f32) -> Vec<TestMap> {
+fn generate(env: EnvName, mechanism: Mechanism, m: usize, n: usize, seed: u64, climb: f32, continuous: bool) -> Vec<TestMap> {
     // One stream per (seed, size, mechanism): sets are reproducible and disjoint.
     let stream = seed
         .wrapping_mul(0x9E37_79B9_7F4A_7C15)
@@ -212,7 +216,12 @@ fn generate(env: EnvName, mechanism: Mechanism, m: usize, n: usize, seed: u64, c
                 }
             }
             _ => {
-                let t = terrain::generate(m, terrain::TerrainOptions { climb_m: climb }, &mut rng);
+                let options = if continuous {
+                    terrain::TerrainOptions::continuous(climb)
+                } else {
+                    terrain::TerrainOptions::benchmark(climb)
+                };
+                let t = terrain::generate(m, options, &mut rng);
                 TestMap {
                     heights: t.heights,
                     goal: t.goal,

@@ -33,9 +33,34 @@ pub struct TrainArgs {
     /// Hexapod slip probability (a feasible cycle fails and the robot stays).
     #[arg(long, default_value_t = 0.0)]
     slip: f32,
+    /// Training loss: the paper's MSE on the softmax, or cross-entropy.
+    #[arg(long, value_enum, default_value = "mse")]
+    loss: LossName,
+    /// Fixed gain on the output logits while training (default: per environment).
+    #[arg(long)]
+    logit_gain: Option<f32>,
+    /// Peak learning rate (cosine decay to 5%).
+    #[arg(long)]
+    lr: Option<f64>,
+    /// Hidden layer widths.
+    #[arg(long, value_delimiter = ',')]
+    hidden: Option<Vec<usize>>,
+    /// Share of each batch drawn from moves near the climb limit in the last
+    /// curriculum stage.
+    #[arg(long)]
+    near_share: Option<f64>,
     /// Output file (default: params/capability-<env>[-<mechanism>].safetensors).
     #[arg(long)]
     out: Option<PathBuf>,
+}
+
+/// Loss names on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LossName {
+    /// Mean squared error on the softmax (the paper's).
+    Mse,
+    /// Cross-entropy.
+    Ce,
 }
 
 pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
@@ -53,6 +78,31 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
     let mut options = SupervisedOptions::for_env(env);
     options.batch = args.batch;
     options.seed = args.seed;
+    options.loss = match args.loss {
+        LossName::Mse => supervised::Loss::Mse,
+        LossName::Ce => supervised::Loss::CrossEntropy,
+    };
+    if let Some(lr) = args.lr {
+        if !(lr.is_finite() && lr > 0.0) {
+            return Err(super::InputError(format!("--lr must be positive, got {lr}")).into());
+        }
+        options.learning_rate = lr;
+    }
+    if let Some(h) = args.hidden {
+        if h.is_empty() || h.iter().any(|&w| w == 0 || w > 4096) {
+            return Err(super::InputError(format!("--hidden widths must be 1..4096, got {h:?}")).into());
+        }
+        options.hidden = h;
+    }
+    if let Some(s) = args.near_share {
+        if !(0.0..=1.0).contains(&s) {
+            return Err(super::InputError(format!("--near-share must be in [0, 1], got {s}")).into());
+        }
+        options.near_share = s;
+    }
+    if let Some(g) = args.logit_gain {
+        options.logit_gain = g;
+    }
     if let Some(s) = args.steps {
         options.steps = s;
     }

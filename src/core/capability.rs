@@ -40,8 +40,9 @@ impl PatchEncoding {
     }
 
     /// Encodes the patch centred on `cell` into `out` (`input_len` values).
-    /// Cells outside the map or without ground get height 0 and mask 0; if the
-    /// centre has no ground the whole mask is 0.
+    /// Cells outside the map or without ground get height `+clip` (like a wall
+    /// too high to climb) and mask 0; if the centre has no ground the whole
+    /// mask is 0.
     pub fn encode(&self, map: &HeightMap, cell: Cell, out: &mut [f32]) {
         let f = self.size;
         let r = self.radius() as i32;
@@ -60,7 +61,8 @@ impl PatchEncoding {
                         mask[k] = 1.0;
                     }
                     None => {
-                        values[k] = 0.0;
+                        // No ground reads as an unclimbable wall, flagged by the mask.
+                        values[k] = self.clip;
                         mask[k] = 0.0;
                     }
                 }
@@ -311,7 +313,7 @@ impl CapabilityModel {
         meta.insert("clip".into(), m.clip.to_string());
         meta.insert(
             "input".into(),
-            "F*F heights (h - h_centre) / height_scale clipped to +-clip, then F*F ground mask".into(),
+            "F*F heights (h - h_centre) / height_scale clipped to +-clip (+clip where no ground), then F*F ground mask".into(),
         );
         meta.insert(
             "output".into(),

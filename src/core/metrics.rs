@@ -47,9 +47,12 @@ enum Outcome {
 }
 
 /// Scores `policy` (-1 = no action) on `map` toward `goal` with ground-truth
-/// distances `dist` from [`super::dijkstra::distances`].
+/// distances `dist` from [`super::dijkstra::distances`]. With slip, the policy
+/// is followed as if no move slipped and each move is charged its expected cost.
 pub fn score_policy(map: &HeightMap, dynamics: &Dynamics, goal: Cell, policy: &Grid<i8>, dist: &Grid<f64>) -> Score {
     let n = map.len();
+    // Expected cost of a move that slips with probability `slip` (as Dijkstra counts it).
+    let scale = 1.0 / (1.0 - dynamics.slip.clamp(0.0, 0.999) as f64);
     let mut outcome = vec![Outcome::Unknown; n];
     outcome[map.index(goal)] = Outcome::Reaches(0.0);
     let mut score = Score::default();
@@ -85,7 +88,7 @@ pub fn score_policy(map: &HeightMap, dynamics: &Dynamics, goal: Cell, policy: &G
             acc = match acc {
                 Outcome::Reaches(d) => {
                     let a = policy.as_slice()[p] as usize;
-                    Outcome::Reaches(d + dynamics.actions.actions[a].cost as f64)
+                    Outcome::Reaches(d + dynamics.actions.actions[a].cost as f64 * scale)
                 }
                 _ => Outcome::Fails,
             };

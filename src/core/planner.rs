@@ -93,3 +93,81 @@ pub fn plan(
     let path = rollout(kernels, &value_map, start, goal)?;
     Ok(Plan { value_map, path })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::actions::Mechanism;
+    use crate::core::env::{maze, Dynamics};
+
+    /// Plans on an ASCII maze (`#` wall, `S` start, `G` goal) with exact
+    /// kernels and renders the path with `*`.
+    fn check(text: &str, mechanism: Mechanism, expect: &str) {
+        let (mz, start) = maze::from_ascii(text).expect("valid ASCII maze");
+        let kernels = Kernels::from_dynamics(&mz.heights(), &Dynamics::maze(mechanism));
+        let plan = plan(&kernels, start.expect("an S"), mz.goal, ViOptions::default(), None).expect("a plan");
+        let mut rows: Vec<Vec<char>> = text
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .map(|l| l.chars().collect())
+            .collect();
+        for c in &plan.path.cells[1..plan.path.cells.len() - 1] {
+            rows[c.row][c.col] = '*';
+        }
+        let got: Vec<String> = rows.into_iter().map(|r| r.into_iter().collect()).collect();
+        let want: Vec<&str> = expect.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+        assert_eq!(got, want, "\n{}", got.join("\n"));
+    }
+
+    #[test]
+    fn news_path_goes_around_the_wall() {
+        check(
+            "
+            #######
+            #S#...#
+            #.#.#.#
+            #...#G#
+            #######",
+            Mechanism::News,
+            "
+            #######
+            #S#***#
+            #*#*#*#
+            #***#G#
+            #######",
+        );
+    }
+
+    #[test]
+    fn moore_cuts_the_corner_news_cannot() {
+        check(
+            "
+            #####
+            #S###
+            ##.G#
+            #####",
+            Mechanism::Moore,
+            "
+            #####
+            #S###
+            ##*G#
+            #####",
+        );
+    }
+
+    #[test]
+    fn occupied_and_outside_requests_are_named() {
+        let (mz, _) = maze::from_ascii("####\n#SG#\n####").unwrap();
+        let k = Kernels::from_dynamics(&mz.heights(), &Dynamics::maze(Mechanism::News));
+        let o = ViOptions::default();
+        assert_eq!(
+            plan(&k, Cell::new(0, 0), mz.goal, o, None).unwrap_err(),
+            PlanError::StartOccupied(Cell::new(0, 0))
+        );
+        assert!(matches!(
+            plan(&k, Cell::new(1, 1), Cell::new(9, 9), o, None).unwrap_err(),
+            PlanError::GoalOutsideGrid { .. }
+        ));
+    }
+}

@@ -74,6 +74,23 @@ pub struct SupervisedOptions {
     pub heldout_maps: usize,
     /// Seed for maps, trajectories, initial weights and batches.
     pub seed: u64,
+    /// Training loss.
+    pub loss: Loss,
+    /// Fixed gain on the output logits during training (folded into the last
+    /// layer on export). A sharp capability boundary needs steep logits; the
+    /// gain lets Adam's bounded steps reach them.
+    pub logit_gain: f32,
+    /// Share of each batch drawn from moves near the limit in the last stage.
+    pub near_share: f64,
+}
+
+/// The training loss between predicted and observed next-state distributions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Loss {
+    /// Mean squared error on the softmax output (the paper's choice).
+    Mse,
+    /// Cross-entropy (negative log-likelihood of the observed next state).
+    CrossEntropy,
 }
 
 impl SupervisedOptions {
@@ -81,8 +98,8 @@ impl SupervisedOptions {
     pub fn for_env(env: TrainEnv) -> Self {
         let (steps, maps) = match env {
             TrainEnv::Maze(_) => (1500, 300),
-            TrainEnv::Terrain => (6000, 1500),
-            TrainEnv::Hexapod { .. } => (6000, 1500),
+            TrainEnv::Terrain => (10000, 2000),
+            TrainEnv::Hexapod { .. } => (10000, 2000),
         };
         Self {
             env,
@@ -92,10 +109,13 @@ impl SupervisedOptions {
             hidden: vec![64; 4],
             maps,
             map_size: 24,
-            trajectory_len: 60,
-            trajectories_per_map: 6,
+            trajectory_len: 20,
+            trajectories_per_map: 15,
             heldout_maps: 100,
             seed: 1,
+            loss: Loss::Mse,
+            logit_gain: 10.0,
+            near_share: 0.5,
         }
     }
 }
@@ -183,8 +203,22 @@ fn make_map(env: TrainEnv, m: usize, rng: &mut ChaCha8Rng) -> HeightMap {
     match env {
         TrainEnv::Maze(_) => maze::generate(m, rng).heights(),
         // Terrain trains at climb limit 1.0: inputs are heights / limit anyway.
-        TrainEnv::Terrain => terrain::generate(m, terrain::TerrainOptions { climb_m: 1.0 }, rng).heights,
+        TrainEnv::Terrain => terrain::generate(m, terrain::TerrainOptions::benchmark(1.0), rng).heights,
         TrainEnv::Hexapod { .. } => hexapod::generate(m, rng).heights,
+    }
+}
+
+/// A map for the curriculum's hard stage: platforms near the climb limits.
+fn make_hard_map(env: TrainEnv, m: usize, rng: &mut ChaCha8Rng) -> Option<HeightMap> {
+    match env {
+        TrainEnv::Maze(_) => None,
+        TrainEnv::Terrain => Some(terrain::generate_near_limit(m, &[1.0], Some(terrain::BENCHMARK_QUANTUM), rng)),
+        TrainEnv::Hexapod { .. } => Some(terrain::generate_near_limit(
+            m,
+            &crate::core::actions::HEXAPOD_GAITS.map(|g| g.max_climb_m),
+            None,
+            rng,
+        )),
     }
 }
 
@@ -198,9 +232,13 @@ fn collect(
     let f = encoding.size;
     let r = encoding.radius() as i64;
     let mut samples = Vec::new();
-    for _ in 0..options.maps {
+    for i in 0..options.maps {
         let m = rng.random_range(8..=options.map_size.max(8));
-        let map = make_map(env, m, rng);
+        // Every other map is a hard one (where the environment has a limit).
+        let map = match (i % 2 == 1).then(|| make_hard_map(env, m, rng)).flatten() {
+            Some(hard) => hard,
+            None => make_map(env, m, rng),
+        };
         let ground: Vec<usize> = (0..map.len()).filter(|&i| map.as_slice()[i].is_finite()).collect();
         if ground.is_empty() {
             continue;
@@ -229,6 +267,47 @@ fn collect(
     samples
 }
 
+/// The 8 symmetries of the square acting on `(drow, dcol)` offsets.
+const SYMMETRIES: [fn(i32, i32) -> (i32, i32); 8] = [
+    |r, c| (r, c),
+    |r, c| (c, -r),
+    |r, c| (-r, -c),
+    |r, c| (-c, r),
+    |r, c| (r, -c),
+    |r, c| (-r, c),
+    |r, c| (c, r),
+    |r, c| (-c, -r),
+];
+
+/// For each symmetry under which the action set is closed: the patch index
+/// permutation (`perm[k]` = where cell `k` goes) and the action map. The
+/// dynamics depend only on the destination's height and ground, so a rotated
+/// or mirrored transition is as real as the observed one.
+fn symmetry_tables(dynamics: &Dynamics, f: usize) -> Vec<(Vec<usize>, Vec<usize>)> {
+    let r = (f / 2) as i32;
+    let acts = &dynamics.actions.actions;
+    SYMMETRIES
+        .iter()
+        .filter_map(|t| {
+            let perm: Vec<usize> = (0..f * f)
+                .map(|k| {
+                    let (dr, dc) = t(k as i32 / f as i32 - r, k as i32 % f as i32 - r);
+                    ((dr + r) * f as i32 + dc + r) as usize
+                })
+                .collect();
+            let amap: Option<Vec<usize>> = acts
+                .iter()
+                .map(|a| {
+                    let (dr, dc) = t(a.drow, a.dcol);
+                    acts.iter()
+                        .position(|b| b.drow == dr && b.dcol == dc && b.gait == a.gait)
+                })
+                .collect();
+            amap.map(|amap| (perm, amap))
+        })
+        .collect()
+}
+
 fn init_linear(inputs: usize, outputs: usize, rng: &mut ChaCha8Rng) -> (Vec<f32>, Vec<f32>) {
     let bound = (1.0 / inputs as f32).sqrt();
     let w = (0..inputs * outputs).map(|_| rng.random_range(-bound..bound)).collect();
@@ -238,6 +317,7 @@ fn init_linear(inputs: usize, outputs: usize, rng: &mut ChaCha8Rng) -> (Vec<f32>
 
 struct Net {
     layers: Vec<(Var, Var)>,
+    gain: f64,
 }
 
 impl Net {
@@ -250,18 +330,22 @@ impl Net {
                 h = h.relu()?;
             }
         }
-        Ok(h)
+        h * self.gain
     }
 
     fn export(&self) -> candle_core::Result<Mlp> {
         let mut layers = Vec::new();
-        for (w, b) in &self.layers {
+        let last = self.layers.len() - 1;
+        for (i, (w, b)) in self.layers.iter().enumerate() {
             let (outputs, inputs) = w.as_tensor().dims2()?;
+            let g = if i == last { self.gain as f32 } else { 1.0 };
+            let weight: Vec<f32> = w.as_tensor().flatten_all()?.to_vec1()?;
+            let bias: Vec<f32> = b.as_tensor().to_vec1()?;
             layers.push(Dense {
                 inputs,
                 outputs,
-                weight: w.as_tensor().flatten_all()?.to_vec1()?,
-                bias: b.as_tensor().to_vec1()?,
+                weight: weight.into_iter().map(|v| v * g).collect(),
+                bias: bias.into_iter().map(|v| v * g).collect(),
             });
         }
         Ok(Mlp { layers })
@@ -305,7 +389,10 @@ pub fn train(
             Var::from_tensor(&Tensor::from_vec(bv, w[1], &device)?)?,
         ));
     }
-    let net = Net { layers };
+    let net = Net {
+        layers,
+        gain: options.logit_gain as f64,
+    };
     let vars: Vec<Var> = net.layers.iter().flat_map(|(w, b)| [w.clone(), b.clone()]).collect();
     let mut opt = AdamW::new(
         vars,
@@ -316,6 +403,7 @@ pub fn train(
         },
     )?;
 
+    let symmetries = symmetry_tables(&dynamics, encoding.size);
     let mut x = vec![0.0f32; options.batch * in_len];
     let mut action_mask = vec![0.0f32; options.batch * a_count];
     let mut target = vec![0.0f32; options.batch * f2];
@@ -340,22 +428,37 @@ pub fn train(
             let pool = match stage {
                 1 => &far,
                 2 => &mid,
-                _ if curriculum && rng.random_bool(0.5) => &near,
+                _ if curriculum && rng.random_bool(options.near_share) => &near,
                 _ => &all,
             };
             let s = &samples[pool[rng.random_range(0..pool.len())]];
-            x[b * in_len..(b + 1) * in_len].copy_from_slice(&s.input);
-            action_mask[b * a_count + s.action] = 1.0;
-            target[b * f2 + s.label] = 1.0;
+            // A random symmetry of the observed transition.
+            let (perm, amap) = &symmetries[rng.random_range(0..symmetries.len())];
+            let row = &mut x[b * in_len..(b + 1) * in_len];
+            for k in 0..f2 {
+                row[perm[k]] = s.input[k];
+                row[f2 + perm[k]] = s.input[f2 + k];
+            }
+            action_mask[b * a_count + amap[s.action]] = 1.0;
+            target[b * f2 + perm[s.label]] = 1.0;
         }
         let xt = Tensor::from_slice(&x, (options.batch, in_len), &device)?;
         let mt = Tensor::from_slice(&action_mask, (options.batch, a_count, 1), &device)?;
         let yt = Tensor::from_slice(&target, (options.batch, f2), &device)?;
         let logits = net.forward(&xt)?.reshape((options.batch, a_count, f2))?;
-        // softmax, not softmax_last_dim: the latter has no backward pass.
-        let p = candle_nn::ops::softmax(&logits, D::Minus1)?;
-        let chosen = p.broadcast_mul(&mt)?.sum(1)?;
-        let loss = (chosen - &yt)?.sqr()?.mean_all()?;
+        let loss = match options.loss {
+            Loss::Mse => {
+                // softmax, not softmax_last_dim: the latter has no backward pass.
+                let p = candle_nn::ops::softmax(&logits, D::Minus1)?;
+                let chosen = p.broadcast_mul(&mt)?.sum(1)?;
+                (chosen - &yt)?.sqr()?.mean_all()?
+            }
+            Loss::CrossEntropy => {
+                let lp = candle_nn::ops::log_softmax(&logits, D::Minus1)?;
+                let chosen = lp.broadcast_mul(&mt)?.sum(1)?;
+                (chosen * &yt)?.sum(1)?.neg()?.mean_all()?
+            }
+        };
         opt.backward_step(&loss)?;
         if step % 50 == 0 || step + 1 == options.steps {
             final_loss = loss.to_dtype(DType::F32)?.to_scalar::<f32>()?;
@@ -445,7 +548,7 @@ fn heldout(
     final_loss: f32,
 ) -> TrainReport {
     // Held-out maps come from a different seed stream than the training maps.
-    let mut rng = ChaCha8Rng::seed_from_u64(options.seed ^ 0x5eed_0f_4e1d_0u64);
+    let mut rng = ChaCha8Rng::seed_from_u64(options.seed ^ 0x05ee_d0f4_e1d0_u64);
     let maps: Vec<HeightMap> = (0..options.heldout_maps)
         .map(|_| {
             let m = rng.random_range(8..=options.map_size.max(8));
