@@ -21,8 +21,8 @@ use super::{EnvName, InputError, MechanismName};
 
 /// The bundled default map (a real outdoor lidar map rasterised at 0.2 m).
 const DEFAULT_MAP: &str = "maps/hdl_map2.npy";
-const DEFAULT_START: &str = "20,70";
-const DEFAULT_GOAL: &str = "125,70";
+const DEFAULT_START: &str = "30,50";
+const DEFAULT_GOAL: &str = "120,100";
 
 /// Plan on one map and print path, actions, iterations and timings as JSON.
 ///

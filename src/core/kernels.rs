@@ -10,9 +10,9 @@
 //! columns on every side, whose value is always the floor, so a kernel entry is
 //! a constant index delta and needs no bounds check.
 
-use std::hash::{Hash, Hasher};
+use std::hash::Hasher;
 
-use rustc_hash::FxHashMap;
+use rustc_hash::{FxHashMap, FxHasher};
 
 use super::capability::CapabilityModel;
 use super::env::Dynamics;
@@ -43,13 +43,15 @@ struct LocalKernel {
     entries: Vec<(u8, f32)>,
 }
 
-/// Network answers by patch, kept across replans.
+/// Network answers by patch, kept across replans: a patch seen before is
+/// never evaluated again.
 #[derive(Debug, Default)]
 pub struct PatchCache {
-    map: FxHashMap<PatchKey, LocalKernel>,
+    /// Patch hash -> (encoded patch, its kernel).
+    map: FxHashMap<u64, (Box<[f32]>, LocalKernel)>,
     /// Patches answered from the cache in the last build.
     pub hits: usize,
-    /// Patches the network evaluated in the last build.
+    /// Distinct patches the network evaluated in the last build.
     pub misses: usize,
 }
 
@@ -73,13 +75,16 @@ impl PatchCache {
 /// Upper bound on cached patches before the cache is cleared.
 const CACHE_LIMIT: usize = 1 << 20;
 
-#[derive(Debug, Clone, PartialEq, Eq)]
-struct PatchKey(Box<[u32]>);
-
-impl Hash for PatchKey {
-    fn hash<H: Hasher>(&self, state: &mut H) {
-        self.0.hash(state)
+fn patch_hash(input: &[f32]) -> u64 {
+    let mut h = FxHasher::default();
+    for v in input {
+        h.write_u32(v.to_bits());
     }
+    h.finish()
+}
+
+fn same_bits(a: &[f32], b: &[f32]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 /// The kernels of every cell of one grid.
@@ -190,8 +195,8 @@ impl Kernels {
     }
 
     /// Kernels from the learned capability module on `map` (climb limit
-    /// `max_climb_m` for models that normalise by it). Patches already in
-    /// `cache` are not evaluated again.
+    /// `max_climb_m` for models that normalise by it). The network runs once
+    /// per distinct patch; patches already in `cache` are not evaluated again.
     pub fn from_model(
         map: &HeightMap,
         model: &CapabilityModel,
@@ -203,54 +208,82 @@ impl Kernels {
         let radius = encoding.radius();
         let a_count = model.num_actions();
         let len = encoding.input_len();
-        let costs = action_costs(model);
-        let mut builder = Builder::new(map, radius, &costs);
+        let f2 = encoding.size * encoding.size;
+        let mut builder = Builder::new(map, radius, &action_costs(model));
         if cache.map.len() > CACHE_LIMIT {
             cache.map.clear();
         }
         cache.hits = 0;
         cache.misses = 0;
 
-        // Encode every state's patch; collect the ones the cache lacks.
+        // Encode every state's patch; find the distinct ones the cache lacks.
         let mut scratch = vec![0.0f32; len];
-        let mut cell_keys: Vec<(Cell, PatchKey)> = Vec::new();
-        let mut missing: FxHashMap<PatchKey, ()> = FxHashMap::default();
+        let mut cell_hash: Vec<(Cell, u64)> = Vec::new();
+        let mut pending: FxHashMap<u64, ()> = FxHashMap::default();
         let mut batch: Vec<f32> = Vec::new();
-        let mut batch_keys: Vec<PatchKey> = Vec::new();
+        let mut batch_hashes: Vec<u64> = Vec::new();
+        let mut uncached: Vec<(Cell, Box<[f32]>)> = Vec::new();
         for i in 0..map.len() {
             let cell = map.cell(i);
             if !map[cell].is_finite() {
                 continue;
             }
             encoding.encode(map, cell, &mut scratch);
-            let key = PatchKey(scratch.iter().map(|v| v.to_bits()).collect());
-            if cache.map.contains_key(&key) {
-                cache.hits += 1;
-            } else if !missing.contains_key(&key) {
-                missing.insert(key.clone(), ());
-                batch.extend_from_slice(&scratch);
-                batch_keys.push(key.clone());
-            } else {
-                cache.hits += 1;
+            let h = patch_hash(&scratch);
+            match cache.map.get(&h) {
+                Some((input, _)) if same_bits(input, &scratch) => cache.hits += 1,
+                Some(_) => {
+                    // A hash collision with a different patch: evaluate it alone.
+                    uncached.push((cell, scratch.clone().into_boxed_slice()));
+                    continue;
+                }
+                None => {
+                    if pending.insert(h, ()).is_none() {
+                        batch.extend_from_slice(&scratch);
+                        batch_hashes.push(h);
+                    } else {
+                        cache.hits += 1;
+                    }
+                }
             }
-            cell_keys.push((cell, key));
+            cell_hash.push((cell, h));
         }
-        cache.misses = batch_keys.len();
+        let n_new = batch_hashes.len();
+        for (_, input) in &uncached {
+            batch.extend_from_slice(input);
+        }
+        cache.misses = n_new + uncached.len();
 
-        if !batch_keys.is_empty() {
-            let probs = infer_parallel(model, &batch, batch_keys.len(), len);
-            let f2 = encoding.size * encoding.size;
-            for (n, key) in batch_keys.into_iter().enumerate() {
-                let kernel = sparsify(&probs[n * a_count * f2..(n + 1) * a_count * f2], a_count, f2, options);
-                cache.map.insert(key, kernel);
+        let mut collided: Vec<LocalKernel> = Vec::new();
+        if cache.misses > 0 {
+            let probs = infer_parallel(model, &batch, cache.misses, len);
+            let chunk = a_count * f2;
+            for (n, h) in batch_hashes.into_iter().enumerate() {
+                let kernel = sparsify(&probs[n * chunk..(n + 1) * chunk], a_count, f2, options);
+                cache.map.insert(h, (batch[n * len..(n + 1) * len].into(), kernel));
+            }
+            for n in n_new..cache.misses {
+                collided.push(sparsify(&probs[n * chunk..(n + 1) * chunk], a_count, f2, options));
             }
         }
 
-        let mut interned: FxHashMap<Vec<u32>, u32> = FxHashMap::default();
-        for (cell, key) in &cell_keys {
-            if let Some(kernel) = cache.map.get(key) {
-                builder.place(*cell, kernel, &mut interned);
-            }
+        // One table entry per distinct patch.
+        let mut placed: FxHashMap<u64, u32> = FxHashMap::default();
+        for (cell, h) in cell_hash {
+            let id = match placed.get(&h) {
+                Some(&id) => id,
+                None => {
+                    let Some((_, kernel)) = cache.map.get(&h) else { continue };
+                    let id = builder.push(kernel);
+                    placed.insert(h, id);
+                    id
+                }
+            };
+            builder.assign(cell, id);
+        }
+        for ((cell, _), kernel) in uncached.iter().zip(&collided) {
+            let id = builder.push(kernel);
+            builder.assign(*cell, id);
         }
         builder.finish()
     }
@@ -349,9 +382,8 @@ impl Builder {
         }
     }
 
+    /// Interns `kernel` by content and assigns it to `cell`.
     fn place(&mut self, cell: Cell, kernel: &LocalKernel, interned: &mut FxHashMap<Vec<u32>, u32>) {
-        let f = 2 * self.radius + 1;
-        let pc = (self.cols + 2 * self.radius) as i32;
         let key: Vec<u32> = kernel
             .starts
             .iter()
@@ -361,29 +393,42 @@ impl Builder {
         let id = match interned.get(&key) {
             Some(&id) => id,
             None => {
-                let id = (self.p_self.len() / self.actions.max(1)) as u32;
-                let centre = (f * f / 2) as u8;
-                for a in 0..self.actions {
-                    let mut stay = 0.0;
-                    for &(k, p) in &kernel.entries[kernel.starts[a] as usize..kernel.starts[a + 1] as usize] {
-                        if k == centre {
-                            stay += p;
-                        } else {
-                            let dr = (k as usize / f) as i32 - self.radius as i32;
-                            let dc = (k as usize % f) as i32 - self.radius as i32;
-                            self.delta.push(dr * pc + dc);
-                            self.prob.push(p);
-                        }
-                    }
-                    self.p_self.push(stay);
-                    self.starts.push(self.delta.len() as u32);
-                }
+                let id = self.push(kernel);
                 interned.insert(key, id);
                 id
             }
         };
-        let p = (cell.row + self.radius) * pc as usize + cell.col + self.radius;
-        self.kernel_of[p] = id;
+        self.assign(cell, id);
+    }
+
+    /// Appends `kernel` to the table; returns its id.
+    fn push(&mut self, kernel: &LocalKernel) -> u32 {
+        let f = 2 * self.radius + 1;
+        let pc = (self.cols + 2 * self.radius) as i32;
+        let id = (self.p_self.len() / self.actions.max(1)) as u32;
+        let centre = (f * f / 2) as u8;
+        for a in 0..self.actions {
+            let mut stay = 0.0;
+            for &(k, p) in &kernel.entries[kernel.starts[a] as usize..kernel.starts[a + 1] as usize] {
+                if k == centre {
+                    stay += p;
+                } else {
+                    let dr = (k as usize / f) as i32 - self.radius as i32;
+                    let dc = (k as usize % f) as i32 - self.radius as i32;
+                    self.delta.push(dr * pc + dc);
+                    self.prob.push(p);
+                }
+            }
+            self.p_self.push(stay);
+            self.starts.push(self.delta.len() as u32);
+        }
+        id
+    }
+
+    /// Gives `cell` the kernel `id`.
+    fn assign(&mut self, cell: Cell, id: u32) {
+        let pc = self.cols + 2 * self.radius;
+        self.kernel_of[(cell.row + self.radius) * pc + cell.col + self.radius] = id;
     }
 
     fn finish(self) -> Kernels {

@@ -216,7 +216,7 @@ fn make_hard_map(env: TrainEnv, m: usize, rng: &mut ChaCha8Rng) -> Option<Height
         TrainEnv::Hexapod { .. } => Some(terrain::generate_near_limit(
             m,
             &crate::core::actions::HEXAPOD_GAITS.map(|g| g.max_climb_m),
-            None,
+            Some(hexapod::HEXAPOD_QUANTUM_M),
             rng,
         )),
     }
@@ -408,6 +408,9 @@ pub fn train(
     let mut action_mask = vec![0.0f32; options.batch * a_count];
     let mut target = vec![0.0f32; options.batch * f2];
     let mut final_loss = f32::NAN;
+    // Hard-example mining in the last stage: samples the network currently
+    // gets wrong are drawn again, so rare contexts are not outvoted.
+    let mut hard: Vec<usize> = Vec::new();
     for step in 0..options.steps {
         let t = step as f64 / options.steps as f64;
         let stage = if !curriculum {
@@ -422,12 +425,16 @@ pub fn train(
         // Cosine decay to 5% of the peak rate.
         let lr = options.learning_rate * (0.05 + 0.95 * 0.5 * (1.0 + (std::f64::consts::PI * t).cos()));
         opt.set_learning_rate(lr);
+        if stage == 3 && step % 250 == 0 {
+            hard = mine_hard(&net, &samples, &mut rng, a_count, f2, in_len)?;
+        }
         action_mask.iter_mut().for_each(|v| *v = 0.0);
         target.iter_mut().for_each(|v| *v = 0.0);
         for b in 0..options.batch {
             let pool = match stage {
                 1 => &far,
                 2 => &mid,
+                _ if !hard.is_empty() && rng.random_bool(0.25) => &hard,
                 _ if curriculum && rng.random_bool(options.near_share) => &near,
                 _ => &all,
             };
@@ -492,6 +499,43 @@ pub fn train(
     }
     model.meta = meta;
     Ok((model, report))
+}
+
+/// Indices of up to 300,000 random training samples whose observed next state
+/// the network does not currently rank first.
+fn mine_hard(
+    net: &Net,
+    samples: &[Sample],
+    rng: &mut ChaCha8Rng,
+    a_count: usize,
+    f2: usize,
+    in_len: usize,
+) -> Result<Vec<usize>, TrainError> {
+    let n = samples.len().min(300_000);
+    let picks: Vec<usize> = (0..n).map(|_| rng.random_range(0..samples.len())).collect();
+    let mut x = Vec::with_capacity(n * in_len);
+    for &i in &picks {
+        x.extend_from_slice(&samples[i].input);
+    }
+    let logits: Vec<f32> = net
+        .forward(&Tensor::from_vec(x, (n, in_len), &Device::Cpu)?)?
+        .flatten_all()?
+        .to_vec1()?;
+    Ok(picks
+        .into_iter()
+        .enumerate()
+        .filter(|&(row, i)| {
+            let s = &samples[i];
+            let group = &logits[(row * a_count + s.action) * f2..(row * a_count + s.action + 1) * f2];
+            let best = group
+                .iter()
+                .enumerate()
+                .fold((0, f32::MIN), |b, (k, &v)| if v > b.1 { (k, v) } else { b })
+                .0;
+            best != s.label
+        })
+        .map(|(_, i)| i)
+        .collect())
 }
 
 /// Held-out transition accuracy: on fresh maps, every (state, action) pair's

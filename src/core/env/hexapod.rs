@@ -6,10 +6,16 @@ use rand::Rng;
 use super::terrain::{self, Terrain, TerrainOptions};
 use crate::core::grid::Cell;
 
+/// Hexapod training heights are in whole centimetres, as lidar maps usually are.
+pub const HEXAPOD_QUANTUM_M: f32 = 0.01;
+
 /// Generates an `m x m` hexapod world: varied terrain around the middle gait's
 /// climb limit, with a staircase in about half of the maps.
 pub fn generate(m: usize, rng: &mut impl Rng) -> Terrain {
-    let mut t = terrain::generate(m, TerrainOptions::continuous(0.2), rng);
+    let mut t = terrain::generate(m, TerrainOptions {
+            climb_m: 0.2,
+            quantum_m: Some(HEXAPOD_QUANTUM_M),
+        }, rng);
     if m >= 6 && rng.random_bool(0.5) {
         let riser = rng.random_range(0.05..0.32f32);
         let tread = rng.random_range(1..=3usize);
@@ -29,7 +35,8 @@ pub fn generate(m: usize, rng: &mut impl Rng) -> Terrain {
                     Cell::new(along, across)
                 };
                 if t.heights[cell].is_finite() {
-                    t.heights[cell] += level;
+                    let h = t.heights[cell] + level;
+                    t.heights[cell] = (h / HEXAPOD_QUANTUM_M).round() * HEXAPOD_QUANTUM_M;
                 }
             }
         }

@@ -11,6 +11,11 @@ pub mod terrain;
 use super::actions::{ActionSet, Mechanism};
 use super::grid::{Cell, HeightMap};
 
+/// Height differences within this of a climb limit count as climbable: heights
+/// recorded in centimetres put many steps exactly at a limit, and f32
+/// subtraction would otherwise decide them by rounding.
+pub const CLIMB_TOLERANCE_M: f32 = 1e-5;
+
 /// Ground-truth dynamics of one environment.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dynamics {
@@ -54,7 +59,7 @@ impl Dynamics {
             return false;
         };
         let (h0, h1) = (map[from], map[to]);
-        h0.is_finite() && h1.is_finite() && (h1 - h0).abs() <= act.max_climb_m
+        h0.is_finite() && h1.is_finite() && (h1 - h0).abs() <= act.max_climb_m + CLIMB_TOLERANCE_M
     }
 
     /// Where action `a` from `from` ends when it does not slip.
