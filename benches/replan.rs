@@ -22,7 +22,9 @@ use hexnav::core::value_iteration::{value_iteration, Schedule, ViOptions};
 const M: usize = 200;
 
 fn model(file: &str) -> CapabilityModel {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("params").join(file);
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("params")
+        .join(file);
     let bytes = std::fs::read(&path).expect("bundled weights (run hexnav train)");
     CapabilityModel::from_safetensors(&bytes).expect("valid weights")
 }
@@ -48,7 +50,15 @@ fn random_obstacles(m: usize, density: f64, rng: &mut ChaCha8Rng) -> (HeightMap,
     (g, goal)
 }
 
-fn bench_case(c: &mut Criterion, name: &str, map: &HeightMap, goal: Cell, dynamics: &Dynamics, model: &CapabilityModel, climb: f32) {
+fn bench_case(
+    c: &mut Criterion,
+    name: &str,
+    map: &HeightMap,
+    goal: Cell,
+    dynamics: &Dynamics,
+    model: &CapabilityModel,
+    climb: f32,
+) {
     let start = farthest(map, dynamics, goal);
     let vi = ViOptions::default();
     let mut group = c.benchmark_group(name);
@@ -69,7 +79,9 @@ fn bench_case(c: &mut Criterion, name: &str, map: &HeightMap, goal: Cell, dynami
             Kernels::from_model(map, model, climb, KernelOptions::default(), &mut cache)
         })
     });
-    group.bench_function("value_iteration", |b| b.iter(|| value_iteration(&k, goal, vi, None)));
+    group.bench_function("value_iteration", |b| {
+        b.iter(|| value_iteration(&k, goal, vi, None))
+    });
     group.bench_function("value_iteration_jacobi", |b| {
         b.iter(|| {
             value_iteration(
@@ -83,7 +95,9 @@ fn bench_case(c: &mut Criterion, name: &str, map: &HeightMap, goal: Cell, dynami
             )
         })
     });
-    group.bench_function("dijkstra", |b| b.iter(|| dijkstra::distances(map, dynamics, goal)));
+    group.bench_function("dijkstra", |b| {
+        b.iter(|| dijkstra::distances(map, dynamics, goal))
+    });
     group.finish();
 }
 
@@ -91,19 +105,51 @@ fn benches(c: &mut Criterion) {
     let mut rng = ChaCha8Rng::seed_from_u64(2024);
     let mz = maze::generate(M, &mut rng);
     let news = model("capability-maze-news.safetensors");
-    bench_case(c, "maze200_news", &mz.heights(), mz.goal, &Dynamics::maze(Mechanism::News), &news, f32::INFINITY);
+    bench_case(
+        c,
+        "maze200_news",
+        &mz.heights(),
+        mz.goal,
+        &Dynamics::maze(Mechanism::News),
+        &news,
+        f32::INFINITY,
+    );
 
     let moore = model("capability-maze-moore.safetensors");
     let (obst, goal) = random_obstacles(M, 0.3, &mut rng);
-    bench_case(c, "obstacles200_moore", &obst, goal, &Dynamics::maze(Mechanism::Moore), &moore, f32::INFINITY);
+    bench_case(
+        c,
+        "obstacles200_moore",
+        &obst,
+        goal,
+        &Dynamics::maze(Mechanism::Moore),
+        &moore,
+        f32::INFINITY,
+    );
 
     let t = terrain::generate(M, terrain::TerrainOptions::default(), &mut rng);
     let tm = model("capability-terrain.safetensors");
-    bench_case(c, "terrain200", &t.heights, t.goal, &Dynamics::terrain(0.25), &tm, 0.25);
+    bench_case(
+        c,
+        "terrain200",
+        &t.heights,
+        t.goal,
+        &Dynamics::terrain(0.25),
+        &tm,
+        0.25,
+    );
 
     let h = hexapod::generate(M, &mut rng);
     let hm = model("capability-hexapod.safetensors");
-    bench_case(c, "hexapod200", &h.heights, h.goal, &Dynamics::hexapod(0.2, 0.0), &hm, f32::INFINITY);
+    bench_case(
+        c,
+        "hexapod200",
+        &h.heights,
+        h.goal,
+        &Dynamics::hexapod(0.2, 0.0),
+        &hm,
+        f32::INFINITY,
+    );
 }
 
 criterion_group!(replan, benches);

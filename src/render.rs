@@ -26,11 +26,22 @@ fn ramp(t: f32) -> Rgb<u8> {
 }
 
 fn panel(values: &Grid<f32>, valid: impl Fn(f32) -> bool) -> Grid<Rgb<u8>> {
-    let finite: Vec<f32> = values.as_slice().iter().copied().filter(|&v| valid(v)).collect();
+    let finite: Vec<f32> = values
+        .as_slice()
+        .iter()
+        .copied()
+        .filter(|&v| valid(v))
+        .collect();
     let lo = finite.iter().copied().fold(f32::INFINITY, f32::min);
     let hi = finite.iter().copied().fold(f32::NEG_INFINITY, f32::max);
     let span = if hi > lo { hi - lo } else { 1.0 };
-    values.map(|&v| if valid(v) { ramp((v - lo) / span) } else { Rgb([0, 0, 0]) })
+    values.map(|&v| {
+        if valid(v) {
+            ramp((v - lo) / span)
+        } else {
+            Rgb([0, 0, 0])
+        }
+    })
 }
 
 /// Options for [`render_plan`].
@@ -43,7 +54,7 @@ pub struct RenderOptions {
 }
 
 /// Draws three panels: heights (black = no ground), values (black = floor /
-/// no way to the goal), and the path over the map (start green, goal red).
+/// no way to the goal), and the path (red) over the map, start green, goal magenta.
 pub fn render_plan(
     map: &HeightMap,
     values: &Grid<f32>,
@@ -70,7 +81,11 @@ pub fn render_plan(
         for r in 0..rows {
             for c in 0..cols {
                 let px = p[Cell::new(r as usize, c as usize)];
-                let y = if options.row0_at_bottom { rows - 1 - r } else { r };
+                let y = if options.row0_at_bottom {
+                    rows - 1 - r
+                } else {
+                    r
+                };
                 for dy in 0..s {
                     for dx in 0..s {
                         img.put_pixel(x0 + c * s + dx, y * s + dy, px);

@@ -13,13 +13,19 @@ use hexnav::core::grid::HeightMap;
 use hexnav::train::supervised::{heldout_accuracy, setup, TrainEnv};
 
 fn load(file: &str) -> CapabilityModel {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("params").join(file);
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("params")
+        .join(file);
     CapabilityModel::from_safetensors(&std::fs::read(&path).unwrap()).unwrap()
 }
 
-fn accuracy(env: TrainEnv, model: &CapabilityModel, maps: &[HeightMap]) -> (usize, f64, Option<f64>) {
-    let (dynamics, mut encoding, _) = setup(env);
-    encoding = model.encoding(match env {
+fn accuracy(
+    env: TrainEnv,
+    model: &CapabilityModel,
+    maps: &[HeightMap],
+) -> (usize, f64, Option<f64>) {
+    let (dynamics, _, _) = setup(env);
+    let encoding = model.encoding(match env {
         TrainEnv::Terrain => 0.25,
         _ => f32::INFINITY,
     });
@@ -37,9 +43,13 @@ fn maze_weights_predict_heldout_transitions() {
         (Mechanism::Moore, "capability-maze-moore.safetensors"),
     ] {
         let model = load(file);
-        model.check_compatible("maze", &Dynamics::maze(mech).actions, None).unwrap();
+        model
+            .check_compatible("maze", &Dynamics::maze(mech).actions, None)
+            .unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(4242);
-        let maps: Vec<HeightMap> = (0..60).map(|_| maze::generate(20, &mut rng).heights()).collect();
+        let maps: Vec<HeightMap> = (0..60)
+            .map(|_| maze::generate(20, &mut rng).heights())
+            .collect();
         let (pairs, acc, _) = accuracy(TrainEnv::Maze(mech), &model, &maps);
         assert!(pairs > 10_000);
         assert!(acc >= 0.9999, "{file}: held-out transition accuracy {acc}");
@@ -56,34 +66,71 @@ fn terrain_weights_predict_heldout_transitions_at_any_climb_limit() {
         .collect();
     let (pairs, acc, boundary) = accuracy(TrainEnv::Terrain, &model, &maps);
     assert!(pairs > 10_000);
-    assert!(acc >= 0.995, "terrain held-out accuracy {acc} (within 10% of the limit: {boundary:?})");
+    assert!(
+        acc >= 0.995,
+        "terrain held-out accuracy {acc} (within 10% of the limit: {boundary:?})"
+    );
 }
 
 #[test]
 fn hexapod_weights_predict_heldout_transitions() {
     let model = load("capability-hexapod.safetensors");
-    model.check_compatible("hexapod", &ActionSet::hexapod(0.2), Some(0.2)).unwrap();
+    model
+        .check_compatible("hexapod", &ActionSet::hexapod(0.2), Some(0.2))
+        .unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let maps: Vec<HeightMap> = (0..30).map(|_| hexapod::generate(24, &mut rng).heights).collect();
+    let maps: Vec<HeightMap> = (0..30)
+        .map(|_| hexapod::generate(24, &mut rng).heights)
+        .collect();
     let env = TrainEnv::Hexapod {
         resolution_m: 0.2,
         slip: 0.0,
     };
     let (pairs, acc, boundary) = accuracy(env, &model, &maps);
     assert!(pairs > 10_000);
-    assert!(acc >= 0.995, "hexapod held-out accuracy {acc} (near limits: {boundary:?})");
+    assert!(
+        acc >= 0.995,
+        "hexapod held-out accuracy {acc} (near limits: {boundary:?})"
+    );
 }
 
 #[test]
 fn weights_refuse_another_environment_resolution_or_action_set() {
     let hexapod = load("capability-hexapod.safetensors");
-    let err = hexapod.check_compatible("hexapod", &ActionSet::hexapod(0.1), Some(0.1)).unwrap_err();
-    assert!(matches!(err, CapabilityError::Mismatch { what: "resolution_m", .. }), "{err}");
+    let err = hexapod
+        .check_compatible("hexapod", &ActionSet::hexapod(0.1), Some(0.1))
+        .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            CapabilityError::Mismatch {
+                what: "resolution_m",
+                ..
+            }
+        ),
+        "{err}"
+    );
     let news = load("capability-maze-news.safetensors");
-    let err = news.check_compatible("maze", &ActionSet::moore(), None).unwrap_err();
-    assert!(matches!(err, CapabilityError::Mismatch { what: "action set", .. }), "{err}");
-    let err = news.check_compatible("terrain", &ActionSet::news(), None).unwrap_err();
-    assert!(err.to_string().contains("trained for environment = maze"), "{err}");
+    let err = news
+        .check_compatible("maze", &ActionSet::moore(), None)
+        .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            CapabilityError::Mismatch {
+                what: "action set",
+                ..
+            }
+        ),
+        "{err}"
+    );
+    let err = news
+        .check_compatible("terrain", &ActionSet::news(), None)
+        .unwrap_err();
+    assert!(
+        err.to_string().contains("trained for environment = maze"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -93,7 +140,10 @@ fn weights_round_trip_and_corruption_is_an_error_not_a_panic() {
     let back = CapabilityModel::from_safetensors(&bytes).unwrap();
     assert_eq!(back, model);
     for cut in [0, 7, 100, bytes.len() / 2, bytes.len() - 1] {
-        assert!(CapabilityModel::from_safetensors(&bytes[..cut]).is_err(), "truncated at {cut}");
+        assert!(
+            CapabilityModel::from_safetensors(&bytes[..cut]).is_err(),
+            "truncated at {cut}"
+        );
     }
     let mut flipped = bytes.clone();
     // Break the JSON header.

@@ -25,7 +25,11 @@ fn a_short_maze_training_run_learns_the_dynamics() {
     let back = CapabilityModel::from_safetensors(&model.to_safetensors().unwrap()).unwrap();
     assert_eq!(back.meta.environment, "maze");
     assert_eq!(back.meta.mechanism, "news");
-    assert!(back.meta.training.iter().any(|(k, _)| k == "heldout_accuracy"));
+    assert!(back
+        .meta
+        .training
+        .iter()
+        .any(|(k, _)| k == "heldout_accuracy"));
 }
 
 #[test]

@@ -22,7 +22,12 @@ fn opts(schedule: Schedule) -> ViOptions {
 }
 
 /// V(s) = r_p + r_n * dist(s) for every reachable state; the floor elsewhere.
-fn assert_values_match_dijkstra(map: &HeightMap, dynamics: &Dynamics, goal: Cell, schedule: Schedule) {
+fn assert_values_match_dijkstra(
+    map: &HeightMap,
+    dynamics: &Dynamics,
+    goal: Cell,
+    schedule: Schedule,
+) {
     let kernels = Kernels::from_dynamics(map, dynamics);
     let o = opts(schedule);
     let vm = value_iteration(&kernels, goal, o, None);
@@ -43,11 +48,18 @@ fn assert_values_match_dijkstra(map: &HeightMap, dynamics: &Dynamics, goal: Cell
                 vm.values[c]
             );
         } else {
-            assert!(!vm.reaches_goal(c), "{schedule:?} cell {c} unreachable but has V = {}", vm.values[c]);
+            assert!(
+                !vm.reaches_goal(c),
+                "{schedule:?} cell {c} unreachable but has V = {}",
+                vm.values[c]
+            );
         }
     }
     let score = score_policy(map, dynamics, goal, &vm.policy, &dist);
-    assert_eq!(score.optimal, score.states, "{schedule:?}: every state's policy path is optimal");
+    assert_eq!(
+        score.optimal, score.states,
+        "{schedule:?}: every state's policy path is optimal"
+    );
 }
 
 proptest! {

@@ -20,7 +20,7 @@ use hexnav::core::metrics::{score_policy, Score};
 use hexnav::core::value_iteration::{value_iteration, Schedule, ViOptions};
 use hexnav::formats;
 
-use super::{EnvName, InputError, MechanismName};
+use super::{emit, EnvName, InputError, MechanismName, UsageError};
 
 /// Value-iteration schedule on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -91,7 +91,7 @@ struct TestMap {
 }
 
 struct Row {
-    size: usize,
+    size: (usize, usize),
     n: usize,
     score: Score,
     plan_ms_median: f64,
@@ -104,7 +104,10 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
         EnvName::Maze => "maze",
         EnvName::Terrain => "terrain",
         EnvName::Hexapod => {
-            return Err(InputError("eval covers the paper's benchmarks: --env maze or terrain".into()).into())
+            return Err(UsageError(
+                "eval covers the paper's benchmarks: --env maze or terrain".into(),
+            )
+            .into())
         }
     };
     let reference = match args.env {
@@ -121,7 +124,12 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
             };
             super::params_dir().join(file)
         });
-        Some(super::load_model(&path, env_name, &reference.actions, None)?)
+        Some(super::load_model(
+            &path,
+            env_name,
+            &reference.actions,
+            None,
+        )?)
     };
     let schedule = match args.schedule {
         ScheduleName::Prioritised => Schedule::Prioritised,
@@ -135,41 +143,100 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
         prune_below: args.prune,
     };
 
-    // The test sets: (size, climb, maps).
-    let sets: Vec<(usize, f32, Vec<TestMap>)> = match &args.dataset {
-        Some(path) => vec![load_dataset(path, args.env, mechanism)?],
-        None => {
-            if args.sizes.is_empty() || args.sizes.iter().any(|m| !(4..=2000).contains(m)) {
-                return Err(InputError(format!("--sizes must be between 4 and 2000, got {:?}", args.sizes)).into());
-            }
-            if !(args.max_climb.is_finite() && args.max_climb > 0.0) {
-                return Err(InputError(format!("--max-climb must be positive, got {}", args.max_climb)).into());
-            }
-            args.sizes
-                .iter()
-                .map(|&m| (m, args.max_climb, generate(args.env, mechanism, m, args.n, args.seed, args.max_climb, args.continuous)))
-                .collect()
+    if args.dataset.is_none() {
+        if args.sizes.is_empty() || args.sizes.iter().any(|m| !(4..=2000).contains(m)) {
+            return Err(UsageError(format!(
+                "--sizes must be between 4 and 2000, got {:?}",
+                args.sizes
+            ))
+            .into());
         }
-    };
-    if args.policies_out.is_some() && sets.len() != 1 {
-        return Err(InputError("--policies-out needs one test set: a single --sizes value or --dataset".into()).into());
+        if !(1..=1_000_000).contains(&args.n) {
+            return Err(
+                UsageError(format!("--n must be between 1 and 1000000, got {}", args.n)).into(),
+            );
+        }
+        if !(args.max_climb.is_finite() && args.max_climb > 0.0) {
+            return Err(UsageError(format!(
+                "--max-climb must be positive, got {}",
+                args.max_climb
+            ))
+            .into());
+        }
+        if args.policies_out.is_some() && args.sizes.len() != 1 {
+            return Err(UsageError(
+                "--policies-out needs one test set: a single --sizes value or --dataset".into(),
+            )
+            .into());
+        }
+    }
+    if !(args.prune.is_finite() && (0.0..1.0).contains(&args.prune)) {
+        return Err(UsageError(format!("--prune must be in [0, 1), got {}", args.prune)).into());
     }
 
-    let kernels_label = if model.is_some() { "learned" } else { "ground-truth" };
+    let kernels_label = if model.is_some() {
+        "learned"
+    } else {
+        "ground-truth"
+    };
+    let mechanism_label = if args.env == EnvName::Maze {
+        mechanism.name()
+    } else {
+        "moore"
+    };
     if !args.json {
-        println!(
-            "| env | mechanism | m | n | %Opt | %Suc | plan ms (median) | kernels |\n|---|---|---|---|---|---|---|---|"
-        );
+        emit("| env | mechanism | m | n | %Opt | %Suc | plan ms (median) | kernels |\n|---|---|---|---|---|---|---|---|")?;
     }
-    for (size, climb, maps) in &sets {
-        let row = evaluate(*size, *climb, maps, args.env, mechanism, model.as_ref(), kernel_options, vi, quiet);
+    let setting = Setting {
+        env: args.env,
+        mechanism,
+        model: model.as_ref(),
+        kernel_options,
+        vi,
+        keep_policies: args.policies_out.is_some(),
+        quiet,
+    };
+    // One test set at a time; generated maps are scored as they are made.
+    let rows: Box<dyn Iterator<Item = anyhow::Result<Row>>> = match &args.dataset {
+        Some(path) => {
+            let (size, climb, maps) = load_dataset(path, args.env, mechanism)?;
+            if maps.is_empty() {
+                return Err(
+                    InputError(format!("{}: the test split is empty", path.display())).into(),
+                );
+            }
+            let n = maps.len();
+            Box::new(std::iter::once(Ok(evaluate(
+                size,
+                climb,
+                n,
+                maps.into_iter(),
+                &setting,
+            ))))
+        }
+        None => Box::new(args.sizes.iter().map(|&m| {
+            let maps = generate(
+                args.env,
+                mechanism,
+                m,
+                args.n,
+                args.seed,
+                args.max_climb,
+                args.continuous,
+            );
+            Ok(evaluate((m, m), args.max_climb, args.n, maps, &setting))
+        })),
+    };
+    for row in rows {
+        let row = row?;
+        let (rows_m, cols_m) = row.size;
         if args.json {
-            println!(
-                "{}",
-                serde_json::json!({
+            emit(
+                &serde_json::json!({
                     "env": env_name,
-                    "mechanism": if args.env == EnvName::Maze { mechanism.name() } else { "moore" },
-                    "size": row.size,
+                    "mechanism": mechanism_label,
+                    "size": rows_m,
+                    "cols": cols_m,
                     "n": row.n,
                     "states": row.score.states,
                     "pct_opt": row.score.pct_opt(),
@@ -178,64 +245,86 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
                     "kernels": kernels_label,
                     "schedule": format!("{:?}", schedule).to_lowercase(),
                 })
-            );
+                .to_string(),
+            )?;
         } else {
-            println!(
-                "| {env_name} | {} | {} | {} | {:.2} | {:.2} | {:.3} | {kernels_label} |",
-                if args.env == EnvName::Maze { mechanism.name() } else { "moore" },
-                row.size,
+            let m = if rows_m == cols_m {
+                rows_m.to_string()
+            } else {
+                format!("{rows_m}x{cols_m}")
+            };
+            emit(&format!(
+                "| {env_name} | {mechanism_label} | {m} | {} | {:.2} | {:.2} | {:.3} | {kernels_label} |",
                 row.n,
                 row.score.pct_opt(),
                 row.score.pct_suc(),
                 row.plan_ms_median
-            );
+            ))?;
         }
         if let Some(out) = &args.policies_out {
-            let m = row.size;
-            let flat: Vec<i8> = row.policies.iter().flat_map(|p| p.as_slice().iter().copied()).collect();
-            let bytes = formats::npy::write_npy_i8(&[row.policies.len(), m, m], &flat);
+            let flat: Vec<i8> = row
+                .policies
+                .iter()
+                .flat_map(|p| p.as_slice().iter().copied())
+                .collect();
+            let bytes = formats::npy::write_npy_i8(&[row.policies.len(), rows_m, cols_m], &flat);
             std::fs::write(out, bytes).with_context(|| format!("writing {}", out.display()))?;
         }
     }
     Ok(())
 }
 
-fn generate(env: EnvName, mechanism: Mechanism, m: usize, n: usize, seed: u64, climb: f32, continuous: bool) -> Vec<TestMap> {
-    // One stream per (seed, size, mechanism): sets are reproducible and disjoint.
+fn generate(
+    env: EnvName,
+    mechanism: Mechanism,
+    m: usize,
+    n: usize,
+    seed: u64,
+    climb: f32,
+    continuous: bool,
+) -> impl Iterator<Item = TestMap> {
+    // One stream per (seed, size, environment): sets are reproducible and disjoint.
+    let tag = match env {
+        EnvName::Maze => mechanism as u64,
+        _ => 100,
+    };
     let stream = seed
         .wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        .wrapping_add(m as u64 * 1_000_003 + mechanism as u64);
+        .wrapping_add(m as u64 * 1_000_003 + tag);
     let mut rng = ChaCha8Rng::seed_from_u64(stream ^ 0xE7A1_0000);
-    (0..n)
-        .map(|_| match env {
-            EnvName::Maze => {
-                let mz = maze::generate(m, &mut rng);
-                TestMap {
-                    heights: mz.heights(),
-                    goal: mz.goal,
-                }
+    (0..n).map(move |_| match env {
+        EnvName::Maze => {
+            let mz = maze::generate(m, &mut rng);
+            TestMap {
+                heights: mz.heights(),
+                goal: mz.goal,
             }
-            _ => {
-                let options = if continuous {
-                    terrain::TerrainOptions::continuous(climb)
-                } else {
-                    terrain::TerrainOptions::benchmark(climb)
-                };
-                let t = terrain::generate(m, options, &mut rng);
-                TestMap {
-                    heights: t.heights,
-                    goal: t.goal,
-                }
+        }
+        _ => {
+            let options = if continuous {
+                terrain::TerrainOptions::continuous(climb)
+            } else {
+                terrain::TerrainOptions::benchmark(climb)
+            };
+            let t = terrain::generate(m, options, &mut rng);
+            TestMap {
+                heights: t.heights,
+                goal: t.goal,
             }
-        })
-        .collect()
+        }
+    })
 }
 
-fn load_dataset(path: &std::path::Path, env: EnvName, mechanism: Mechanism) -> anyhow::Result<(usize, f32, Vec<TestMap>)> {
+fn load_dataset(
+    path: &std::path::Path,
+    env: EnvName,
+    mechanism: Mechanism,
+) -> anyhow::Result<((usize, usize), f32, Vec<TestMap>)> {
     let bytes = super::read_file(path)?;
     match env {
         EnvName::Maze => {
-            let data = formats::gppn::parse_gppn_npz(&bytes).with_context(|| format!("reading {}", path.display()))?;
+            let data = formats::gppn::parse_gppn_npz(&bytes)
+                .with_context(|| format!("reading {}", path.display()))?;
             let split = data.test;
             let want = if mechanism == Mechanism::News { 4 } else { 8 };
             if split.num_actions != 0 && split.num_actions != want {
@@ -256,11 +345,17 @@ fn load_dataset(path: &std::path::Path, env: EnvName, mechanism: Mechanism) -> a
                     goal,
                 })
                 .collect();
-            Ok((split.size, f32::INFINITY, maps))
+            Ok(((split.size, split.size), f32::INFINITY, maps))
         }
         _ => {
-            let data = formats::terrain_npz::parse_terrain_npz(&bytes).with_context(|| format!("reading {}", path.display()))?;
-            let size = data.maps.first().map_or(0, |m| m.rows());
+            let data = formats::terrain_npz::parse_terrain_npz(&bytes)
+                .with_context(|| format!("reading {}", path.display()))?;
+            let size = data.maps.first().map_or((0, 0), |m| (m.rows(), m.cols()));
+            if data.maps.iter().any(|m| (m.rows(), m.cols()) != size) {
+                return Err(
+                    InputError(format!("{}: maps of different shapes", path.display())).into(),
+                );
+            }
             let maps = data
                 .maps
                 .into_iter()
@@ -272,45 +367,70 @@ fn load_dataset(path: &std::path::Path, env: EnvName, mechanism: Mechanism) -> a
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn evaluate(
-    size: usize,
-    climb: f32,
-    maps: &[TestMap],
+/// What every test set is scored with.
+struct Setting<'a> {
     env: EnvName,
     mechanism: Mechanism,
-    model: Option<&CapabilityModel>,
+    model: Option<&'a CapabilityModel>,
     kernel_options: KernelOptions,
     vi: ViOptions,
+    keep_policies: bool,
     quiet: bool,
+}
+
+fn evaluate(
+    size: (usize, usize),
+    climb: f32,
+    n: usize,
+    maps: impl Iterator<Item = TestMap>,
+    setting: &Setting<'_>,
 ) -> Row {
+    let Setting {
+        env,
+        mechanism,
+        model,
+        kernel_options,
+        vi,
+        keep_policies,
+        quiet,
+    } = *setting;
     let dynamics = match env {
         EnvName::Maze => Dynamics::maze(mechanism),
         _ => Dynamics::terrain(climb),
     };
     let mut cache = PatchCache::new();
     let mut score = Score::default();
-    let mut times = Vec::with_capacity(maps.len());
-    let mut policies = Vec::with_capacity(maps.len());
-    let bar = super::progress_bar(maps.len() as u64, quiet, &format!("m={size}"));
+    let mut times = Vec::with_capacity(n);
+    let mut policies = Vec::new();
+    let bar = super::progress_bar(n as u64, quiet, &format!("m={}", size.0));
     for map in maps {
         let started = Instant::now();
         let kernels = match model {
-            Some(model) => Kernels::from_model(&map.heights, model, climb, kernel_options, &mut cache),
+            Some(model) => {
+                Kernels::from_model(&map.heights, model, climb, kernel_options, &mut cache)
+            }
             None => Kernels::from_dynamics(&map.heights, &dynamics),
         };
         let values = value_iteration(&kernels, map.goal, vi, None);
         times.push(started.elapsed().as_secs_f64() * 1e3);
         let dist = dijkstra::distances(&map.heights, &dynamics, map.goal);
-        score.add(score_policy(&map.heights, &dynamics, map.goal, &values.policy, &dist));
-        policies.push(values.policy);
+        score.add(score_policy(
+            &map.heights,
+            &dynamics,
+            map.goal,
+            &values.policy,
+            &dist,
+        ));
+        if keep_policies {
+            policies.push(values.policy);
+        }
         bar.inc(1);
     }
     bar.finish_and_clear();
     times.sort_by(f64::total_cmp);
     Row {
         size,
-        n: maps.len(),
+        n: times.len(),
         score,
         plan_ms_median: times.get(times.len() / 2).copied().unwrap_or(0.0),
         policies,

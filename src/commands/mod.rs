@@ -32,8 +32,8 @@ pub struct Cli {
     command: Command,
 }
 
-const EXIT_CODES: &str = "Exit codes: 0 ok, 1 other error, 2 bad command line, 3 bad input file, \
-4 planning failed (start/goal invalid, no path), 5 weights do not fit the run.";
+const EXIT_CODES: &str = "Exit codes: 0 ok, 1 other error (e.g. cannot write output), 2 bad command line, \
+3 bad input file, 4 planning failed (start/goal off the map or occupied, no path), 5 weights do not fit the run.";
 
 #[derive(Debug, Subcommand)]
 enum Command {
@@ -101,13 +101,26 @@ pub fn init_logging(verbose: u8, quiet: bool) {
 
 /// The error and its causes on one line.
 pub fn one_line(err: &anyhow::Error) -> String {
-    err.chain().map(|e| e.to_string()).collect::<Vec<_>>().join(": ")
+    err.chain()
+        .map(|e| e.to_string())
+        .collect::<Vec<_>>()
+        .join(": ")
 }
 
-/// A user-facing input error (bad argument values that clap cannot check).
+/// Bad input data: a file that parses but does not fit (exit 3).
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
 pub struct InputError(pub String);
+
+/// A bad command-line value that clap cannot check (exit 2, like clap's own).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+/// A start or goal that is not on the map (exit 4, like `PlanError`).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct OffMapError(pub String);
 
 /// Exit code for an error, by what kind of thing failed.
 pub fn exit_code(err: &anyhow::Error) -> u8 {
@@ -115,11 +128,22 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
         if cause.is::<CapabilityError>() {
             return 5;
         }
-        if cause.is::<PlanError>() || cause.is::<RolloutError>() {
+        if cause.is::<PlanError>() || cause.is::<RolloutError>() || cause.is::<OffMapError>() {
             return 4;
         }
-        if cause.is::<FormatError>() || cause.is::<InputError>() || cause.is::<std::io::Error>() {
+        if cause.is::<UsageError>() {
+            return 2;
+        }
+        if cause.is::<FormatError>() || cause.is::<InputError>() {
             return 3;
+        }
+        if cause.is::<std::io::Error>() {
+            // Reading inputs is wrapped as "reading ..."; anything else is output.
+            return if err.to_string().starts_with("reading") {
+                3
+            } else {
+                1
+            };
         }
     }
     1
@@ -128,6 +152,16 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
 /// The bundled parameter directory (`params/` beside Cargo.toml).
 pub fn params_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("params")
+}
+
+/// Prints a line on stdout; a closed pipe (`| head`) ends quietly.
+pub fn emit(line: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{line}").and_then(|_| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => std::process::exit(0),
+        other => other.context("writing to stdout"),
+    }
 }
 
 /// Reads a file with its path in the error.
@@ -143,7 +177,8 @@ pub fn load_model(
     resolution_m: Option<f32>,
 ) -> anyhow::Result<CapabilityModel> {
     let bytes = read_file(path)?;
-    let model = CapabilityModel::from_safetensors(&bytes).with_context(|| format!("loading {}", path.display()))?;
+    let model = CapabilityModel::from_safetensors(&bytes)
+        .with_context(|| format!("loading {}", path.display()))?;
     model
         .check_compatible(environment, actions, resolution_m)
         .with_context(|| format!("weights {}", path.display()))?;

@@ -17,7 +17,7 @@ use hexnav::formats;
 use hexnav::render::{render_plan, RenderOptions};
 
 use super::eval::ScheduleName;
-use super::{EnvName, InputError, MechanismName};
+use super::{emit, EnvName, InputError, MechanismName, OffMapError, UsageError};
 
 /// The bundled default map (a real outdoor lidar map rasterised at 0.2 m).
 const DEFAULT_MAP: &str = "maps/hdl_map2.npy";
@@ -69,14 +69,14 @@ pub struct PlanArgs {
 
 struct LoadedMap {
     heights: HeightMap,
-    resolution_m: f32,
-    origin: (f32, f32),
+    resolution_m: f64,
+    origin: (f64, f64),
     default_env: EnvName,
 }
 
 fn parse_xy(text: &str, what: &str) -> anyhow::Result<(f64, f64)> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    let bad = || InputError(format!("--{what} must be x,y (two numbers), got {text:?}"));
+    let bad = || UsageError(format!("--{what} must be x,y (two numbers), got {text:?}"));
     if parts.len() != 2 {
         return Err(bad().into());
     }
@@ -89,32 +89,43 @@ fn parse_xy(text: &str, what: &str) -> anyhow::Result<(f64, f64)> {
 }
 
 fn load_map(path: &Path, resolution_m: f32) -> anyhow::Result<LoadedMap> {
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
     match ext.as_str() {
         "npy" => {
             let bytes = super::read_file(path)?;
-            let array = formats::npy::read_npy(&bytes).with_context(|| format!("reading {}", path.display()))?;
-            let heights = formats::npy::height_map(&array).with_context(|| format!("reading {}", path.display()))?;
+            let array = formats::npy::read_npy(&bytes)
+                .with_context(|| format!("reading {}", path.display()))?;
+            let heights = formats::npy::height_map(&array)
+                .with_context(|| format!("reading {}", path.display()))?;
             Ok(LoadedMap {
                 heights,
-                resolution_m,
+                resolution_m: resolution_m as f64,
                 origin: (0.0, 0.0),
                 default_env: EnvName::Hexapod,
             })
         }
         "yaml" | "yml" => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
             let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
             let map = formats::map_server::parse_map_server(&text, |name: &str| {
                 let p = Path::new(name);
-                std::fs::read(if p.is_absolute() { p.to_path_buf() } else { dir.join(p) })
+                std::fs::read(if p.is_absolute() {
+                    p.to_path_buf()
+                } else {
+                    dir.join(p)
+                })
             })
             .with_context(|| format!("reading {}", path.display()))?;
             let heights = map.cells.map(|&v| if v == 0 { 0.0 } else { f32::NAN });
             Ok(LoadedMap {
                 heights,
-                resolution_m: map.resolution_m as f32,
-                origin: (map.origin_x_m as f32, map.origin_y_m as f32),
+                resolution_m: map.resolution_m,
+                origin: (map.origin_x_m, map.origin_y_m),
                 default_env: EnvName::Maze,
             })
         }
@@ -129,13 +140,28 @@ fn load_map(path: &Path, resolution_m: f32) -> anyhow::Result<LoadedMap> {
 pub fn run(args: PlanArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     if !(args.resolution.is_finite() && args.resolution > 0.0) {
-        return Err(InputError(format!("--resolution must be positive, got {}", args.resolution)).into());
+        return Err(UsageError(format!(
+            "--resolution must be positive, got {}",
+            args.resolution
+        ))
+        .into());
+    }
+    if !(args.max_climb.is_finite() && args.max_climb > 0.0) {
+        return Err(UsageError(format!(
+            "--max-climb must be positive, got {}",
+            args.max_climb
+        ))
+        .into());
     }
     let (map_path, start_text, goal_text) = match &args.map {
         Some(p) => (
             p.clone(),
-            args.start.clone().ok_or_else(|| InputError("--start is required with --map".into()))?,
-            args.goal.clone().ok_or_else(|| InputError("--goal is required with --map".into()))?,
+            args.start
+                .clone()
+                .ok_or_else(|| UsageError("--start is required with --map".into()))?,
+            args.goal
+                .clone()
+                .ok_or_else(|| UsageError("--goal is required with --map".into()))?,
         ),
         None => (
             super::params_dir().join(DEFAULT_MAP),
@@ -148,15 +174,22 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
     let to_cell = |(x, y): (f64, f64), what: &str| -> anyhow::Result<Cell> {
         let (cx, cy) = if args.metres {
             (
-                ((x - map.origin.0 as f64) / map.resolution_m as f64).floor(),
-                ((y - map.origin.1 as f64) / map.resolution_m as f64).floor(),
+                ((x - map.origin.0) / map.resolution_m).floor(),
+                ((y - map.origin.1) / map.resolution_m).floor(),
             )
         } else {
+            if x.fract() != 0.0 || y.fract() != 0.0 {
+                return Err(UsageError(format!(
+                    "--{what} {x},{y}: cells are whole numbers (use --metres for metres)"
+                ))
+                .into());
+            }
             (x, y)
         };
-        if cx < 0.0 || cy < 0.0 || cx.fract() != 0.0 || cy.fract() != 0.0 || cx > 1e9 || cy > 1e9 {
-            return Err(InputError(format!(
-                "--{what} {x},{y} is outside the {} x {} map (cells are whole numbers from 0)",
+        let (cols, rows) = (map.heights.cols() as f64, map.heights.rows() as f64);
+        if cx < 0.0 || cy < 0.0 || cx >= cols || cy >= rows {
+            return Err(OffMapError(format!(
+                "--{what} {x},{y} is outside the {} x {} cell map",
                 map.heights.cols(),
                 map.heights.rows()
             ))
@@ -169,11 +202,11 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
 
     let (dynamics, env_name, default_weights, climb, resolution) = match env {
         EnvName::Hexapod => (
-            Dynamics::hexapod(map.resolution_m, 0.0),
+            Dynamics::hexapod(map.resolution_m as f32, 0.0),
             "hexapod",
             "capability-hexapod.safetensors".to_string(),
             f32::INFINITY,
-            Some(map.resolution_m),
+            Some(map.resolution_m as f32),
         ),
         EnvName::Terrain => (
             Dynamics::terrain(args.max_climb),
@@ -193,13 +226,22 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
             )
         }
     };
-    let weights = args.weights.clone().unwrap_or_else(|| super::params_dir().join(default_weights));
+    let weights = args
+        .weights
+        .clone()
+        .unwrap_or_else(|| super::params_dir().join(default_weights));
     let model = super::load_model(&weights, env_name, &dynamics.actions, resolution)?;
     let loaded_ms = started.elapsed().as_secs_f64() * 1e3;
 
     let t = Instant::now();
     let mut cache = PatchCache::new();
-    let kernels = Kernels::from_model(&map.heights, &model, climb, KernelOptions::default(), &mut cache);
+    let kernels = Kernels::from_model(
+        &map.heights,
+        &model,
+        climb,
+        KernelOptions::default(),
+        &mut cache,
+    );
     let kernels_ms = t.elapsed().as_secs_f64() * 1e3;
     let t = Instant::now();
     let vi = ViOptions {
@@ -214,11 +256,15 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
     let result = result.with_context(|| format!("planning on {}", map_path.display()))?;
 
     let path = &result.path;
-    let cost: f32 = path.actions.iter().map(|&a| dynamics.actions.actions[a].cost).sum();
+    let cost: f32 = path
+        .actions
+        .iter()
+        .map(|&a| dynamics.actions.actions[a].cost)
+        .sum();
     let centre = |c: &Cell| {
         [
-            map.origin.0 + (c.col as f32 + 0.5) * map.resolution_m,
-            map.origin.1 + (c.row as f32 + 0.5) * map.resolution_m,
+            map.origin.0 + (c.col as f64 + 0.5) * map.resolution_m,
+            map.origin.1 + (c.row as f64 + 0.5) * map.resolution_m,
         ]
     };
     let out = serde_json::json!({
@@ -245,7 +291,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
             "plan": kernels_ms + plan_ms,
         },
     });
-    println!("{}", serde_json::to_string_pretty(&out)?);
+    emit(&serde_json::to_string_pretty(&out)?)?;
     if let Some(png) = &args.png {
         let scale = (600 / map.heights.rows().max(map.heights.cols()).max(1)).clamp(1, 16) as u32;
         let img = render_plan(
@@ -260,7 +306,8 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
                 row0_at_bottom: true,
             },
         );
-        img.save(png).with_context(|| format!("writing {}", png.display()))?;
+        img.save(png)
+            .with_context(|| format!("writing {}", png.display()))?;
     }
     Ok(())
 }

@@ -21,9 +21,9 @@ pub struct TrainArgs {
     /// Optimiser steps (default: sized per environment).
     #[arg(long)]
     steps: Option<usize>,
-    /// Samples per step.
-    #[arg(long, default_value_t = 1024)]
-    batch: usize,
+    /// Samples per step (default: per environment).
+    #[arg(long)]
+    batch: Option<usize>,
     /// Maps to collect random-policy trajectories on (default: per environment).
     #[arg(long)]
     maps: Option<usize>,
@@ -73,10 +73,14 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
         },
     };
     if !(0.0..0.9).contains(&args.slip) {
-        return Err(super::InputError(format!("--slip must be in [0, 0.9), got {}", args.slip)).into());
+        return Err(
+            super::UsageError(format!("--slip must be in [0, 0.9), got {}", args.slip)).into(),
+        );
     }
     let mut options = SupervisedOptions::for_env(env);
-    options.batch = args.batch;
+    if let Some(b) = args.batch {
+        options.batch = b;
+    }
     options.seed = args.seed;
     options.loss = match args.loss {
         LossName::Mse => supervised::Loss::Mse,
@@ -84,21 +88,34 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
     };
     if let Some(lr) = args.lr {
         if !(lr.is_finite() && lr > 0.0) {
-            return Err(super::InputError(format!("--lr must be positive, got {lr}")).into());
+            return Err(super::UsageError(format!("--lr must be positive, got {lr}")).into());
         }
         options.learning_rate = lr;
     }
     if let Some(h) = args.hidden {
         if h.is_empty() || h.iter().any(|&w| w == 0 || w > 4096) {
-            return Err(super::InputError(format!("--hidden widths must be 1..4096, got {h:?}")).into());
+            return Err(
+                super::UsageError(format!("--hidden widths must be 1..4096, got {h:?}")).into(),
+            );
         }
         options.hidden = h;
     }
     if let Some(s) = args.near_share {
         if !(0.0..=1.0).contains(&s) {
-            return Err(super::InputError(format!("--near-share must be in [0, 1], got {s}")).into());
+            return Err(
+                super::UsageError(format!("--near-share must be in [0, 1], got {s}")).into(),
+            );
         }
         options.near_share = s;
+    }
+    if let Some(g) = args.logit_gain.filter(|g| !(g.is_finite() && *g > 0.0)) {
+        return Err(super::UsageError(format!("--logit-gain must be positive, got {g}")).into());
+    }
+    if args.batch.is_some_and(|b| !(1..=65_536).contains(&b)) {
+        return Err(super::UsageError("--batch must be 1..65536".into()).into());
+    }
+    if args.maps.is_some_and(|m| !(1..=1_000_000).contains(&m)) {
+        return Err(super::UsageError("--maps must be 1..1000000".into()).into());
     }
     if let Some(g) = args.logit_gain {
         options.logit_gain = g;
@@ -109,7 +126,9 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
     if let Some(m) = args.maps {
         options.maps = m;
     }
-    let out = args.out.unwrap_or_else(|| super::params_dir().join(env.file_name()));
+    let out = args
+        .out
+        .unwrap_or_else(|| super::params_dir().join(env.file_name()));
     let bar = super::progress_bar(options.steps as u64, quiet, "train");
     let started = std::time::Instant::now();
     let (model, report) = supervised::train(&options, |p| {
@@ -135,6 +154,6 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
         "heldout_boundary_accuracy": report.heldout_boundary_accuracy,
         "seconds": started.elapsed().as_secs_f64(),
     });
-    println!("{summary}");
+    super::emit(&summary.to_string())?;
     Ok(())
 }

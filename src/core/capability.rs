@@ -14,6 +14,9 @@ use thiserror::Error;
 use super::actions::ActionSet;
 use super::grid::{Cell, HeightMap};
 
+/// Widest layer a weight file may have.
+const MAX_WIDTH: usize = 4096;
+
 /// The weight file format tag stored in the metadata.
 pub const FORMAT: &str = "hexnav-capability-v1";
 
@@ -57,7 +60,8 @@ impl PatchEncoding {
                     .filter(|h| h.is_finite() && centre.is_finite());
                 match h {
                     Some(h) => {
-                        values[k] = ((h - centre) / self.height_scale_m).clamp(-self.clip, self.clip);
+                        values[k] =
+                            ((h - centre) / self.height_scale_m).clamp(-self.clip, self.clip);
                         mask[k] = 1.0;
                     }
                     None => {
@@ -74,9 +78,10 @@ impl PatchEncoding {
 /// How the height scale of the patch encoding is chosen.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum HeightScale {
-    /// Divide relative heights by the map's climb limit (terrain benchmark:
-    /// one network serves every limit). For mazes heights are all 0.
-    MaxClimb,
+    /// Divide relative heights by this fraction of the map's climb limit
+    /// (terrain benchmark: one network serves every limit; the limit sits at
+    /// `1 / fraction` input units). For mazes heights are all 0.
+    MaxClimb(f32),
     /// A fixed scale in metres (the hexapod, whose limits are fixed).
     Metres(f32),
 }
@@ -218,13 +223,18 @@ pub struct CapabilityModel {
 }
 
 fn meta_get<'a>(map: &'a HashMap<String, String>, key: &str) -> Result<&'a str, CapabilityError> {
-    map.get(key).map(String::as_str).ok_or(CapabilityError::Metadata {
-        key: key.into(),
-        problem: "missing".into(),
-    })
+    map.get(key)
+        .map(String::as_str)
+        .ok_or(CapabilityError::Metadata {
+            key: key.into(),
+            problem: "missing".into(),
+        })
 }
 
-fn meta_parse<T: std::str::FromStr>(map: &HashMap<String, String>, key: &str) -> Result<T, CapabilityError> {
+fn meta_parse<T: std::str::FromStr>(
+    map: &HashMap<String, String>,
+    key: &str,
+) -> Result<T, CapabilityError> {
     let v = meta_get(map, key)?;
     v.parse().map_err(|_| CapabilityError::Metadata {
         key: key.into(),
@@ -233,6 +243,17 @@ fn meta_parse<T: std::str::FromStr>(map: &HashMap<String, String>, key: &str) ->
 }
 
 impl CapabilityModel {
+    /// The action set the weights predict for (from the mechanism and, for
+    /// the hexapod, the resolution); `None` if the metadata names neither.
+    pub fn action_set(&self) -> Option<ActionSet> {
+        match (self.meta.mechanism.as_str(), self.meta.resolution_m) {
+            ("news", _) => Some(ActionSet::news()),
+            ("moore", _) => Some(ActionSet::moore()),
+            ("hexapod", Some(r)) => Some(ActionSet::hexapod(r)),
+            _ => None,
+        }
+    }
+
     /// Number of actions the network predicts for.
     pub fn num_actions(&self) -> usize {
         self.meta.actions.split(',').count()
@@ -243,9 +264,9 @@ impl CapabilityModel {
         PatchEncoding {
             size: self.meta.patch_size,
             height_scale_m: match self.meta.height_scale {
-                HeightScale::MaxClimb => {
+                HeightScale::MaxClimb(fraction) => {
                     if max_climb_m.is_finite() && max_climb_m > 0.0 {
-                        max_climb_m
+                        max_climb_m * fraction
                     } else {
                         1.0
                     }
@@ -279,7 +300,7 @@ impl CapabilityModel {
             });
         }
         if let (Some(have), Some(want)) = (self.meta.resolution_m, resolution_m) {
-            if (have - want).abs() > 1e-6 {
+            if (have - want).abs().is_nan() || (have - want).abs() > 1e-6 {
                 return Err(CapabilityError::Mismatch {
                     what: "resolution_m",
                     found: have.to_string(),
@@ -306,7 +327,7 @@ impl CapabilityModel {
         meta.insert(
             "height_scale".into(),
             match m.height_scale {
-                HeightScale::MaxClimb => "max_climb".into(),
+                HeightScale::MaxClimb(fraction) => format!("max_climb*{fraction}"),
                 HeightScale::Metres(s) => s.to_string(),
             },
         );
@@ -338,7 +359,10 @@ impl CapabilityModel {
                     (
                         format!("layers.{i}.bias"),
                         vec![l.outputs],
-                        l.bias.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>(),
+                        l.bias
+                            .iter()
+                            .flat_map(|v| v.to_le_bytes())
+                            .collect::<Vec<u8>>(),
                     ),
                 ]
             })
@@ -351,14 +375,16 @@ impl CapabilityModel {
                     .map_err(|e| CapabilityError::Format(e.to_string()))
             })
             .collect::<Result<_, _>>()?;
-        safetensors::serialize(views, Some(meta)).map_err(|e| CapabilityError::Format(e.to_string()))
+        safetensors::serialize(views, Some(meta))
+            .map_err(|e| CapabilityError::Format(e.to_string()))
     }
 
     /// Loads weights from safetensors bytes, checking the metadata and shapes.
     pub fn from_safetensors(bytes: &[u8]) -> Result<Self, CapabilityError> {
-        let (_, header) =
-            SafeTensors::read_metadata(bytes).map_err(|e| CapabilityError::Format(e.to_string()))?;
-        let tensors = SafeTensors::deserialize(bytes).map_err(|e| CapabilityError::Format(e.to_string()))?;
+        let (_, header) = SafeTensors::read_metadata(bytes)
+            .map_err(|e| CapabilityError::Format(e.to_string()))?;
+        let tensors =
+            SafeTensors::deserialize(bytes).map_err(|e| CapabilityError::Format(e.to_string()))?;
         let meta = header.metadata().clone().unwrap_or_default();
         let format = meta_get(&meta, "format")?;
         if format != FORMAT {
@@ -378,12 +404,62 @@ impl CapabilityModel {
             "unitless" => None,
             _ => Some(meta_parse::<f32>(&meta, "resolution_m")?),
         };
-        let height_scale = match meta_get(&meta, "height_scale")? {
-            "max_climb" => HeightScale::MaxClimb,
-            _ => HeightScale::Metres(meta_parse(&meta, "height_scale")?),
+        let scale_text = meta_get(&meta, "height_scale")?;
+        let scale_text = if scale_text == "max_climb" {
+            "max_climb*1"
+        } else {
+            scale_text
+        };
+        let height_scale = match scale_text.strip_prefix("max_climb*") {
+            Some(fraction) => {
+                let f: f32 = fraction.parse().map_err(|_| CapabilityError::Metadata {
+                    key: "height_scale".into(),
+                    problem: format!("cannot parse the fraction in max_climb*{fraction}"),
+                })?;
+                if !(f.is_finite() && f > 0.0) {
+                    return Err(CapabilityError::Metadata {
+                        key: "height_scale".into(),
+                        problem: format!("fraction must be positive, found {f}"),
+                    });
+                }
+                HeightScale::MaxClimb(f)
+            }
+            None => {
+                let s: f32 = meta_parse(&meta, "height_scale")?;
+                if !(s.is_finite() && s > 0.0) {
+                    return Err(CapabilityError::Metadata {
+                        key: "height_scale".into(),
+                        problem: format!("must be positive, found {s}"),
+                    });
+                }
+                HeightScale::Metres(s)
+            }
         };
         let clip: f32 = meta_parse(&meta, "clip")?;
+        if !(clip.is_finite() && clip > 0.0) {
+            return Err(CapabilityError::Metadata {
+                key: "clip".into(),
+                problem: format!("must be positive and finite, found {clip}"),
+            });
+        }
+        if let Some(r) = resolution_m {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(CapabilityError::Metadata {
+                    key: "resolution_m".into(),
+                    problem: format!("must be positive, found {r}"),
+                });
+            }
+        }
         let n_layers: usize = meta_parse(&meta, "layers")?;
+        if n_layers == 0 || n_layers * 2 > tensors.len() {
+            return Err(CapabilityError::Metadata {
+                key: "layers".into(),
+                problem: format!(
+                    "{n_layers} layers, but the file holds {} tensors",
+                    tensors.len()
+                ),
+            });
+        }
         let mut training: Vec<(String, String)> = meta
             .iter()
             .filter_map(|(k, v)| k.strip_prefix("train.").map(|k| (k.to_string(), v.clone())))
@@ -407,11 +483,14 @@ impl CapabilityModel {
             if t.dtype() != Dtype::F32 || t.shape() != shape {
                 return Err(CapabilityError::Tensor {
                     name: name.into(),
-                    problem: format!("expected F32 {shape:?}, found {:?} {:?}", t.dtype(), t.shape()),
+                    problem: format!(
+                        "expected F32 {shape:?}, found {:?} {:?}",
+                        t.dtype(),
+                        t.shape()
+                    ),
                 });
             }
-            Ok(t
-                .data()
+            Ok(t.data()
                 .chunks_exact(4)
                 .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
                 .collect())
@@ -428,7 +507,7 @@ impl CapabilityModel {
                 })?
                 .shape()
                 .to_vec();
-            if shape.len() != 2 || shape[1] != inputs {
+            if shape.len() != 2 || shape[1] != inputs || shape[0] == 0 || shape[0] > MAX_WIDTH {
                 return Err(CapabilityError::Tensor {
                     name,
                     problem: format!("expected [_, {inputs}], found {shape:?}"),
@@ -447,6 +526,31 @@ impl CapabilityModel {
             meta,
             mlp: Mlp { layers },
         };
+        // The mechanism fixes the action set: names, count and patch size must fit it.
+        let set = model
+            .action_set()
+            .ok_or_else(|| CapabilityError::Metadata {
+                key: "mechanism".into(),
+                problem: format!(
+                    "expected news, moore or hexapod (with a numeric resolution_m), found {}",
+                    model.meta.mechanism
+                ),
+            })?;
+        if set.names() != model.meta.actions {
+            return Err(CapabilityError::Metadata {
+                key: "actions".into(),
+                problem: format!(
+                    "{} does not match mechanism {}",
+                    model.meta.actions, model.meta.mechanism
+                ),
+            });
+        }
+        if patch_size < 2 * set.reach() + 1 {
+            return Err(CapabilityError::Metadata {
+                key: "patch_size".into(),
+                problem: format!("{patch_size} cannot hold moves of reach {}", set.reach()),
+            });
+        }
         let want = model.num_actions() * patch_size * patch_size;
         if model.mlp.outputs() != want {
             return Err(CapabilityError::Tensor {

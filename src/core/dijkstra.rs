@@ -1,4 +1,4 @@
-//! Ground truth: Dijkstra (BFS for unit costs) backward from the goal over the
+//! Ground truth: Dijkstra backward from the goal over the
 //! environment's true dynamics, with exactly the planner's transition rules.
 
 use std::cmp::Ordering;
@@ -48,7 +48,12 @@ pub fn distances(map: &HeightMap, dynamics: &Dynamics, goal: Cell) -> Grid<f64> 
 }
 
 /// The actions that are optimal at `cell` (all of them within `1e-9` of the best).
-pub fn optimal_actions(map: &HeightMap, dynamics: &Dynamics, dist: &Grid<f64>, cell: Cell) -> Vec<usize> {
+pub fn optimal_actions(
+    map: &HeightMap,
+    dynamics: &Dynamics,
+    dist: &Grid<f64>,
+    cell: Cell,
+) -> Vec<usize> {
     let scale = 1.0 / (1.0 - dynamics.slip.clamp(0.0, 0.999) as f64);
     let here = dist[cell];
     if !here.is_finite() || here == 0.0 {
@@ -57,7 +62,8 @@ pub fn optimal_actions(map: &HeightMap, dynamics: &Dynamics, dist: &Grid<f64>, c
     (0..dynamics.actions.len())
         .filter(|&a| {
             let to = dynamics.step(map, cell, a);
-            to != cell && (dynamics.actions.actions[a].cost as f64 * scale + dist[to] - here).abs() < 1e-9
+            to != cell
+                && (dynamics.actions.actions[a].cost as f64 * scale + dist[to] - here).abs() < 1e-9
         })
         .collect()
 }
@@ -72,6 +78,9 @@ impl PartialOrd for Item {
 }
 impl Ord for Item {
     fn cmp(&self, other: &Self) -> Ordering {
-        other.0.total_cmp(&self.0).then_with(|| other.1.cmp(&self.1))
+        other
+            .0
+            .total_cmp(&self.0)
+            .then_with(|| other.1.cmp(&self.1))
     }
 }

@@ -100,7 +100,7 @@ pub struct Kernels {
     pub num_actions: usize,
     /// Per padded cell: its kernel id, or [`NOT_A_STATE`].
     pub kernel_of: Vec<u32>,
-    /// `ranges[kernel * A + a]` = start of that action's entries; one extra at the end.
+    /// `starts[kernel * A + a]` = start of that action's entries; one extra at the end.
     pub starts: Vec<u32>,
     /// Entry targets as padded-index deltas (self entries excluded).
     pub delta: Vec<i32>,
@@ -146,10 +146,13 @@ impl Kernels {
 
     /// True if `cell` is a state.
     pub fn is_state(&self, cell: Cell) -> bool {
-        cell.row < self.rows && cell.col < self.cols && self.kernel_of[self.padded_index(cell)] != NOT_A_STATE
+        cell.row < self.rows
+            && cell.col < self.cols
+            && self.kernel_of[self.padded_index(cell)] != NOT_A_STATE
     }
 
-    /// The `(cell, probability)` outcomes of action `a` at `cell` (self included).
+    /// The `(cell, probability)` outcomes of action `a` at `cell` inside the
+    /// grid (self included; mass off the map is left out).
     pub fn outcomes(&self, cell: Cell, a: usize) -> Vec<(Cell, f32)> {
         let p = self.padded_index(cell);
         let k = self.kernel_of[p];
@@ -161,8 +164,15 @@ impl Kernels {
         if self.p_self[ka] > 0.0 {
             out.push((cell, self.p_self[ka]));
         }
+        let pc = self.padded_cols() as i64;
         for e in self.starts[ka] as usize..self.starts[ka + 1] as usize {
-            out.push((self.cell_of((p as i64 + self.delta[e] as i64) as usize), self.prob[e]));
+            let q = p as i64 + self.delta[e] as i64;
+            let (r, c) = (q / pc - self.radius as i64, q % pc - self.radius as i64);
+            // Mass on the padding (off the map) leads nowhere a path can go.
+            if r < 0 || c < 0 || r >= self.rows as i64 || c >= self.cols as i64 {
+                continue;
+            }
+            out.push((Cell::new(r as usize, c as usize), self.prob[e]));
         }
         out
     }
@@ -171,7 +181,16 @@ impl Kernels {
     pub fn from_dynamics(map: &HeightMap, dynamics: &Dynamics) -> Self {
         let radius = dynamics.actions.reach();
         let f = 2 * radius + 1;
-        let mut builder = Builder::new(map, radius, &dynamics.actions.actions.iter().map(|a| a.cost).collect::<Vec<_>>());
+        let mut builder = Builder::new(
+            map,
+            radius,
+            &dynamics
+                .actions
+                .actions
+                .iter()
+                .map(|a| a.cost)
+                .collect::<Vec<_>>(),
+        );
         let mut interned: FxHashMap<Vec<u32>, u32> = FxHashMap::default();
         for i in 0..map.len() {
             let cell = map.cell(i);
@@ -219,7 +238,7 @@ impl Kernels {
         // Encode every state's patch; find the distinct ones the cache lacks.
         let mut scratch = vec![0.0f32; len];
         let mut cell_hash: Vec<(Cell, u64)> = Vec::new();
-        let mut pending: FxHashMap<u64, ()> = FxHashMap::default();
+        let mut pending: FxHashMap<u64, usize> = FxHashMap::default();
         let mut batch: Vec<f32> = Vec::new();
         let mut batch_hashes: Vec<u64> = Vec::new();
         let mut uncached: Vec<(Cell, Box<[f32]>)> = Vec::new();
@@ -237,14 +256,20 @@ impl Kernels {
                     uncached.push((cell, scratch.clone().into_boxed_slice()));
                     continue;
                 }
-                None => {
-                    if pending.insert(h, ()).is_none() {
+                None => match pending.get(&h) {
+                    None => {
+                        pending.insert(h, batch_hashes.len());
                         batch.extend_from_slice(&scratch);
                         batch_hashes.push(h);
-                    } else {
-                        cache.hits += 1;
                     }
-                }
+                    Some(&n) if same_bits(&batch[n * len..(n + 1) * len], &scratch) => {
+                        cache.hits += 1
+                    }
+                    Some(_) => {
+                        uncached.push((cell, scratch.clone().into_boxed_slice()));
+                        continue;
+                    }
+                },
             }
             cell_hash.push((cell, h));
         }
@@ -260,10 +285,17 @@ impl Kernels {
             let chunk = a_count * f2;
             for (n, h) in batch_hashes.into_iter().enumerate() {
                 let kernel = sparsify(&probs[n * chunk..(n + 1) * chunk], a_count, f2, options);
-                cache.map.insert(h, (batch[n * len..(n + 1) * len].into(), kernel));
+                cache
+                    .map
+                    .insert(h, (batch[n * len..(n + 1) * len].into(), kernel));
             }
             for n in n_new..cache.misses {
-                collided.push(sparsify(&probs[n * chunk..(n + 1) * chunk], a_count, f2, options));
+                collided.push(sparsify(
+                    &probs[n * chunk..(n + 1) * chunk],
+                    a_count,
+                    f2,
+                    options,
+                ));
             }
         }
 
@@ -273,7 +305,9 @@ impl Kernels {
             let id = match placed.get(&h) {
                 Some(&id) => id,
                 None => {
-                    let Some((_, kernel)) = cache.map.get(&h) else { continue };
+                    let Some((_, kernel)) = cache.map.get(&h) else {
+                        continue;
+                    };
                     let id = builder.push(kernel);
                     placed.insert(h, id);
                     id
@@ -289,19 +323,28 @@ impl Kernels {
     }
 }
 
-/// Per-action costs for a model's action set (from its names).
+/// Per-action costs for a model's action set (loading checked that it has one
+/// whose size matches the network's output).
 fn action_costs(model: &CapabilityModel) -> Vec<f32> {
-    let set = match model.meta.mechanism.as_str() {
-        "news" => super::actions::ActionSet::news(),
-        "moore" => super::actions::ActionSet::moore(),
-        _ => super::actions::ActionSet::hexapod(model.meta.resolution_m.unwrap_or(0.2)),
-    };
-    set.actions.iter().map(|a| a.cost).collect()
+    match model.action_set() {
+        Some(set) => set.actions.iter().map(|a| a.cost).collect(),
+        None => vec![1.0; model.num_actions()],
+    }
 }
 
 /// Runs the network over `n` patches, split across the machine's cores.
 fn infer_parallel(model: &CapabilityModel, inputs: &[f32], n: usize, len: usize) -> Vec<f32> {
-    let threads = std::thread::available_parallelism().map_or(1, |t| t.get()).min(8);
+    // Bounded working memory however large the map: chunks of 16k patches.
+    const CHUNK: usize = 16_384;
+    if n > CHUNK {
+        return inputs
+            .chunks(CHUNK * len)
+            .flat_map(|c| infer_parallel(model, c, c.len() / len, len))
+            .collect();
+    }
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .min(8);
     if n < 2048 || threads == 1 {
         return model.probabilities(inputs, n);
     }
@@ -340,7 +383,10 @@ fn sparsify(probs: &[f32], actions: usize, f2: usize, options: KernelOptions) ->
             let (k, _) = row
                 .iter()
                 .enumerate()
-                .fold((f2 / 2, f32::MIN), |best, (k, &p)| if p > best.1 { (k, p) } else { best });
+                .fold(
+                    (f2 / 2, f32::MIN),
+                    |best, (k, &p)| if p > best.1 { (k, p) } else { best },
+                );
             kernel.entries.push((k as u8, 1.0));
         } else {
             for e in &mut kernel.entries[start..] {
@@ -388,7 +434,12 @@ impl Builder {
             .starts
             .iter()
             .map(|&s| s as u32)
-            .chain(kernel.entries.iter().flat_map(|&(k, p)| [k as u32, p.to_bits()]))
+            .chain(
+                kernel
+                    .entries
+                    .iter()
+                    .flat_map(|&(k, p)| [k as u32, p.to_bits()]),
+            )
             .collect();
         let id = match interned.get(&key) {
             Some(&id) => id,
@@ -409,7 +460,8 @@ impl Builder {
         let centre = (f * f / 2) as u8;
         for a in 0..self.actions {
             let mut stay = 0.0;
-            for &(k, p) in &kernel.entries[kernel.starts[a] as usize..kernel.starts[a + 1] as usize] {
+            for &(k, p) in &kernel.entries[kernel.starts[a] as usize..kernel.starts[a + 1] as usize]
+            {
                 if k == centre {
                     stay += p;
                 } else {
@@ -446,4 +498,3 @@ impl Builder {
         }
     }
 }
-

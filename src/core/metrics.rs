@@ -49,7 +49,13 @@ enum Outcome {
 /// Scores `policy` (-1 = no action) on `map` toward `goal` with ground-truth
 /// distances `dist` from [`super::dijkstra::distances`]. With slip, the policy
 /// is followed as if no move slipped and each move is charged its expected cost.
-pub fn score_policy(map: &HeightMap, dynamics: &Dynamics, goal: Cell, policy: &Grid<i8>, dist: &Grid<f64>) -> Score {
+pub fn score_policy(
+    map: &HeightMap,
+    dynamics: &Dynamics,
+    goal: Cell,
+    policy: &Grid<i8>,
+    dist: &Grid<f64>,
+) -> Score {
     let n = map.len();
     // Expected cost of a move that slips with probability `slip` (as Dijkstra counts it).
     let scale = 1.0 / (1.0 - dynamics.slip.clamp(0.0, 0.999) as f64);

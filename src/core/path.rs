@@ -32,7 +32,12 @@ pub enum RolloutError {
 
 /// Follows the argmax policy from `start`, taking each action's most likely
 /// outcome under the kernels, until the goal.
-pub fn rollout(kernels: &Kernels, values: &ValueMap, start: Cell, goal: Cell) -> Result<Path, RolloutError> {
+pub fn rollout(
+    kernels: &Kernels,
+    values: &ValueMap,
+    start: Cell,
+    goal: Cell,
+) -> Result<Path, RolloutError> {
     let mut cells = vec![start];
     let mut actions = Vec::new();
     let mut visited = vec![false; kernels.rows * kernels.cols];
@@ -47,7 +52,11 @@ pub fn rollout(kernels: &Kernels, values: &ValueMap, start: Cell, goal: Cell) ->
         let next = kernels
             .outcomes(cur, a)
             .into_iter()
-            .fold((cur, f32::MIN), |best, (c, p)| if p > best.1 { (c, p) } else { best })
+            .filter(|&(c, _)| c == cur || kernels.is_state(c))
+            .fold(
+                (cur, f32::MIN),
+                |best, (c, p)| if p > best.1 { (c, p) } else { best },
+            )
             .0;
         if next == cur {
             return Err(RolloutError::Stuck(cur));

@@ -47,7 +47,13 @@ pub enum PlanError {
     },
     /// The policy could not be followed to the goal.
     #[error("path rollout failed: {0}")]
-    Rollout(#[from] RolloutError),
+    Rollout(RolloutError),
+}
+
+impl From<RolloutError> for PlanError {
+    fn from(e: RolloutError) -> Self {
+        PlanError::Rollout(e)
+    }
 }
 
 /// A plan: the value map and policy over the whole grid, and the path.
@@ -63,10 +69,18 @@ pub struct Plan {
 pub fn check_request(kernels: &Kernels, start: Cell, goal: Cell) -> Result<(), PlanError> {
     let (rows, cols) = (kernels.rows, kernels.cols);
     if start.row >= rows || start.col >= cols {
-        return Err(PlanError::StartOutsideGrid { cell: start, rows, cols });
+        return Err(PlanError::StartOutsideGrid {
+            cell: start,
+            rows,
+            cols,
+        });
     }
     if goal.row >= rows || goal.col >= cols {
-        return Err(PlanError::GoalOutsideGrid { cell: goal, rows, cols });
+        return Err(PlanError::GoalOutsideGrid {
+            cell: goal,
+            rows,
+            cols,
+        });
     }
     if !kernels.is_state(start) {
         return Err(PlanError::StartOccupied(start));
@@ -105,7 +119,14 @@ mod tests {
     fn check(text: &str, mechanism: Mechanism, expect: &str) {
         let (mz, start) = maze::from_ascii(text).expect("valid ASCII maze");
         let kernels = Kernels::from_dynamics(&mz.heights(), &Dynamics::maze(mechanism));
-        let plan = plan(&kernels, start.expect("an S"), mz.goal, ViOptions::default(), None).expect("a plan");
+        let plan = plan(
+            &kernels,
+            start.expect("an S"),
+            mz.goal,
+            ViOptions::default(),
+            None,
+        )
+        .expect("a plan");
         let mut rows: Vec<Vec<char>> = text
             .lines()
             .map(str::trim)
@@ -116,7 +137,11 @@ mod tests {
             rows[c.row][c.col] = '*';
         }
         let got: Vec<String> = rows.into_iter().map(|r| r.into_iter().collect()).collect();
-        let want: Vec<&str> = expect.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+        let want: Vec<&str> = expect
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect();
         assert_eq!(got, want, "\n{}", got.join("\n"));
     }
 

@@ -9,8 +9,9 @@
 //!   decreasing value, re-evaluating only cells next to a changed one. Each
 //!   backup solves the self-loop term exactly
 //!   (`V = max_a (R + gamma * sum_{s' != s} P V(s')) / (1 - gamma P(s|s,a))`,
-//!   the same fixed point), so under deterministic kernels every cell is backed
-//!   up once and the schedule is Dijkstra's algorithm.
+//!   the same fixed point), so under deterministic kernels every cell's value
+//!   is set once and the schedule is Dijkstra's algorithm. Under stochastic
+//!   kernels in-place sweeps finish what the ordered pass leaves below `eps`.
 //!
 //! Cells the goal cannot be reached from hold a floor value worse than any path.
 
@@ -107,12 +108,15 @@ struct Solver<'a> {
     inv_move: Vec<f32>,
     floor: f32,
     goal: usize,
+    /// Some kernel has more than one outcome: the prioritised order is then
+    /// not exact and is finished by sweeps.
+    stochastic: bool,
 }
 
 impl<'a> Solver<'a> {
     fn new(k: &'a Kernels, goal: Cell, o: ViOptions) -> Self {
         let reward: Vec<f32> = k.action_cost.iter().map(|c| o.living_cost * c).collect();
-        let inv_move = k
+        let inv_move: Vec<f32> = k
             .p_self
             .iter()
             .map(|&p| {
@@ -124,9 +128,22 @@ impl<'a> Solver<'a> {
                 }
             })
             .collect();
-        let max_cost = k.action_cost.iter().copied().fold(1.0f32, f32::max);
+        // Below any real path: the dearest possible step (cost over the chance
+        // of moving at all) taken once per state, twice over.
+        let a_count = k.num_actions.max(1);
+        let worst_step = inv_move
+            .iter()
+            .enumerate()
+            .filter(|(_, &inv)| inv > 0.0)
+            .map(|(ka, &inv)| reward[ka % a_count].abs() * inv)
+            .fold(1.0f32, f32::max);
         let states = k.num_states().max(1) as f32;
-        let floor = o.goal_reward + o.living_cost.min(-1e-3) * (max_cost * states * 2.0 + 10.0);
+        let floor = o.goal_reward - (worst_step.max(o.living_cost.abs()) * states * 2.0 + 10.0);
+        let stochastic = k.prob.iter().any(|&p| p < 1.0)
+            || k.p_self
+                .iter()
+                .zip(&inv_move)
+                .any(|(&p, &inv)| p > 0.0 && inv > 0.0);
         Self {
             k,
             o,
@@ -134,16 +151,18 @@ impl<'a> Solver<'a> {
             inv_move,
             floor,
             goal: k.padded_index(goal),
+            stochastic,
         }
     }
 
-    /// The self-loop-eliminated backup of padded cell `p`.
+    /// The self-loop-eliminated backup of padded cell `p`: its new value and
+    /// the action that gives it (`usize::MAX` if no action moves).
     #[inline]
-    fn backup(&self, v: &[f32], p: usize) -> f32 {
+    fn best(&self, v: &[f32], p: usize) -> (f32, usize) {
         let k = self.k;
         let kid = k.kernel_of[p] as usize;
         let a_count = k.num_actions;
-        let mut best = self.floor;
+        let mut best = (self.floor, usize::MAX);
         for a in 0..a_count {
             let ka = kid * a_count + a;
             let inv = self.inv_move[ka];
@@ -155,11 +174,17 @@ impl<'a> Solver<'a> {
                 acc += k.prob[e] * v[(p as isize + k.delta[e] as isize) as usize];
             }
             let q = (self.reward[a] + self.o.gamma * acc) * inv;
-            if q > best {
-                best = q;
+            if q > best.0 {
+                best = (q, a);
             }
         }
         best
+    }
+
+    /// The self-loop-eliminated backup of padded cell `p`.
+    #[inline]
+    fn backup(&self, v: &[f32], p: usize) -> f32 {
+        self.best(v, p).0
     }
 
     /// `Q(s,a)` including the self term, at the fixed point `v`.
@@ -220,7 +245,12 @@ impl<'a> Solver<'a> {
     }
 
     /// Prioritised asynchronous backups starting from the cells in `heap`.
-    fn prioritised(&self, v: &mut [f32], mut heap: BinaryHeap<Entry>, n_states: usize) -> (usize, bool) {
+    fn prioritised(
+        &self,
+        v: &mut [f32],
+        mut heap: BinaryHeap<Entry>,
+        n_states: usize,
+    ) -> (usize, bool) {
         let nb = self.neighbourhood();
         let budget = self.o.max_sweeps.saturating_mul(n_states.max(1));
         let mut backups = 0usize;
@@ -236,32 +266,70 @@ impl<'a> Solver<'a> {
                 }
                 backups += 1;
                 let new = self.backup(v, s);
-                if new > v[s] + self.o.eps {
+                if new > v[s] {
+                    let grew = new - v[s];
                     v[s] = new;
-                    heap.push(Entry(new, s as u32));
+                    if grew > self.o.eps {
+                        heap.push(Entry(new, s as u32));
+                    }
                 }
             }
             if backups > budget {
                 return (backups, false);
             }
         }
-        (backups, true)
+        if !self.stochastic {
+            return (backups, true);
+        }
+        // Increases below eps were not passed on: finish with in-place sweeps
+        // until no value moves by eps, so both schedules share a fixed point.
+        let states: Vec<usize> = (0..v.len())
+            .filter(|&p| p != self.goal && self.k.kernel_of[p] != NOT_A_STATE)
+            .collect();
+        loop {
+            let mut change = 0.0f32;
+            for &p in &states {
+                let new = self.backup(v, p);
+                if new > v[p] {
+                    change = change.max(new - v[p]);
+                    v[p] = new;
+                }
+            }
+            backups += states.len();
+            if change < self.o.eps {
+                return (backups, true);
+            }
+            if backups > budget {
+                return (backups, false);
+            }
+        }
     }
 }
 
 /// Runs value iteration toward `goal` over `kernels`. `warm_start`, if given,
 /// is a previous value map of the same shape to start from.
-pub fn value_iteration(kernels: &Kernels, goal: Cell, options: ViOptions, warm_start: Option<&Grid<f32>>) -> ValueMap {
+pub fn value_iteration(
+    kernels: &Kernels,
+    goal: Cell,
+    options: ViOptions,
+    warm_start: Option<&Grid<f32>>,
+) -> ValueMap {
     let solver = Solver::new(kernels, goal, options);
     let n = kernels.kernel_of.len();
-    let states: Vec<usize> = (0..n).filter(|&p| kernels.kernel_of[p] != NOT_A_STATE).collect();
+    let states: Vec<usize> = (0..n)
+        .filter(|&p| kernels.kernel_of[p] != NOT_A_STATE)
+        .collect();
     let mut v = vec![solver.floor; n];
     let goal_p = solver.goal;
     let goal_is_state = kernels.is_state(goal);
     if let Some(w) = warm_start.filter(|w| w.rows() == kernels.rows && w.cols() == kernels.cols) {
         for &p in &states {
             let x = w[kernels.cell_of(p)];
-            v[p] = if x.is_finite() { x.max(solver.floor) } else { solver.floor };
+            v[p] = if x.is_finite() {
+                x.max(solver.floor)
+            } else {
+                solver.floor
+            };
         }
     }
     if goal_is_state {
@@ -331,18 +399,12 @@ fn repair_warm_start(solver: &Solver<'_>, v: &mut [f32], states: &[usize]) -> Bi
         if p == solver.goal || v[p] <= solver.floor {
             continue;
         }
-        let b = solver.backup(v, p);
-        if b < v[p] - tol {
+        let (b, a) = solver.best(v, p);
+        if b < v[p] - tol || a == usize::MAX {
             invalid.push(p);
+            continue;
         }
-        let mut best = (f32::NEG_INFINITY, 0usize);
-        for a in 0..k.num_actions {
-            let q = solver.q(v, p, a);
-            if q > best.0 {
-                best = (q, a);
-            }
-        }
-        let ka = k.kernel_of[p] as usize * k.num_actions + best.1;
+        let ka = k.kernel_of[p] as usize * k.num_actions + a;
         for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
             let s = (p as isize + k.delta[e] as isize) as usize;
             dependents[s].push(p as u32);

@@ -96,15 +96,16 @@ pub enum Loss {
 impl SupervisedOptions {
     /// Defaults sized for this environment (seconds to a minute on 2 cores).
     pub fn for_env(env: TrainEnv) -> Self {
-        let (steps, maps) = match env {
-            TrainEnv::Maze(_) => (1500, 300),
-            TrainEnv::Terrain => (10000, 2000),
-            TrainEnv::Hexapod { .. } => (10000, 2000),
+        // The shipped weights were trained with exactly these defaults.
+        let (steps, maps, batch) = match env {
+            TrainEnv::Maze(_) => (1500, 300, 1024),
+            TrainEnv::Terrain => (16000, 4000, 2048),
+            TrainEnv::Hexapod { .. } => (12000, 4000, 2048),
         };
         Self {
             env,
             steps,
-            batch: 1024,
+            batch,
             learning_rate: 3e-3,
             hidden: vec![64; 4],
             maps,
@@ -125,7 +126,7 @@ impl SupervisedOptions {
 pub struct TrainReport {
     /// Training samples collected.
     pub samples: usize,
-    /// Final training loss (MSE).
+    /// Final training loss (of the chosen loss).
     pub final_loss: f32,
     /// Held-out (state, action) pairs checked.
     pub heldout_pairs: usize,
@@ -170,8 +171,21 @@ struct Sample {
 /// The dynamics, encoding and metadata skeleton of an environment.
 pub fn setup(env: TrainEnv) -> (Dynamics, PatchEncoding, ModelMeta) {
     let (dynamics, scale, height_scale, clip, resolution) = match env {
-        TrainEnv::Maze(m) => (Dynamics::maze(m), 1.0, HeightScale::MaxClimb, 3.0, None),
-        TrainEnv::Terrain => (Dynamics::terrain(1.0), 1.0, HeightScale::MaxClimb, 3.0, None),
+        TrainEnv::Maze(m) => (
+            Dynamics::maze(m),
+            1.0,
+            HeightScale::MaxClimb(1.0),
+            3.0,
+            None,
+        ),
+        // Terrain trains at limit 1.0; inputs are heights / limit.
+        TrainEnv::Terrain => (
+            Dynamics::terrain(1.0),
+            1.0,
+            HeightScale::MaxClimb(1.0),
+            3.0,
+            None,
+        ),
         TrainEnv::Hexapod { resolution_m, slip } => (
             Dynamics::hexapod(resolution_m, slip),
             0.1,
@@ -203,7 +217,9 @@ fn make_map(env: TrainEnv, m: usize, rng: &mut ChaCha8Rng) -> HeightMap {
     match env {
         TrainEnv::Maze(_) => maze::generate(m, rng).heights(),
         // Terrain trains at climb limit 1.0: inputs are heights / limit anyway.
-        TrainEnv::Terrain => terrain::generate(m, terrain::TerrainOptions::benchmark(1.0), rng).heights,
+        TrainEnv::Terrain => {
+            terrain::generate(m, terrain::TerrainOptions::benchmark(1.0), rng).heights
+        }
         TrainEnv::Hexapod { .. } => hexapod::generate(m, rng).heights,
     }
 }
@@ -212,7 +228,12 @@ fn make_map(env: TrainEnv, m: usize, rng: &mut ChaCha8Rng) -> HeightMap {
 fn make_hard_map(env: TrainEnv, m: usize, rng: &mut ChaCha8Rng) -> Option<HeightMap> {
     match env {
         TrainEnv::Maze(_) => None,
-        TrainEnv::Terrain => Some(terrain::generate_near_limit(m, &[1.0], Some(terrain::BENCHMARK_QUANTUM), rng)),
+        TrainEnv::Terrain => Some(terrain::generate_near_limit(
+            m,
+            &[1.0],
+            Some(terrain::BENCHMARK_QUANTUM),
+            rng,
+        )),
         TrainEnv::Hexapod { .. } => Some(terrain::generate_near_limit(
             m,
             &crate::core::actions::HEXAPOD_GAITS.map(|g| g.max_climb_m),
@@ -239,7 +260,9 @@ fn collect(
             Some(hard) => hard,
             None => make_map(env, m, rng),
         };
-        let ground: Vec<usize> = (0..map.len()).filter(|&i| map.as_slice()[i].is_finite()).collect();
+        let ground: Vec<usize> = (0..map.len())
+            .filter(|&i| map.as_slice()[i].is_finite())
+            .collect();
         if ground.is_empty() {
             continue;
         }
@@ -253,7 +276,8 @@ fn collect(
                 }
                 let mut input = vec![0.0; encoding.input_len()];
                 encoding.encode(&map, cur, &mut input);
-                let label = ((next.row as i64 - cur.row as i64 + r) * f as i64 + (next.col as i64 - cur.col as i64 + r)) as usize;
+                let label = ((next.row as i64 - cur.row as i64 + r) * f as i64
+                    + (next.col as i64 - cur.col as i64 + r)) as usize;
                 samples.push(Sample {
                     input,
                     action: a,
@@ -268,7 +292,10 @@ fn collect(
 }
 
 /// The 8 symmetries of the square acting on `(drow, dcol)` offsets.
-const SYMMETRIES: [fn(i32, i32) -> (i32, i32); 8] = [
+/// A map of `(drow, dcol)` offsets.
+type Symmetry = fn(i32, i32) -> (i32, i32);
+
+const SYMMETRIES: [Symmetry; 8] = [
     |r, c| (r, c),
     |r, c| (c, -r),
     |r, c| (-r, -c),
@@ -310,8 +337,12 @@ fn symmetry_tables(dynamics: &Dynamics, f: usize) -> Vec<(Vec<usize>, Vec<usize>
 
 fn init_linear(inputs: usize, outputs: usize, rng: &mut ChaCha8Rng) -> (Vec<f32>, Vec<f32>) {
     let bound = (1.0 / inputs as f32).sqrt();
-    let w = (0..inputs * outputs).map(|_| rng.random_range(-bound..bound)).collect();
-    let b = (0..outputs).map(|_| rng.random_range(-bound..bound)).collect();
+    let w = (0..inputs * outputs)
+        .map(|_| rng.random_range(-bound..bound))
+        .collect();
+    let b = (0..outputs)
+        .map(|_| rng.random_range(-bound..bound))
+        .collect();
     (w, b)
 }
 
@@ -325,7 +356,9 @@ impl Net {
         let mut h = x.clone();
         let last = self.layers.len() - 1;
         for (i, (w, b)) in self.layers.iter().enumerate() {
-            h = h.matmul(&w.as_tensor().t()?)?.broadcast_add(b.as_tensor())?;
+            h = h
+                .matmul(&w.as_tensor().t()?)?
+                .broadcast_add(b.as_tensor())?;
             if i != last {
                 h = h.relu()?;
             }
@@ -358,24 +391,35 @@ pub fn train(
     mut progress: impl FnMut(Progress),
 ) -> Result<(CapabilityModel, TrainReport), TrainError> {
     if options.steps == 0 || options.batch == 0 || options.maps == 0 {
-        return Err(TrainError::Options("steps, batch and maps must be positive".into()));
+        return Err(TrainError::Options(
+            "steps, batch and maps must be positive".into(),
+        ));
     }
     let (dynamics, encoding, mut meta) = setup(options.env);
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
     let samples = collect(options.env, &dynamics, &encoding, options, &mut rng);
     if samples.is_empty() {
-        return Err(TrainError::Options("no training samples (maps without ground?)".into()));
+        return Err(TrainError::Options(
+            "no training samples (maps without ground?)".into(),
+        ));
     }
     let a_count = dynamics.actions.len();
     let f2 = encoding.size * encoding.size;
     let in_len = encoding.input_len();
 
     // Curriculum pools: far from the limit, not near it, and near it.
-    let far: Vec<usize> = (0..samples.len()).filter(|&i| samples[i].margin > 0.5).collect();
-    let mid: Vec<usize> = (0..samples.len()).filter(|&i| samples[i].margin > 0.15).collect();
-    let near: Vec<usize> = (0..samples.len()).filter(|&i| samples[i].margin <= 0.2).collect();
+    let far: Vec<usize> = (0..samples.len())
+        .filter(|&i| samples[i].margin > 0.5)
+        .collect();
+    let mid: Vec<usize> = (0..samples.len())
+        .filter(|&i| samples[i].margin > 0.15)
+        .collect();
+    let near: Vec<usize> = (0..samples.len())
+        .filter(|&i| samples[i].margin <= 0.2)
+        .collect();
     let all: Vec<usize> = (0..samples.len()).collect();
-    let curriculum = !matches!(options.env, TrainEnv::Maze(_)) && !near.is_empty() && !far.is_empty();
+    let curriculum =
+        !matches!(options.env, TrainEnv::Maze(_)) && !near.is_empty() && !far.is_empty();
 
     let device = Device::Cpu;
     let mut dims = vec![in_len];
@@ -393,7 +437,11 @@ pub fn train(
         layers,
         gain: options.logit_gain as f64,
     };
-    let vars: Vec<Var> = net.layers.iter().flat_map(|(w, b)| [w.clone(), b.clone()]).collect();
+    let vars: Vec<Var> = net
+        .layers
+        .iter()
+        .flat_map(|(w, b)| [w.clone(), b.clone()])
+        .collect();
     let mut opt = AdamW::new(
         vars,
         ParamsAdamW {
@@ -423,7 +471,8 @@ pub fn train(
             3
         };
         // Cosine decay to 5% of the peak rate.
-        let lr = options.learning_rate * (0.05 + 0.95 * 0.5 * (1.0 + (std::f64::consts::PI * t).cos()));
+        let lr =
+            options.learning_rate * (0.05 + 0.95 * 0.5 * (1.0 + (std::f64::consts::PI * t).cos()));
         opt.set_learning_rate(lr);
         if stage == 3 && step % 250 == 0 {
             hard = mine_hard(&net, &samples, &mut rng, a_count, f2, in_len)?;
@@ -483,9 +532,30 @@ pub fn train(
         meta: meta.clone(),
         mlp,
     };
-    let report = heldout(options, &dynamics, &encoding, &model, samples.len(), final_loss);
+    let report = heldout(
+        options,
+        &dynamics,
+        &encoding,
+        &model,
+        samples.len(),
+        final_loss,
+    );
     meta.training = vec![
-        ("method".into(), "supervised random-policy transitions, MSE, Adam".into()),
+        (
+            "method".into(),
+            format!(
+                "supervised random-policy transitions, {} on the softmax, Adam, symmetry augmentation{}",
+                match options.loss {
+                    Loss::Mse => "MSE",
+                    Loss::CrossEntropy => "cross-entropy",
+                },
+                if curriculum { ", curriculum + hard-example mining" } else { "" }
+            ),
+        ),
+        ("logit_gain".into(), options.logit_gain.to_string()),
+        ("learning_rate".into(), options.learning_rate.to_string()),
+        ("hidden".into(), format!("{:?}", options.hidden)),
+        ("slip".into(), dynamics.slip.to_string()),
         ("steps".into(), options.steps.to_string()),
         ("batch".into(), options.batch.to_string()),
         ("seed".into(), options.seed.to_string()),
@@ -495,7 +565,8 @@ pub fn train(
         ("heldout_accuracy".into(), format!("{:.6}", report.heldout_accuracy)),
     ];
     if let Some(b) = report.heldout_boundary_accuracy {
-        meta.training.push(("heldout_boundary_accuracy".into(), format!("{b:.6}")));
+        meta.training
+            .push(("heldout_boundary_accuracy".into(), format!("{b:.6}")));
     }
     model.meta = meta;
     Ok((model, report))
@@ -526,7 +597,8 @@ fn mine_hard(
         .enumerate()
         .filter(|&(row, i)| {
             let s = &samples[i];
-            let group = &logits[(row * a_count + s.action) * f2..(row * a_count + s.action + 1) * f2];
+            let group =
+                &logits[(row * a_count + s.action) * f2..(row * a_count + s.action + 1) * f2];
             let best = group
                 .iter()
                 .enumerate()
@@ -553,7 +625,10 @@ pub fn heldout_accuracy(
     let (mut pairs, mut correct, mut near, mut near_ok) = (0usize, 0usize, 0usize, 0usize);
     let mut input = vec![0.0; encoding.input_len()];
     for map in maps {
-        let cells: Vec<Cell> = (0..map.len()).map(|i| map.cell(i)).filter(|&c| map[c].is_finite()).collect();
+        let cells: Vec<Cell> = (0..map.len())
+            .map(|i| map.cell(i))
+            .filter(|&c| map[c].is_finite())
+            .collect();
         let mut batch = Vec::with_capacity(cells.len() * input.len());
         for &c in &cells {
             encoding.encode(map, c, &mut input);
@@ -568,8 +643,14 @@ pub fn heldout_accuracy(
                     .enumerate()
                     .fold((0, f32::MIN), |b, (k, &p)| if p > b.1 { (k, p) } else { b })
                     .0;
-                let to = dynamics.step(map, c, a);
-                let truth = ((to.row as i64 - c.row as i64 + r) * f as i64 + (to.col as i64 - c.col as i64 + r)) as usize;
+                // The most likely true outcome (with slip >= 0.5 that is staying).
+                let to = dynamics
+                    .transition(map, c, a)
+                    .into_iter()
+                    .fold((c, f32::MIN), |b, (t, p)| if p > b.1 { (t, p) } else { b })
+                    .0;
+                let truth = ((to.row as i64 - c.row as i64 + r) * f as i64
+                    + (to.col as i64 - c.col as i64 + r)) as usize;
                 pairs += 1;
                 correct += usize::from(predicted == truth);
                 if dynamics.margin(map, c, a).is_some_and(|m| m <= 0.1) {

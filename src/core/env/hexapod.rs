@@ -12,10 +12,14 @@ pub const HEXAPOD_QUANTUM_M: f32 = 0.01;
 /// Generates an `m x m` hexapod world: varied terrain around the middle gait's
 /// climb limit, with a staircase in about half of the maps.
 pub fn generate(m: usize, rng: &mut impl Rng) -> Terrain {
-    let mut t = terrain::generate(m, TerrainOptions {
+    let mut t = terrain::generate(
+        m,
+        TerrainOptions {
             climb_m: 0.2,
             quantum_m: Some(HEXAPOD_QUANTUM_M),
-        }, rng);
+        },
+        rng,
+    );
     if m >= 6 && rng.random_bool(0.5) {
         let riser = rng.random_range(0.05..0.32f32);
         let tread = rng.random_range(1..=3usize);

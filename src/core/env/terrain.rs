@@ -171,10 +171,18 @@ pub fn generate(m: usize, options: TerrainOptions, rng: &mut impl Rng) -> Terrai
 /// many raised platforms whose edges are within a few percent of `limit_m`
 /// (log-uniformly closer), above or below it. Random walks on it visit the
 /// height differences where the capability boundary lies.
-pub fn generate_near_limit(m: usize, limits_m: &[f32], quantum_m: Option<f32>, rng: &mut impl Rng) -> HeightMap {
+pub fn generate_near_limit(
+    m: usize,
+    limits_m: &[f32],
+    quantum_m: Option<f32>,
+    rng: &mut impl Rng,
+) -> HeightMap {
     let mut h = vec![0.0f32; m * m];
     let base_slope = 0.05 * limits_m.iter().copied().fold(f32::INFINITY, f32::min);
-    let (gr, gc) = (rng.random_range(-1.0..1.0) * base_slope, rng.random_range(-1.0..1.0) * base_slope);
+    let (gr, gc) = (
+        rng.random_range(-1.0..1.0) * base_slope,
+        rng.random_range(-1.0..1.0) * base_slope,
+    );
     for r in 0..m {
         for c in 0..m {
             h[r * m + c] = gr * r as f32 + gc * c as f32;
@@ -187,7 +195,10 @@ pub fn generate_near_limit(m: usize, limits_m: &[f32], quantum_m: Option<f32>, r
         let u = 10f32.powf(rng.random_range(-4.0..-0.52));
         let dh = limit * (1.0 + if rng.random_bool(0.5) { u } else { -u });
         let (r0, c0) = (rng.random_range(0..m), rng.random_range(0..m));
-        let (hr, wc) = (rng.random_range(1..=(m / 3).max(1)), rng.random_range(1..=(m / 3).max(1)));
+        let (hr, wc) = (
+            rng.random_range(1..=(m / 3).max(1)),
+            rng.random_range(1..=(m / 3).max(1)),
+        );
         let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
         for r in r0..(r0 + hr).min(m) {
             for c in c0..(c0 + wc).min(m) {
@@ -226,6 +237,9 @@ mod tests {
             }
         }
         assert!(ok > blocked, "mostly walkable: {ok} vs {blocked}");
-        assert!(blocked * 20 > ok, "but with real obstacles: {ok} vs {blocked}");
+        assert!(
+            blocked * 20 > ok,
+            "but with real obstacles: {ok} vs {blocked}"
+        );
     }
 }
