@@ -129,6 +129,23 @@ fn benches(c: &mut Criterion) {
 
     let t = terrain::generate(M, terrain::TerrainOptions::default(), &mut rng);
     let tm = model("capability-terrain.safetensors");
+    {
+        let enc = tm.encoding(0.25);
+        let mut input = vec![0.0f32; enc.input_len() * M * M];
+        for i in 0..M * M {
+            let cell = t.heights.cell(i);
+            if t.heights[cell].is_finite() {
+                enc.encode(
+                    &t.heights,
+                    cell,
+                    &mut input[i * enc.input_len()..(i + 1) * enc.input_len()],
+                );
+            }
+        }
+        c.bench_function("terrain200/mlp_probabilities_40k_one_thread", |b| {
+            b.iter(|| tm.probabilities(&input, M * M))
+        });
+    }
     bench_case(
         c,
         "terrain200",

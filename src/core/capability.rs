@@ -574,7 +574,10 @@ impl CapabilityModel {
             let max = group.iter().copied().fold(f32::NEG_INFINITY, f32::max);
             let mut sum = 0.0;
             for v in group.iter_mut() {
-                *v = (*v - max).exp();
+                // The max term is 1, so terms below 2^-24 (x < -16.7) cannot
+                // change the f32 sum: skip their exp (exact, and most are).
+                let x = *v - max;
+                *v = if x < -17.0 { 0.0 } else { x.exp() };
                 sum += *v;
             }
             for v in group.iter_mut() {

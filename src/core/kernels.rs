@@ -237,7 +237,7 @@ impl Kernels {
 
         // Encode every state's patch; find the distinct ones the cache lacks.
         let mut scratch = vec![0.0f32; len];
-        let mut cell_hash: Vec<(Cell, u64)> = Vec::new();
+        let mut cell_hash: Vec<(Cell, u64)> = Vec::with_capacity(map.len());
         let mut pending: FxHashMap<u64, usize> = FxHashMap::default();
         let mut batch: Vec<f32> = Vec::new();
         let mut batch_hashes: Vec<u64> = Vec::new();

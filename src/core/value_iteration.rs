@@ -229,21 +229,6 @@ impl<'a> Solver<'a> {
         (sweeps, sweeps * states.len(), false)
     }
 
-    /// Offsets of the cells whose kernels can reach a cell (its neighbourhood).
-    fn neighbourhood(&self) -> Vec<isize> {
-        let r = self.k.radius as isize;
-        let pc = self.k.padded_cols() as isize;
-        let mut out = Vec::new();
-        for dr in -r..=r {
-            for dc in -r..=r {
-                if dr != 0 || dc != 0 {
-                    out.push(dr * pc + dc);
-                }
-            }
-        }
-        out
-    }
-
     /// Prioritised asynchronous backups starting from the cells in `heap`.
     fn prioritised(
         &self,
@@ -251,25 +236,73 @@ impl<'a> Solver<'a> {
         mut heap: BinaryHeap<Entry>,
         n_states: usize,
     ) -> (usize, bool) {
-        let nb = self.neighbourhood();
         let budget = self.o.max_sweeps.saturating_mul(n_states.max(1));
+        let k = self.k;
+        let a_count = k.num_actions;
+        // Reverse edges: for every cell, the (state, action) pairs with an
+        // outcome there (counting sort into one flat array).
+        let n = v.len();
+        let mut rev_start = vec![0u32; n + 1];
+        for s in 0..n {
+            if s == self.goal || k.kernel_of[s] == NOT_A_STATE {
+                continue;
+            }
+            let kid = k.kernel_of[s] as usize;
+            for a in 0..a_count {
+                let ka = kid * a_count + a;
+                if self.inv_move[ka] == 0.0 {
+                    continue;
+                }
+                for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
+                    rev_start[(s as isize + k.delta[e] as isize) as usize + 1] += 1;
+                }
+            }
+        }
+        for i in 0..n {
+            rev_start[i + 1] += rev_start[i];
+        }
+        let mut fill = rev_start.clone();
+        let mut rev = vec![(0u32, 0u16); rev_start[n] as usize];
+        for s in 0..n {
+            if s == self.goal || k.kernel_of[s] == NOT_A_STATE {
+                continue;
+            }
+            let kid = k.kernel_of[s] as usize;
+            for a in 0..a_count {
+                let ka = kid * a_count + a;
+                if self.inv_move[ka] == 0.0 {
+                    continue;
+                }
+                for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
+                    let u = (s as isize + k.delta[e] as isize) as usize;
+                    rev[fill[u] as usize] = (s as u32, a as u16);
+                    fill[u] += 1;
+                }
+            }
+        }
+        drop(fill);
+
         let mut backups = 0usize;
         while let Some(Entry(val, p)) = heap.pop() {
             let p = p as usize;
             if val != v[p] {
                 continue; // stale
             }
-            for &d in &nb {
-                let s = (p as isize + d) as usize;
-                if s == self.goal || self.k.kernel_of[s] == NOT_A_STATE {
-                    continue;
-                }
+            // Values only rise, so only the actions with an outcome at p can
+            // improve their state.
+            for &(s, a) in &rev[rev_start[p] as usize..rev_start[p + 1] as usize] {
+                let (s, a) = (s as usize, a as usize);
                 backups += 1;
-                let new = self.backup(v, s);
+                let ka = k.kernel_of[s] as usize * a_count + a;
+                let mut acc = 0.0f32;
+                for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
+                    acc += k.prob[e] * v[(s as isize + k.delta[e] as isize) as usize];
+                }
+                let new = (self.reward[a] + self.o.gamma * acc) * self.inv_move[ka];
                 if new > v[s] {
                     let grew = new - v[s];
                     v[s] = new;
-                    if grew > self.o.eps {
+                    if grew > self.o.eps * 0.01 {
                         heap.push(Entry(new, s as u32));
                     }
                 }
@@ -281,7 +314,7 @@ impl<'a> Solver<'a> {
         if !self.stochastic {
             return (backups, true);
         }
-        // Increases below eps were not passed on: finish with in-place sweeps
+        // Increases below eps/100 were not passed on: finish with in-place sweeps
         // until no value moves by eps, so both schedules share a fixed point.
         let states: Vec<usize> = (0..v.len())
             .filter(|&p| p != self.goal && self.k.kernel_of[p] != NOT_A_STATE)
