@@ -282,12 +282,19 @@ impl<'a> Solver<'a> {
         }
         drop(fill);
 
+        // The value each cell is queued with (NaN = not queued): an entry is
+        // current while it matches, even if the cell has since risen a little.
+        let mut queued = vec![f32::NAN; n];
+        for e in heap.iter() {
+            queued[e.1 as usize] = e.0;
+        }
         let mut backups = 0usize;
         while let Some(Entry(val, p)) = heap.pop() {
             let p = p as usize;
-            if val != v[p] {
-                continue; // stale
+            if val != queued[p] {
+                continue; // superseded by a later entry
             }
+            queued[p] = f32::NAN;
             // Values only rise, so only the actions with an outcome at p can
             // improve their state.
             for &(s, a) in &rev[rev_start[p] as usize..rev_start[p + 1] as usize] {
@@ -300,9 +307,10 @@ impl<'a> Solver<'a> {
                 }
                 let new = (self.reward[a] + self.o.gamma * acc) * self.inv_move[ka];
                 if new > v[s] {
-                    let grew = new - v[s];
                     v[s] = new;
-                    if grew > self.o.eps * 0.01 {
+                    // Re-queue unless already queued within eps/100 of this value.
+                    if !(queued[s] >= new - self.o.eps * 0.01) {
+                        queued[s] = new;
                         heap.push(Entry(new, s as u32));
                     }
                 }
