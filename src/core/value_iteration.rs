@@ -309,7 +309,7 @@ impl<'a> Solver<'a> {
                 if new > v[s] {
                     v[s] = new;
                     // Re-queue unless already queued within eps/100 of this value.
-                    if !(queued[s] >= new - self.o.eps * 0.01) {
+                    if queued[s].is_nan() || queued[s] < new - self.o.eps * 0.01 {
                         queued[s] = new;
                         heap.push(Entry(new, s as u32));
                     }
