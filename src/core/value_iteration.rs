@@ -242,44 +242,35 @@ impl<'a> Solver<'a> {
         // Reverse edges: for every cell, the (state, action) pairs with an
         // outcome there (counting sort into one flat array).
         let n = v.len();
-        let mut rev_start = vec![0u32; n + 1];
-        for s in 0..n {
-            if s == self.goal || k.kernel_of[s] == NOT_A_STATE {
-                continue;
-            }
-            let kid = k.kernel_of[s] as usize;
-            for a in 0..a_count {
-                let ka = kid * a_count + a;
-                if self.inv_move[ka] == 0.0 {
+        // Calls `f(state, action, outcome cell)` for every edge that can move.
+        let edges = |f: &mut dyn FnMut(usize, usize, usize)| {
+            for s in 0..n {
+                if s == self.goal || k.kernel_of[s] == NOT_A_STATE {
                     continue;
                 }
-                for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
-                    rev_start[(s as isize + k.delta[e] as isize) as usize + 1] += 1;
+                let kid = k.kernel_of[s] as usize;
+                for a in 0..a_count {
+                    let ka = kid * a_count + a;
+                    if self.inv_move[ka] == 0.0 {
+                        continue;
+                    }
+                    for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
+                        f(s, a, (s as isize + k.delta[e] as isize) as usize);
+                    }
                 }
             }
-        }
+        };
+        let mut rev_start = vec![0u32; n + 1];
+        edges(&mut |_, _, u| rev_start[u + 1] += 1);
         for i in 0..n {
             rev_start[i + 1] += rev_start[i];
         }
         let mut fill = rev_start.clone();
         let mut rev = vec![(0u32, 0u16); rev_start[n] as usize];
-        for s in 0..n {
-            if s == self.goal || k.kernel_of[s] == NOT_A_STATE {
-                continue;
-            }
-            let kid = k.kernel_of[s] as usize;
-            for a in 0..a_count {
-                let ka = kid * a_count + a;
-                if self.inv_move[ka] == 0.0 {
-                    continue;
-                }
-                for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
-                    let u = (s as isize + k.delta[e] as isize) as usize;
-                    rev[fill[u] as usize] = (s as u32, a as u16);
-                    fill[u] += 1;
-                }
-            }
-        }
+        edges(&mut |s, a, u| {
+            rev[fill[u] as usize] = (s as u32, a as u16);
+            fill[u] += 1;
+        });
         drop(fill);
 
         // The value each cell is queued with (NaN = not queued): an entry is
