@@ -79,6 +79,10 @@ fn bench_case(
             Kernels::from_model(map, model, climb, KernelOptions::default(), &mut cache)
         })
     });
+    // A rebuild whose patches are all unchanged (the live node's common case).
+    group.bench_function("kernels_learned_cached", |b| {
+        b.iter(|| Kernels::from_model(map, model, climb, KernelOptions::default(), &mut cache))
+    });
     group.bench_function("value_iteration", |b| {
         b.iter(|| value_iteration(&k, goal, vi, None))
     });
