@@ -37,6 +37,14 @@ impl PatchEncoding {
         2 * self.size * self.size
     }
 
+    /// Index in the `F x F` patch around `from` of the cell `to` (a
+    /// neighbour within the radius).
+    pub fn index_of(&self, from: Cell, to: Cell) -> usize {
+        let r = self.radius() as i64;
+        ((to.row as i64 - from.row as i64 + r) * self.size as i64
+            + (to.col as i64 - from.col as i64 + r)) as usize
+    }
+
     /// Patch radius `F / 2`.
     pub fn radius(&self) -> usize {
         self.size / 2

@@ -380,13 +380,7 @@ fn sparsify(probs: &[f32], actions: usize, f2: usize, options: KernelOptions) ->
         }
         if sum <= 0.0 {
             // Nothing confident: keep the single most likely outcome.
-            let (k, _) = row
-                .iter()
-                .enumerate()
-                .fold(
-                    (f2 / 2, f32::MIN),
-                    |best, (k, &p)| if p > best.1 { (k, p) } else { best },
-                );
+            let k = super::most_likely(row.iter().copied().enumerate()).unwrap_or(f2 / 2);
             kernel.entries.push((k as u8, 1.0));
         } else {
             for e in &mut kernel.entries[start..] {

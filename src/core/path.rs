@@ -49,15 +49,13 @@ pub fn rollout(
             return Err(RolloutError::DeadEnd(cur));
         }
         let a = a as usize;
-        let next = kernels
-            .outcomes(cur, a)
-            .into_iter()
-            .filter(|&(c, _)| c == cur || kernels.is_state(c))
-            .fold(
-                (cur, f32::MIN),
-                |best, (c, p)| if p > best.1 { (c, p) } else { best },
-            )
-            .0;
+        let next = super::most_likely(
+            kernels
+                .outcomes(cur, a)
+                .into_iter()
+                .filter(|&(c, _)| c == cur || kernels.is_state(c)),
+        )
+        .unwrap_or(cur);
         if next == cur {
             return Err(RolloutError::Stuck(cur));
         }

@@ -13,6 +13,7 @@ use crate::core::actions::Mechanism;
 use crate::core::capability::{CapabilityModel, Dense, HeightScale, Mlp, ModelMeta, PatchEncoding};
 use crate::core::env::{hexapod, maze, terrain, Dynamics};
 use crate::core::grid::{Cell, HeightMap};
+use crate::core::most_likely;
 
 /// Which environment to learn.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -250,8 +251,6 @@ fn collect(
     options: &SupervisedOptions,
     rng: &mut ChaCha8Rng,
 ) -> Vec<Sample> {
-    let f = encoding.size;
-    let r = encoding.radius() as i64;
     let mut samples = Vec::new();
     for i in 0..options.maps {
         let m = rng.random_range(8..=options.map_size.max(8));
@@ -276,8 +275,7 @@ fn collect(
                 }
                 let mut input = vec![0.0; encoding.input_len()];
                 encoding.encode(&map, cur, &mut input);
-                let label = ((next.row as i64 - cur.row as i64 + r) * f as i64
-                    + (next.col as i64 - cur.col as i64 + r)) as usize;
+                let label = encoding.index_of(cur, next);
                 samples.push(Sample {
                     input,
                     action: a,
@@ -599,12 +597,7 @@ fn mine_hard(
             let s = &samples[i];
             let group =
                 &logits[(row * a_count + s.action) * f2..(row * a_count + s.action + 1) * f2];
-            let best = group
-                .iter()
-                .enumerate()
-                .fold((0, f32::MIN), |b, (k, &v)| if v > b.1 { (k, v) } else { b })
-                .0;
-            best != s.label
+            most_likely(group.iter().copied().enumerate()) != Some(s.label)
         })
         .map(|(_, i)| i)
         .collect())
@@ -619,7 +612,6 @@ pub fn heldout_accuracy(
     maps: &[HeightMap],
 ) -> (usize, f64, Option<f64>) {
     let f = encoding.size;
-    let r = encoding.radius() as i64;
     let a_count = dynamics.actions.len();
     let f2 = f * f;
     let (mut pairs, mut correct, mut near, mut near_ok) = (0usize, 0usize, 0usize, 0usize);
@@ -638,19 +630,10 @@ pub fn heldout_accuracy(
         for (n, &c) in cells.iter().enumerate() {
             for a in 0..a_count {
                 let row = &probs[(n * a_count + a) * f2..(n * a_count + a + 1) * f2];
-                let predicted = row
-                    .iter()
-                    .enumerate()
-                    .fold((0, f32::MIN), |b, (k, &p)| if p > b.1 { (k, p) } else { b })
-                    .0;
+                let predicted = most_likely(row.iter().copied().enumerate());
                 // The most likely true outcome (with slip >= 0.5 that is staying).
-                let to = dynamics
-                    .transition(map, c, a)
-                    .into_iter()
-                    .fold((c, f32::MIN), |b, (t, p)| if p > b.1 { (t, p) } else { b })
-                    .0;
-                let truth = ((to.row as i64 - c.row as i64 + r) * f as i64
-                    + (to.col as i64 - c.col as i64 + r)) as usize;
+                let to = most_likely(dynamics.transition(map, c, a)).unwrap_or(c);
+                let truth = Some(encoding.index_of(c, to));
                 pairs += 1;
                 correct += usize::from(predicted == truth);
                 if dynamics.margin(map, c, a).is_some_and(|m| m <= 0.1) {
