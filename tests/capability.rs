@@ -150,3 +150,41 @@ fn weights_round_trip_and_corruption_is_an_error_not_a_panic() {
     flipped[10] = b'}';
     assert!(CapabilityModel::from_safetensors(&flipped).is_err());
 }
+
+/// The patch cache is only a speed-up: kernels built from a cache warmed on
+/// other maps (and on the same one) equal kernels built cold, cell by cell.
+#[test]
+fn patch_cache_changes_no_kernel() {
+    use hexnav::core::kernels::{KernelOptions, Kernels, PatchCache};
+    let model = load("capability-terrain.safetensors");
+    let mut rng = ChaCha8Rng::seed_from_u64(77);
+    let options = terrain::TerrainOptions::benchmark(0.25);
+    let maps: Vec<HeightMap> = (0..3)
+        .map(|_| terrain::generate(64, options, &mut rng).heights)
+        .collect();
+    let mut warm = PatchCache::new();
+    for map in maps.iter().chain(&maps) {
+        let hot = Kernels::from_model(map, &model, 0.25, KernelOptions::default(), &mut warm);
+        let cold = Kernels::from_model(
+            map,
+            &model,
+            0.25,
+            KernelOptions::default(),
+            &mut PatchCache::new(),
+        );
+        assert_eq!(hot.num_states(), cold.num_states());
+        for i in 0..map.len() {
+            let cell = map.cell(i);
+            for a in 0..model.num_actions() {
+                assert_eq!(
+                    hot.outcomes(cell, a),
+                    cold.outcomes(cell, a),
+                    "{cell:?} {a}"
+                );
+            }
+        }
+    }
+    // The second pass over the same maps evaluated nothing.
+    assert_eq!(warm.misses, 0);
+    assert!(warm.hits > 1000);
+}

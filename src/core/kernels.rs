@@ -34,21 +34,104 @@ impl Default for KernelOptions {
     }
 }
 
-/// One cell's kernel before it is placed on a grid: per action, entries of
+/// Sparse kernels of many patches in two flat arrays: patch `p`, action `a`
+/// owns `entries[starts[p * A + a]..starts[p * A + a + 1]]`, each entry a
 /// `(neighbour index k in the F x F patch, probability)`.
 #[derive(Debug, Clone, PartialEq)]
-struct LocalKernel {
-    /// `starts[a]..starts[a+1]` index `entries` for action `a`.
-    starts: Vec<u16>,
+struct SparseKernels {
+    actions: usize,
+    starts: Vec<u32>,
     entries: Vec<(u8, f32)>,
+}
+
+impl SparseKernels {
+    fn new(actions: usize) -> Self {
+        Self {
+            actions,
+            starts: vec![0],
+            entries: Vec::new(),
+        }
+    }
+
+    fn len(&self) -> usize {
+        (self.starts.len() - 1) / self.actions.max(1)
+    }
+
+    fn clear(&mut self) {
+        self.starts.truncate(1);
+        self.entries.clear();
+    }
+
+    /// Closes the current action's entry list.
+    fn end_action(&mut self) {
+        self.starts.push(self.entries.len() as u32);
+    }
+
+    /// The kernel of patch `p`.
+    fn get(&self, p: usize) -> KernelView<'_> {
+        KernelView {
+            starts: &self.starts[p * self.actions..=(p + 1) * self.actions],
+            entries: &self.entries,
+        }
+    }
+
+    /// Appends every patch of `other`.
+    fn append(&mut self, other: &SparseKernels) {
+        let base = self.entries.len() as u32;
+        self.entries.extend_from_slice(&other.entries);
+        self.starts
+            .extend(other.starts[1..].iter().map(|&s| s + base));
+    }
+
+    /// Drops small probabilities of one network answer (`A x F²` softmax
+    /// outputs) and renormalises, per action; appends the result.
+    fn push_pruned(&mut self, probs: &[f32], f2: usize, options: KernelOptions) {
+        for row in probs.chunks_exact(f2).take(self.actions) {
+            let start = self.entries.len();
+            let mut sum = 0.0;
+            for (k, &p) in row.iter().enumerate() {
+                if p >= options.prune_below {
+                    self.entries.push((k as u8, p));
+                    sum += p;
+                }
+            }
+            if sum <= 0.0 {
+                // Nothing confident: keep the single most likely outcome.
+                let k = super::most_likely(row.iter().copied().enumerate()).unwrap_or(f2 / 2);
+                self.entries.push((k as u8, 1.0));
+            } else {
+                for e in &mut self.entries[start..] {
+                    e.1 /= sum;
+                }
+            }
+            self.end_action();
+        }
+    }
+}
+
+/// One patch's kernel: action `a` owns `entries[starts[a]..starts[a + 1]]`.
+#[derive(Debug, Clone, Copy)]
+struct KernelView<'a> {
+    starts: &'a [u32],
+    entries: &'a [(u8, f32)],
+}
+
+impl KernelView<'_> {
+    fn action(&self, a: usize) -> &[(u8, f32)] {
+        &self.entries[self.starts[a] as usize..self.starts[a + 1] as usize]
+    }
 }
 
 /// Network answers by patch, kept across replans: a patch seen before is
 /// never evaluated again.
 #[derive(Debug, Default)]
 pub struct PatchCache {
-    /// Patch hash -> (encoded patch, its kernel).
-    map: FxHashMap<u64, (Box<[f32]>, LocalKernel)>,
+    /// Patch hash -> slot.
+    index: FxHashMap<u64, u32>,
+    /// Encoded patches by slot (`input_len` floats each).
+    inputs: Vec<f32>,
+    /// Kernels by slot.
+    kernels: Option<SparseKernels>,
     /// Patches answered from the cache in the last build.
     pub hits: usize,
     /// Distinct patches the network evaluated in the last build.
@@ -63,12 +146,18 @@ impl PatchCache {
 
     /// Number of distinct patches held.
     pub fn len(&self) -> usize {
-        self.map.len()
+        self.index.len()
     }
 
     /// True if nothing is cached.
     pub fn is_empty(&self) -> bool {
-        self.map.is_empty()
+        self.index.is_empty()
+    }
+
+    fn clear(&mut self) {
+        self.index.clear();
+        self.inputs.clear();
+        self.kernels = None;
     }
 }
 
@@ -192,23 +281,21 @@ impl Kernels {
                 .collect::<Vec<_>>(),
         );
         let mut interned: FxHashMap<Vec<u32>, u32> = FxHashMap::default();
+        let mut kernel = SparseKernels::new(dynamics.actions.len());
         for i in 0..map.len() {
             let cell = map.cell(i);
             if !map[cell].is_finite() {
                 continue;
             }
-            let mut kernel = LocalKernel {
-                starts: vec![0],
-                entries: Vec::new(),
-            };
+            kernel.clear();
             for a in 0..dynamics.actions.len() {
                 for (to, p) in dynamics.transition(map, cell, a) {
                     let k = (to.row + radius - cell.row) * f + (to.col + radius - cell.col);
                     kernel.entries.push((k as u8, p));
                 }
-                kernel.starts.push(kernel.entries.len() as u16);
+                kernel.end_action();
             }
-            builder.place(cell, &kernel, &mut interned);
+            builder.place(cell, kernel.get(0), &mut interned);
         }
         builder.finish()
     }
@@ -227,21 +314,20 @@ impl Kernels {
         let radius = encoding.radius();
         let a_count = model.num_actions();
         let len = encoding.input_len();
-        let f2 = encoding.size * encoding.size;
         let mut builder = Builder::new(map, radius, &action_costs(model));
-        if cache.map.len() > CACHE_LIMIT {
-            cache.map.clear();
+        if cache.index.len() > CACHE_LIMIT
+            || cache.kernels.as_ref().is_some_and(|k| k.actions != a_count)
+        {
+            cache.clear();
         }
+        let old_slots = cache.index.len();
         cache.hits = 0;
         cache.misses = 0;
 
-        // Encode every state's patch; find the distinct ones the cache lacks.
+        // Encode every state's patch; new distinct patches get the next slots.
         let mut scratch = vec![0.0f32; len];
-        let mut cell_hash: Vec<(Cell, u64)> = Vec::with_capacity(map.len());
-        let mut pending: FxHashMap<u64, usize> = FxHashMap::default();
-        let mut batch: Vec<f32> = Vec::new();
-        let mut batch_hashes: Vec<u64> = Vec::new();
-        let mut uncached: Vec<(Cell, Box<[f32]>)> = Vec::new();
+        let mut cell_slot: Vec<(Cell, u32)> = Vec::with_capacity(map.len());
+        let mut collided: Vec<(Cell, Vec<f32>)> = Vec::new();
         for i in 0..map.len() {
             let cell = map.cell(i);
             if !map[cell].is_finite() {
@@ -249,74 +335,43 @@ impl Kernels {
             }
             encoding.encode(map, cell, &mut scratch);
             let h = patch_hash(&scratch);
-            match cache.map.get(&h) {
-                Some((input, _)) if same_bits(input, &scratch) => cache.hits += 1,
-                Some(_) => {
+            let next = cache.index.len() as u32;
+            let slot = *cache.index.entry(h).or_insert(next);
+            if slot == next {
+                cache.inputs.extend_from_slice(&scratch);
+            } else {
+                let s = slot as usize;
+                if !same_bits(&cache.inputs[s * len..(s + 1) * len], &scratch) {
                     // A hash collision with a different patch: evaluate it alone.
-                    uncached.push((cell, scratch.clone().into_boxed_slice()));
+                    collided.push((cell, scratch.clone()));
                     continue;
                 }
-                None => match pending.get(&h) {
-                    None => {
-                        pending.insert(h, batch_hashes.len());
-                        batch.extend_from_slice(&scratch);
-                        batch_hashes.push(h);
-                    }
-                    Some(&n) if same_bits(&batch[n * len..(n + 1) * len], &scratch) => {
-                        cache.hits += 1
-                    }
-                    Some(_) => {
-                        uncached.push((cell, scratch.clone().into_boxed_slice()));
-                        continue;
-                    }
-                },
+                if s < old_slots {
+                    cache.hits += 1;
+                }
             }
-            cell_hash.push((cell, h));
+            cell_slot.push((cell, slot));
         }
-        let n_new = batch_hashes.len();
-        for (_, input) in &uncached {
-            batch.extend_from_slice(input);
-        }
-        cache.misses = n_new + uncached.len();
-
-        let mut collided: Vec<LocalKernel> = Vec::new();
-        if cache.misses > 0 {
-            let probs = infer_parallel(model, &batch, cache.misses, len);
-            let chunk = a_count * f2;
-            for (n, h) in batch_hashes.into_iter().enumerate() {
-                let kernel = sparsify(&probs[n * chunk..(n + 1) * chunk], a_count, f2, options);
-                cache
-                    .map
-                    .insert(h, (batch[n * len..(n + 1) * len].into(), kernel));
-            }
-            for n in n_new..cache.misses {
-                collided.push(sparsify(
-                    &probs[n * chunk..(n + 1) * chunk],
-                    a_count,
-                    f2,
-                    options,
-                ));
-            }
-        }
+        let new_slots = cache.index.len() - old_slots;
+        cache.misses = new_slots + collided.len();
+        let fresh = infer_sparse(model, &cache.inputs[old_slots * len..], new_slots, options);
+        let kernels = cache
+            .kernels
+            .get_or_insert_with(|| SparseKernels::new(a_count));
+        kernels.append(&fresh);
 
         // One table entry per distinct patch.
-        let mut placed: FxHashMap<u64, u32> = FxHashMap::default();
-        for (cell, h) in cell_hash {
-            let id = match placed.get(&h) {
-                Some(&id) => id,
-                None => {
-                    let Some((_, kernel)) = cache.map.get(&h) else {
-                        continue;
-                    };
-                    let id = builder.push(kernel);
-                    placed.insert(h, id);
-                    id
-                }
-            };
-            builder.assign(cell, id);
+        let mut placed = vec![NOT_A_STATE; kernels.len()];
+        for (cell, slot) in cell_slot {
+            let id = &mut placed[slot as usize];
+            if *id == NOT_A_STATE {
+                *id = builder.push(kernels.get(slot as usize));
+            }
+            builder.assign(cell, *id);
         }
-        for ((cell, _), kernel) in uncached.iter().zip(&collided) {
-            let id = builder.push(kernel);
+        for (cell, input) in &collided {
+            let alone = infer_sparse(model, input, 1, options);
+            let id = builder.push(alone.get(0));
             builder.assign(*cell, id);
         }
         builder.finish()
@@ -332,64 +387,49 @@ fn action_costs(model: &CapabilityModel) -> Vec<f32> {
     }
 }
 
-/// Runs the network over `n` patches, split across the machine's cores.
-fn infer_parallel(model: &CapabilityModel, inputs: &[f32], n: usize, len: usize) -> Vec<f32> {
-    // Bounded working memory however large the map: chunks of 16k patches.
-    const CHUNK: usize = 16_384;
-    if n > CHUNK {
-        return inputs
-            .chunks(CHUNK * len)
-            .flat_map(|c| infer_parallel(model, c, c.len() / len, len))
-            .collect();
+/// Runs the network over `n` patches, split across the machine's cores, and
+/// prunes its answers into sparse kernels on the same threads.
+fn infer_sparse(
+    model: &CapabilityModel,
+    inputs: &[f32],
+    n: usize,
+    options: KernelOptions,
+) -> SparseKernels {
+    let mut out = SparseKernels::new(model.num_actions());
+    if n == 0 {
+        return out;
     }
+    let len = inputs.len() / n;
+    let f2 = model.meta.patch_size * model.meta.patch_size;
+    // Bounded working memory however large the map: blocks of 4k patches.
+    const BLOCK: usize = 4096;
+    let run = |part: &[f32]| {
+        let mut sparse = SparseKernels::new(model.num_actions());
+        for block in part.chunks(BLOCK * len) {
+            let probs = model.probabilities(block, block.len() / len);
+            for answer in probs.chunks_exact(model.num_actions() * f2) {
+                sparse.push_pruned(answer, f2, options);
+            }
+        }
+        sparse
+    };
     let threads = std::thread::available_parallelism()
         .map_or(1, |t| t.get())
         .min(8);
     if n < 2048 || threads == 1 {
-        return model.probabilities(inputs, n);
+        return run(inputs);
     }
     let per = n.div_ceil(threads);
-    let parts: Vec<Vec<f32>> = std::thread::scope(|s| {
+    std::thread::scope(|s| {
         let handles: Vec<_> = inputs
             .chunks(per * len)
-            .map(|chunk| s.spawn(move || model.probabilities(chunk, chunk.len() / len)))
+            .map(|part| s.spawn(move || run(part)))
             .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-            .collect()
+        for h in handles {
+            out.append(&h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)));
+        }
     });
-    parts.concat()
-}
-
-/// Drops small probabilities and renormalises, per action.
-fn sparsify(probs: &[f32], actions: usize, f2: usize, options: KernelOptions) -> LocalKernel {
-    let mut kernel = LocalKernel {
-        starts: vec![0],
-        entries: Vec::new(),
-    };
-    for a in 0..actions {
-        let row = &probs[a * f2..(a + 1) * f2];
-        let start = kernel.entries.len();
-        let mut sum = 0.0;
-        for (k, &p) in row.iter().enumerate() {
-            if p >= options.prune_below {
-                kernel.entries.push((k as u8, p));
-                sum += p;
-            }
-        }
-        if sum <= 0.0 {
-            // Nothing confident: keep the single most likely outcome.
-            let k = super::most_likely(row.iter().copied().enumerate()).unwrap_or(f2 / 2);
-            kernel.entries.push((k as u8, 1.0));
-        } else {
-            for e in &mut kernel.entries[start..] {
-                e.1 /= sum;
-            }
-        }
-        kernel.starts.push(kernel.entries.len() as u16);
-    }
-    kernel
+    out
 }
 
 struct Builder {
@@ -423,17 +463,13 @@ impl Builder {
     }
 
     /// Interns `kernel` by content and assigns it to `cell`.
-    fn place(&mut self, cell: Cell, kernel: &LocalKernel, interned: &mut FxHashMap<Vec<u32>, u32>) {
-        let key: Vec<u32> = kernel
-            .starts
-            .iter()
-            .map(|&s| s as u32)
-            .chain(
-                kernel
-                    .entries
-                    .iter()
-                    .flat_map(|&(k, p)| [k as u32, p.to_bits()]),
-            )
+    fn place(&mut self, cell: Cell, kernel: KernelView, interned: &mut FxHashMap<Vec<u32>, u32>) {
+        let key: Vec<u32> = (0..self.actions)
+            .flat_map(|a| {
+                let entries = kernel.action(a);
+                std::iter::once(entries.len() as u32)
+                    .chain(entries.iter().flat_map(|&(k, p)| [k as u32, p.to_bits()]))
+            })
             .collect();
         let id = match interned.get(&key) {
             Some(&id) => id,
@@ -447,15 +483,14 @@ impl Builder {
     }
 
     /// Appends `kernel` to the table; returns its id.
-    fn push(&mut self, kernel: &LocalKernel) -> u32 {
+    fn push(&mut self, kernel: KernelView) -> u32 {
         let f = 2 * self.radius + 1;
         let pc = (self.cols + 2 * self.radius) as i32;
         let id = (self.p_self.len() / self.actions.max(1)) as u32;
         let centre = (f * f / 2) as u8;
         for a in 0..self.actions {
             let mut stay = 0.0;
-            for &(k, p) in &kernel.entries[kernel.starts[a] as usize..kernel.starts[a + 1] as usize]
-            {
+            for &(k, p) in kernel.action(a) {
                 if k == centre {
                     stay += p;
                 } else {
