@@ -159,6 +159,23 @@ fn benches(c: &mut Criterion) {
         &tm,
         0.25,
     );
+    {
+        // The accuracy configuration: the network averaged over the 8
+        // symmetries of the square (8 evaluations per new patch).
+        let options = KernelOptions {
+            symmetrise: true,
+            ..KernelOptions::default()
+        };
+        let start = farthest(&t.heights, &Dynamics::terrain(0.25), t.goal);
+        c.bench_function("terrain200/replan_learned_symmetrised", |b| {
+            b.iter(|| {
+                let mut cache = PatchCache::new();
+                let k = Kernels::from_model(&t.heights, &tm, 0.25, options, &mut cache);
+                let vm = value_iteration(&k, t.goal, ViOptions::default(), None);
+                rollout(&k, &vm, start, t.goal).ok()
+            })
+        });
+    }
 
     let h = hexapod::generate(M, &mut rng);
     let hm = model("capability-hexapod.safetensors");

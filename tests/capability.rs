@@ -188,3 +188,50 @@ fn patch_cache_changes_no_kernel() {
     assert_eq!(warm.misses, 0);
     assert!(warm.hits > 1000);
 }
+
+/// The symmetrised module is equivariant: a rotated or mirrored patch gets
+/// the rotated or mirrored answer, and each action's outcomes sum to 1.
+#[test]
+fn symmetrised_module_is_equivariant() {
+    let model = load("capability-terrain.safetensors");
+    let set = model.action_set().unwrap();
+    let enc = model.encoding(0.25);
+    let (f2, a_count, len) = (9, model.num_actions(), enc.input_len());
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let map = terrain::generate(20, terrain::TerrainOptions::benchmark(0.25), &mut rng).heights;
+    let cells: Vec<_> = (0..map.len())
+        .map(|i| map.cell(i))
+        .filter(|&c| map[c].is_finite())
+        .collect();
+    let mut inputs = vec![0.0; cells.len() * len];
+    for (n, &c) in cells.iter().enumerate() {
+        enc.encode(&map, c, &mut inputs[n * len..(n + 1) * len]);
+    }
+    let base = model.probabilities_symmetrised(&inputs, cells.len());
+    let plain = model.probabilities(&inputs, cells.len());
+    assert_ne!(base, plain, "averaging must change something");
+    for row in base.chunks_exact(f2) {
+        assert!((row.iter().sum::<f32>() - 1.0).abs() < 1e-4);
+    }
+    let tables = set.symmetries(3);
+    assert_eq!(tables.len(), 8);
+    for (perm, amap) in &tables {
+        let mut moved = vec![0.0; inputs.len()];
+        for (src, dst) in inputs.chunks_exact(len).zip(moved.chunks_exact_mut(len)) {
+            for k in 0..f2 {
+                dst[perm[k]] = src[k];
+                dst[f2 + perm[k]] = src[f2 + k];
+            }
+        }
+        let got = model.probabilities_symmetrised(&moved, cells.len());
+        for n in 0..cells.len() {
+            for a in 0..a_count {
+                for k in 0..f2 {
+                    let want = base[(n * a_count + a) * f2 + k];
+                    let have = got[(n * a_count + amap[a]) * f2 + perm[k]];
+                    assert!((want - have).abs() < 1e-5, "cell {n} action {a} k {k}");
+                }
+            }
+        }
+    }
+}

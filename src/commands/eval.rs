@@ -80,6 +80,10 @@ pub struct EvalArgs {
     /// Drop kernel probabilities below this.
     #[arg(long, default_value_t = 0.02)]
     prune: f32,
+    /// Average the capability module over the 8 symmetries of the square
+    /// (rotations and mirrors): 8 network evaluations per patch.
+    #[arg(long)]
+    symmetrise: bool,
     /// One JSON object per line instead of a markdown table.
     #[arg(long)]
     json: bool,
@@ -141,6 +145,7 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
     };
     let kernel_options = KernelOptions {
         prune_below: args.prune,
+        symmetrise: args.symmetrise,
     };
 
     if args.dataset.is_none() {

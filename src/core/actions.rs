@@ -75,6 +75,21 @@ pub const HEXAPOD_DIRECTIONS: [(i32, i32); 8] = [
     (1, -1),
 ];
 
+/// A map of `(drow, dcol)` offsets.
+type Symmetry = fn(i32, i32) -> (i32, i32);
+
+/// The 8 symmetries of the square acting on `(drow, dcol)` offsets.
+const SYMMETRIES: [Symmetry; 8] = [
+    |r, c| (r, c),
+    |r, c| (c, -r),
+    |r, c| (-r, -c),
+    |r, c| (-c, r),
+    |r, c| (r, -c),
+    |r, c| (-r, c),
+    |r, c| (c, r),
+    |r, c| (-c, -r),
+];
+
 const DIRECTION_NAMES: [&str; 8] = ["E", "NE", "N", "NW", "W", "SW", "S", "SE"];
 
 /// One action: a move to a neighbouring cell with its cost and climb limit.
@@ -196,6 +211,37 @@ impl ActionSet {
             .map(|a| a.name.as_str())
             .collect::<Vec<_>>()
             .join(",")
+    }
+
+    /// For each symmetry of the square under which this action set is closed:
+    /// the `F x F` patch permutation (`perm[k]` = where cell `k` goes) and the
+    /// action map (`amap[a]` = the image of action `a`). The identity comes
+    /// first. The dynamics depend only on the destination's height and
+    /// ground, so a rotated or mirrored transition is as real as the original.
+    pub fn symmetries(&self, f: usize) -> Vec<(Vec<usize>, Vec<usize>)> {
+        let r = (f / 2) as i32;
+        SYMMETRIES
+            .iter()
+            .filter_map(|t| {
+                let perm: Vec<usize> = (0..f * f)
+                    .map(|k| {
+                        let (dr, dc) = t(k as i32 / f as i32 - r, k as i32 % f as i32 - r);
+                        ((dr + r) * f as i32 + dc + r) as usize
+                    })
+                    .collect();
+                let amap: Option<Vec<usize>> = self
+                    .actions
+                    .iter()
+                    .map(|a| {
+                        let (dr, dc) = t(a.drow, a.dcol);
+                        self.actions
+                            .iter()
+                            .position(|b| b.drow == dr && b.dcol == dc && b.gait == a.gait)
+                    })
+                    .collect();
+                amap.map(|amap| (perm, amap))
+            })
+            .collect()
     }
 
     /// Largest |row or column offset| of any action (the patch radius it needs).

@@ -573,6 +573,52 @@ impl CapabilityModel {
         Ok(model)
     }
 
+    /// [`probabilities`](Self::probabilities) averaged over the symmetries
+    /// of the square that the action set is closed under: each rotated or
+    /// mirrored patch is evaluated and its answer mapped back. The network
+    /// was trained under the same symmetries, so this is the same function
+    /// with the residue of what one orientation got wrong averaged away.
+    pub fn probabilities_symmetrised(&self, inputs: &[f32], n: usize) -> Vec<f32> {
+        let f = self.meta.patch_size;
+        let f2 = f * f;
+        let a_count = self.num_actions();
+        let tables = match self.action_set() {
+            Some(set) if set.len() == a_count => set.symmetries(f),
+            _ => Vec::new(),
+        };
+        if tables.len() <= 1 || n == 0 {
+            return self.probabilities(inputs, n);
+        }
+        let len = inputs.len() / n;
+        let mut sum = vec![0.0f32; n * a_count * f2];
+        let mut moved = vec![0.0f32; inputs.len()];
+        for (perm, amap) in &tables {
+            for (src, dst) in inputs.chunks_exact(len).zip(moved.chunks_exact_mut(len)) {
+                for k in 0..f2 {
+                    dst[perm[k]] = src[k];
+                    dst[f2 + perm[k]] = src[f2 + k];
+                }
+            }
+            let p = self.probabilities(&moved, n);
+            for (acc, got) in sum
+                .chunks_exact_mut(a_count * f2)
+                .zip(p.chunks_exact(a_count * f2))
+            {
+                for a in 0..a_count {
+                    let row = &got[amap[a] * f2..(amap[a] + 1) * f2];
+                    for k in 0..f2 {
+                        acc[a * f2 + k] += row[perm[k]];
+                    }
+                }
+            }
+        }
+        let scale = 1.0 / tables.len() as f32;
+        for v in &mut sum {
+            *v *= scale;
+        }
+        sum
+    }
+
     /// Transition probabilities for `n` encoded patches: `n x A x F^2`, each
     /// action's row a softmax over the neighbourhood.
     pub fn probabilities(&self, inputs: &[f32], n: usize) -> Vec<f32> {

@@ -26,11 +26,17 @@ pub const NOT_A_STATE: u32 = u32::MAX;
 pub struct KernelOptions {
     /// Probabilities below this are dropped and the rest renormalised.
     pub prune_below: f32,
+    /// Average the network over the symmetries of the square (8 evaluations
+    /// per new patch instead of 1).
+    pub symmetrise: bool,
 }
 
 impl Default for KernelOptions {
     fn default() -> Self {
-        Self { prune_below: 0.02 }
+        Self {
+            prune_below: 0.02,
+            symmetrise: false,
+        }
     }
 }
 
@@ -406,7 +412,11 @@ fn infer_sparse(
     let run = |part: &[f32]| {
         let mut sparse = SparseKernels::new(model.num_actions());
         for block in part.chunks(BLOCK * len) {
-            let probs = model.probabilities(block, block.len() / len);
+            let probs = if options.symmetrise {
+                model.probabilities_symmetrised(block, block.len() / len)
+            } else {
+                model.probabilities(block, block.len() / len)
+            };
             for answer in probs.chunks_exact(model.num_actions() * f2) {
                 sparse.push_pruned(answer, f2, options);
             }

@@ -289,50 +289,6 @@ fn collect(
     samples
 }
 
-/// The 8 symmetries of the square acting on `(drow, dcol)` offsets.
-/// A map of `(drow, dcol)` offsets.
-type Symmetry = fn(i32, i32) -> (i32, i32);
-
-const SYMMETRIES: [Symmetry; 8] = [
-    |r, c| (r, c),
-    |r, c| (c, -r),
-    |r, c| (-r, -c),
-    |r, c| (-c, r),
-    |r, c| (r, -c),
-    |r, c| (-r, c),
-    |r, c| (c, r),
-    |r, c| (-c, -r),
-];
-
-/// For each symmetry under which the action set is closed: the patch index
-/// permutation (`perm[k]` = where cell `k` goes) and the action map. The
-/// dynamics depend only on the destination's height and ground, so a rotated
-/// or mirrored transition is as real as the observed one.
-fn symmetry_tables(dynamics: &Dynamics, f: usize) -> Vec<(Vec<usize>, Vec<usize>)> {
-    let r = (f / 2) as i32;
-    let acts = &dynamics.actions.actions;
-    SYMMETRIES
-        .iter()
-        .filter_map(|t| {
-            let perm: Vec<usize> = (0..f * f)
-                .map(|k| {
-                    let (dr, dc) = t(k as i32 / f as i32 - r, k as i32 % f as i32 - r);
-                    ((dr + r) * f as i32 + dc + r) as usize
-                })
-                .collect();
-            let amap: Option<Vec<usize>> = acts
-                .iter()
-                .map(|a| {
-                    let (dr, dc) = t(a.drow, a.dcol);
-                    acts.iter()
-                        .position(|b| b.drow == dr && b.dcol == dc && b.gait == a.gait)
-                })
-                .collect();
-            amap.map(|amap| (perm, amap))
-        })
-        .collect()
-}
-
 fn init_linear(inputs: usize, outputs: usize, rng: &mut ChaCha8Rng) -> (Vec<f32>, Vec<f32>) {
     let bound = (1.0 / inputs as f32).sqrt();
     let w = (0..inputs * outputs)
@@ -449,7 +405,7 @@ pub fn train(
         },
     )?;
 
-    let symmetries = symmetry_tables(&dynamics, encoding.size);
+    let symmetries = dynamics.actions.symmetries(encoding.size);
     let mut x = vec![0.0f32; options.batch * in_len];
     let mut action_mask = vec![0.0f32; options.batch * a_count];
     let mut target = vec![0.0f32; options.batch * f2];
