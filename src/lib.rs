@@ -3,5 +3,6 @@
 
 pub mod core;
 pub mod formats;
+pub mod msgs;
 pub mod render;
 pub mod train;
