@@ -15,7 +15,7 @@ use hexnav::core::capability::CapabilityModel;
 use hexnav::core::dijkstra;
 use hexnav::core::env::{hexapod, maze, terrain, Dynamics};
 use hexnav::core::grid::{Cell, Grid, HeightMap};
-use hexnav::core::kernels::{KernelOptions, Kernels, PatchCache};
+use hexnav::core::kernels::{KernelOptions, Kernels, PatchCache, Symmetrise};
 use hexnav::core::path::rollout;
 use hexnav::core::value_iteration::{value_iteration, Schedule, ViOptions};
 
@@ -159,15 +159,22 @@ fn benches(c: &mut Criterion) {
         &tm,
         0.25,
     );
-    {
-        // The accuracy configuration: the network averaged over the 8
-        // symmetries of the square (8 evaluations per new patch).
+    // The accuracy configurations: the network averaged over the 8
+    // symmetries of the square (for every patch, or for patches with an
+    // uncertain outcome), argmax kernels (prune 0.5).
+    let start = farthest(&t.heights, &Dynamics::terrain(0.25), t.goal);
+    for (name, symmetrise) in [
+        ("terrain200/replan_learned_symmetrised_all", Symmetrise::All),
+        (
+            "terrain200/replan_learned_symmetrised_uncertain",
+            Symmetrise::Uncertain,
+        ),
+    ] {
         let options = KernelOptions {
-            symmetrise: true,
-            ..KernelOptions::default()
+            symmetrise,
+            prune_below: 0.5,
         };
-        let start = farthest(&t.heights, &Dynamics::terrain(0.25), t.goal);
-        c.bench_function("terrain200/replan_learned_symmetrised", |b| {
+        c.bench_function(name, |b| {
             b.iter(|| {
                 let mut cache = PatchCache::new();
                 let k = Kernels::from_model(&t.heights, &tm, 0.25, options, &mut cache);

@@ -15,7 +15,7 @@ use hexnav::core::capability::CapabilityModel;
 use hexnav::core::dijkstra;
 use hexnav::core::env::{maze, terrain, Dynamics};
 use hexnav::core::grid::{Cell, Grid, HeightMap};
-use hexnav::core::kernels::{KernelOptions, Kernels, PatchCache};
+use hexnav::core::kernels::{KernelOptions, Kernels, PatchCache, Symmetrise};
 use hexnav::core::metrics::{score_policy, Score};
 use hexnav::core::value_iteration::{value_iteration, Schedule, ViOptions};
 use hexnav::formats;
@@ -81,12 +81,34 @@ pub struct EvalArgs {
     #[arg(long, default_value_t = 0.02)]
     prune: f32,
     /// Average the capability module over the 8 symmetries of the square
-    /// (rotations and mirrors): 8 network evaluations per patch.
-    #[arg(long)]
-    symmetrise: bool,
+    /// (rotations and mirrors): `all` patches (8 network evaluations each),
+    /// or only `uncertain` ones (some outcome probability in (0.02, 0.98)).
+    #[arg(long, value_enum, default_value = "off")]
+    symmetrise: SymmetriseName,
     /// One JSON object per line instead of a markdown table.
     #[arg(long)]
     json: bool,
+}
+
+/// `--symmetrise` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SymmetriseName {
+    /// One evaluation per patch.
+    Off,
+    /// 8 evaluations for patches with an uncertain outcome.
+    Uncertain,
+    /// 8 evaluations for every patch.
+    All,
+}
+
+impl From<SymmetriseName> for Symmetrise {
+    fn from(s: SymmetriseName) -> Self {
+        match s {
+            SymmetriseName::Off => Symmetrise::Off,
+            SymmetriseName::Uncertain => Symmetrise::Uncertain,
+            SymmetriseName::All => Symmetrise::All,
+        }
+    }
 }
 
 struct TestMap {
@@ -145,7 +167,7 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
     };
     let kernel_options = KernelOptions {
         prune_below: args.prune,
-        symmetrise: args.symmetrise,
+        symmetrise: args.symmetrise.into(),
     };
 
     if args.dataset.is_none() {

@@ -1,7 +1,9 @@
 //! Subcommands: the only layer that knows clap, anyhow, files and clocks.
 
+mod demo_bag;
 mod eval;
 mod plan;
+mod replay;
 mod train;
 
 use std::path::{Path, PathBuf};
@@ -43,6 +45,10 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Plan on one map and print the result as JSON.
     Plan(plan::PlanArgs),
+    /// Write the synthetic wall-and-step recording (a demo and test bag).
+    DemoBag(demo_bag::DemoBagArgs),
+    /// Replay a recorded bag through the Navigator; record what it publishes.
+    Replay(replay::ReplayArgs),
 }
 
 /// Benchmark environment names on the command line.
@@ -80,6 +86,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Train(args) => train::run(args, cli.quiet),
         Command::Eval(args) => eval::run(args, cli.quiet),
         Command::Plan(args) => plan::run(args),
+        Command::Replay(args) => replay::run(args, cli.quiet),
+        Command::DemoBag(args) => demo_bag::run(args),
     }
 }
 

@@ -26,16 +26,32 @@ pub const NOT_A_STATE: u32 = u32::MAX;
 pub struct KernelOptions {
     /// Probabilities below this are dropped and the rest renormalised.
     pub prune_below: f32,
-    /// Average the network over the symmetries of the square (8 evaluations
-    /// per new patch instead of 1).
-    pub symmetrise: bool,
+    /// Where to average the network over the symmetries of the square.
+    pub symmetrise: Symmetrise,
 }
+
+/// Averaging the capability module over the 8 symmetries of the square.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Symmetrise {
+    /// One evaluation per patch.
+    #[default]
+    Off,
+    /// Patches whose plain answer has a probability between
+    /// [`UNCERTAIN_BAND`]'s bounds get all 8 evaluations; confident ones 1.
+    Uncertain,
+    /// Every patch gets 8 evaluations.
+    All,
+}
+
+/// A patch is uncertain if any of its outcome probabilities lies strictly
+/// between these.
+pub const UNCERTAIN_BAND: (f32, f32) = (1e-4, 1.0 - 1e-4);
 
 impl Default for KernelOptions {
     fn default() -> Self {
         Self {
             prune_below: 0.02,
-            symmetrise: false,
+            symmetrise: Symmetrise::Off,
         }
     }
 }
@@ -412,10 +428,34 @@ fn infer_sparse(
     let run = |part: &[f32]| {
         let mut sparse = SparseKernels::new(model.num_actions());
         for block in part.chunks(BLOCK * len) {
-            let probs = if options.symmetrise {
-                model.probabilities_symmetrised(block, block.len() / len)
-            } else {
-                model.probabilities(block, block.len() / len)
+            let count = block.len() / len;
+            let probs = match options.symmetrise {
+                Symmetrise::Off => model.probabilities(block, count),
+                Symmetrise::All => model.probabilities_symmetrised(block, count),
+                Symmetrise::Uncertain => {
+                    let mut probs = model.probabilities(block, count);
+                    let chunk = model.num_actions() * f2;
+                    let (lo, hi) = UNCERTAIN_BAND;
+                    let unsure: Vec<usize> = (0..count)
+                        .filter(|&i| {
+                            probs[i * chunk..(i + 1) * chunk]
+                                .iter()
+                                .any(|&p| p > lo && p < hi)
+                        })
+                        .collect();
+                    if !unsure.is_empty() {
+                        let inputs: Vec<f32> = unsure
+                            .iter()
+                            .flat_map(|&i| block[i * len..(i + 1) * len].iter().copied())
+                            .collect();
+                        let sym = model.probabilities_symmetrised(&inputs, unsure.len());
+                        for (k, &i) in unsure.iter().enumerate() {
+                            probs[i * chunk..(i + 1) * chunk]
+                                .copy_from_slice(&sym[k * chunk..(k + 1) * chunk]);
+                        }
+                    }
+                    probs
+                }
             };
             for answer in probs.chunks_exact(model.num_actions() * f2) {
                 sparse.push_pruned(answer, f2, options);

@@ -5,11 +5,16 @@ pub mod actions;
 pub mod capability;
 pub mod dijkstra;
 pub mod env;
+pub mod gait;
 pub mod grid;
+pub mod height_grid;
 pub mod kernels;
 pub mod metrics;
+pub mod navigator;
 pub mod path;
 pub mod planner;
+pub mod pointcloud;
+pub mod transforms;
 pub mod value_iteration;
 
 /// The item with the largest weight (the first on ties); `None` if empty.

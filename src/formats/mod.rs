@@ -14,6 +14,7 @@ pub mod gppn;
 pub mod map_server;
 pub mod npy;
 pub mod npz;
+pub mod pcd;
 pub mod terrain_npz;
 
 pub use gppn::{parse_gppn_npz, GppnDataset, GppnSplit};
@@ -188,6 +189,24 @@ pub enum FormatError {
         /// The decoder's complaint.
         reason: String,
     },
+    /// A PCD point-cloud file has a malformed header line or data section.
+    #[error("PCD {key}{}: expected {expected}, found {found}", line_suffix(*.line))]
+    Pcd {
+        /// The header keyword the problem is about (`FIELDS`, `SIZE`, ...,
+        /// `DATA`), or `header` for the file as a whole.
+        key: String,
+        /// 1-based line of the file, if the problem is on one line.
+        line: Option<usize>,
+        /// What was acceptable.
+        expected: String,
+        /// What was there.
+        found: String,
+    },
+}
+
+/// ` (line 4)` after a PCD keyword, or nothing.
+fn line_suffix(line: Option<usize>) -> String {
+    line.map(|l| format!(" (line {l})")).unwrap_or_default()
 }
 
 /// `[1, 2]` after an array name, or nothing for a scalar.

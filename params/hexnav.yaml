@@ -1,0 +1,52 @@
+# hexnav parameters (ROS 2 parameter-file format).
+# Use with: hexnav run --ros-args --params-file params/hexnav.yaml
+#      or:  hexnav replay BAG --params params/hexnav.yaml
+# Every key below is the default; a file may give any subset.
+hexnav:
+  ros__parameters:
+    topics:
+      points: /points               # input: lidar cloud, sensor_msgs/PointCloud2
+      odom: /odom                   # input: nav_msgs/Odometry (odom -> base)
+      goal: /goal_pose              # input: geometry_msgs/PoseStamped (RViz "2D Goal Pose")
+      tf: /tf                       # input: tf2_msgs/TFMessage
+      tf_static: /tf_static         # input: tf2_msgs/TFMessage (base -> lidar)
+      path: /hexnav/path            # output: nav_msgs/Path
+      gait_plan: /hexnav/gait_plan  # output: hexnav_msgs/GaitPlan
+      height_map: /hexnav/height_map  # output: grid_map_msgs/GridMap (elevation, count, value)
+      status: /hexnav/status        # output: hexnav_msgs/NavigatorStatus
+    frames:
+      odom: odom                    # world-fixed frame of the grid and the plans
+      base: base_link               # robot body frame
+    grid:
+      size_cells: 200               # window edge [cells] (200 x 0.2 m = 40 m)
+      resolution_m: 0.2             # cell edge [m]
+      min_points: 1                 # points before a cell's height is known [points]
+      max_fused_points: 64          # temporal fusion: a cell's mean weighs at most this many points [points]
+      recentre_distance_m: 1.0      # recentre the window once the robot is this far from its centre [m]
+    filters:
+      min_range_m: 0.3              # drop points closer to the lidar [m]
+      max_range_m: 30.0             # drop points farther from the lidar [m]
+      body_box_m: [-0.35, 0.35, -0.3, 0.3, -0.4, 0.3]  # robot body in base frame: x_min, x_max, y_min, y_max, z_min, z_max [m]
+      height_band_m: [-3.0, 1.5]    # keep points with height relative to base in [low, high] [m]
+    planner:
+      weights: params/capability-hexapod.safetensors  # capability module weights (safetensors) [path]
+      max_sweeps: 100000            # value-iteration sweep cap K [sweeps]
+      epsilon: 0.001                # early stop at max |dV| below this [value units]
+      gamma: 1.0                    # discount; 1.0 = undiscounted (f32 ties far cells for gamma < 1) [1]
+      goal_reward: 10.0             # reward at the goal r_p [reward]
+      living_cost: -0.5             # living cost r_n per tripod cycle [reward / cycle]
+      prune_below: 0.02             # drop kernel probabilities below this [probability]
+      symmetrise: "off"             # average the module over the square's 8 symmetries: off | uncertain | all (8x network time) [mode]
+      replan_period_s: 1.0          # replan at most this often while data arrives; 0 = every cloud [s]
+      goal_tolerance_m: 0.3         # goal reached within this horizontal distance [m]
+      height_quantum_m: 0.01        # heights are rounded to this before planning [m]
+    timeouts:
+      odom_s: 0.5                   # odometry older than this behind the newest input: stop [s]
+      cloud_s: 1.0                  # no cloud for this long: stop [s]
+    gaits:                          # triangle gaits, in the order of the capability weights
+      step_length_m: [0.1, 0.2, 0.3]  # horizontal distance per tripod cycle [m]
+      step_height_m: [0.3, 0.2, 0.1]  # foot lift [m]
+      rise_m: [0.3, 0.2, 0.1]         # body rise per cycle [m]
+    lidar:                          # base_from_lidar when /tf_static has none
+      xyz_m: [0.0, 0.0, 0.3]        # lidar origin in the base frame [m]
+      rpy_rad: [0.0, 0.0, 0.0]      # lidar roll, pitch, yaw in the base frame [rad]

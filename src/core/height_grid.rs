@@ -1,0 +1,489 @@
+//! The rolling height grid: a square window of cells in the odom frame that
+//! follows the robot, stored as a circular buffer (as grid_map does) so a
+//! shift clears only the strips that leave the window and copies nothing.
+//!
+//! A cell is addressed globally by `(ix, iy) = floor((x, y) / resolution)`;
+//! the window holds `ix in origin_x .. origin_x + size` (same for y), and cell
+//! `(ix, iy)` lives at buffer slot `(iy mod size) * size + (ix mod size)`.
+
+use super::grid::{Cell, Grid, HeightMap};
+
+/// `floor` as an integer without a libm call (x86-64's baseline has no
+/// SSE4.1 `roundsd`); saturates like `as` for huge or NaN inputs.
+#[inline]
+fn floor_i64(v: f64) -> i64 {
+    let i = v as i64;
+    i - ((i as f64) > v) as i64
+}
+
+/// What a cell knows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellStats {
+    /// Mean height of the points fused so far [m] (the paper's choice).
+    pub mean: f32,
+    /// Lowest point seen [m].
+    pub min: f32,
+    /// Highest point seen [m].
+    pub max: f32,
+    /// Points fused (capped at the fusion limit).
+    pub count: u32,
+    /// Stamp of the last point [ns].
+    pub last_ns: u64,
+}
+
+impl CellStats {
+    const UNKNOWN: CellStats = CellStats {
+        mean: f32::NAN,
+        min: f32::INFINITY,
+        max: f32::NEG_INFINITY,
+        count: 0,
+        last_ns: 0,
+    };
+
+    /// True once any point landed here.
+    pub fn is_known(&self) -> bool {
+        self.count > 0
+    }
+}
+
+/// The rolling window.
+#[derive(Debug, Clone)]
+pub struct HeightGrid {
+    size: usize,
+    resolution: f64,
+    /// 1 / resolution: every world -> cell mapping multiplies by this.
+    inv_resolution: f64,
+    /// `origin mod size`: the buffer slot of the window's first cell.
+    start: (usize, usize),
+    max_fused: u32,
+    origin: (i64, i64),
+    cells: Vec<CellStats>,
+}
+
+impl HeightGrid {
+    /// An unknown `size x size` window of `resolution_m` cells centred on
+    /// `(x, y)`; a cell's mean weighs at most `max_fused` points.
+    pub fn new(size: usize, resolution_m: f64, max_fused: u32, centre: (f64, f64)) -> Self {
+        let mut grid = Self {
+            size,
+            resolution: resolution_m,
+            inv_resolution: 1.0 / resolution_m,
+            start: (0, 0),
+            max_fused: max_fused.max(1),
+            origin: (0, 0),
+            cells: vec![CellStats::UNKNOWN; size * size],
+        };
+        grid.set_origin(grid.origin_for(centre));
+        grid
+    }
+
+    fn set_origin(&mut self, origin: (i64, i64)) {
+        let n = self.size as i64;
+        self.origin = origin;
+        self.start = (
+            origin.0.rem_euclid(n) as usize,
+            origin.1.rem_euclid(n) as usize,
+        );
+    }
+
+    /// Cells per side.
+    pub fn size(&self) -> usize {
+        self.size
+    }
+
+    /// Cell edge [m].
+    pub fn resolution(&self) -> f64 {
+        self.resolution
+    }
+
+    /// Global index of the window's first cell (lowest x and y).
+    pub fn origin(&self) -> (i64, i64) {
+        self.origin
+    }
+
+    /// Odom coordinates of the window centre.
+    pub fn centre(&self) -> (f64, f64) {
+        let half = self.size as f64 / 2.0;
+        (
+            (self.origin.0 as f64 + half) * self.resolution,
+            (self.origin.1 as f64 + half) * self.resolution,
+        )
+    }
+
+    fn origin_for(&self, (x, y): (f64, f64)) -> (i64, i64) {
+        let half = (self.size / 2) as i64;
+        (
+            floor_i64(x * self.inv_resolution) - half,
+            floor_i64(y * self.inv_resolution) - half,
+        )
+    }
+
+    /// Moves the window so `(x, y)` is at its centre if it is farther than
+    /// `threshold_m` from it. Cells that leave are forgotten; cells that stay
+    /// keep their slot. Returns true if the window moved.
+    pub fn recentre(&mut self, (x, y): (f64, f64), threshold_m: f64) -> bool {
+        if !(x.is_finite() && y.is_finite()) {
+            return false;
+        }
+        let (cx, cy) = self.centre();
+        if (x - cx).abs() <= threshold_m && (y - cy).abs() <= threshold_m {
+            return false;
+        }
+        let new = self.origin_for((x, y));
+        if new == self.origin {
+            return false;
+        }
+        let n = self.size as i64;
+        let (dx, dy) = (new.0 - self.origin.0, new.1 - self.origin.1);
+        if dx.abs() >= n || dy.abs() >= n {
+            self.cells.fill(CellStats::UNKNOWN);
+        } else {
+            // Columns (global ix) in the old window but not the new one.
+            let gone_x: Vec<i64> = if dx > 0 {
+                (self.origin.0..self.origin.0 + dx).collect()
+            } else {
+                (new.0 + n..self.origin.0 + n).collect()
+            };
+            for ix in gone_x {
+                let c = ix.rem_euclid(n) as usize;
+                for r in 0..self.size {
+                    self.cells[r * self.size + c] = CellStats::UNKNOWN;
+                }
+            }
+            let gone_y: Vec<i64> = if dy > 0 {
+                (self.origin.1..self.origin.1 + dy).collect()
+            } else {
+                (new.1 + n..self.origin.1 + n).collect()
+            };
+            for iy in gone_y {
+                let r = iy.rem_euclid(n) as usize;
+                self.cells[r * self.size..(r + 1) * self.size].fill(CellStats::UNKNOWN);
+            }
+        }
+        self.set_origin(new);
+        true
+    }
+
+    /// The buffer slot of odom point `(x, y)`, if inside the window.
+    #[inline]
+    fn slot(&self, x: f64, y: f64) -> Option<usize> {
+        let rx = floor_i64(x * self.inv_resolution) - self.origin.0;
+        let ry = floor_i64(y * self.inv_resolution) - self.origin.1;
+        let n = self.size as i64;
+        if rx < 0 || ry < 0 || rx >= n || ry >= n {
+            return None;
+        }
+        // rem_euclid without a division: start + r < 2n.
+        let wrap = |s: usize, r: i64| {
+            let v = s + r as usize;
+            if v >= self.size {
+                v - self.size
+            } else {
+                v
+            }
+        };
+        Some(wrap(self.start.1, ry) * self.size + wrap(self.start.0, rx))
+    }
+
+    /// Fuses one point (odom frame). Returns false if it is outside the window.
+    #[inline]
+    pub fn insert(&mut self, x: f64, y: f64, z: f32, stamp_ns: u64) -> bool {
+        let Some(s) = self.slot(x, y) else {
+            return false;
+        };
+        let max_fused = self.max_fused;
+        let c = &mut self.cells[s];
+        if c.count == 0 {
+            c.mean = z;
+            c.count = 1;
+        } else {
+            // A running mean; past the cap, new points keep their weight, so
+            // the mean follows a changed surface.
+            if c.count < max_fused {
+                c.count += 1;
+            }
+            c.mean += (z - c.mean) / c.count as f32;
+        }
+        c.min = c.min.min(z);
+        c.max = c.max.max(z);
+        c.last_ns = stamp_ns;
+        true
+    }
+
+    /// The cell at window row `row` (along +y) and column `col` (along +x).
+    pub fn at(&self, cell: Cell) -> &CellStats {
+        let n = self.size as i64;
+        let ix = (self.origin.0 + cell.col as i64).rem_euclid(n) as usize;
+        let iy = (self.origin.1 + cell.row as i64).rem_euclid(n) as usize;
+        &self.cells[iy * self.size + ix]
+    }
+
+    /// The window cell (row along +y, column along +x) holding odom point `(x, y)`.
+    pub fn cell_of(&self, x: f64, y: f64) -> Option<Cell> {
+        if !(x.is_finite() && y.is_finite()) {
+            return None;
+        }
+        let ix = floor_i64(x * self.inv_resolution) - self.origin.0;
+        let iy = floor_i64(y * self.inv_resolution) - self.origin.1;
+        let n = self.size as i64;
+        (ix >= 0 && iy >= 0 && ix < n && iy < n).then(|| Cell::new(iy as usize, ix as usize))
+    }
+
+    /// The window cell nearest to odom point `(x, y)` (clamped to the window).
+    pub fn nearest_cell(&self, x: f64, y: f64) -> Cell {
+        let n = self.size as i64 - 1;
+        let ix = (floor_i64(x * self.inv_resolution) - self.origin.0).clamp(0, n);
+        let iy = (floor_i64(y * self.inv_resolution) - self.origin.1).clamp(0, n);
+        Cell::new(iy as usize, ix as usize)
+    }
+
+    /// Odom coordinates of a window cell's centre.
+    pub fn cell_centre(&self, cell: Cell) -> (f64, f64) {
+        (
+            (self.origin.0 as f64 + cell.col as f64 + 0.5) * self.resolution,
+            (self.origin.1 as f64 + cell.row as f64 + 0.5) * self.resolution,
+        )
+    }
+
+    /// The window as a planning map (row 0 = lowest y): mean heights of cells
+    /// with at least `min_points` points, rounded to `quantum_m` (0 = not
+    /// rounded); NaN elsewhere.
+    pub fn height_map(&self, min_points: u32, quantum_m: f64) -> HeightMap {
+        let mut map = Grid::filled(self.size, self.size, f32::NAN);
+        let q = quantum_m as f32;
+        for row in 0..self.size {
+            for col in 0..self.size {
+                let c = self.at(Cell::new(row, col));
+                if c.count >= min_points.max(1) {
+                    map[Cell::new(row, col)] = if q > 0.0 {
+                        (c.mean / q).round() * q
+                    } else {
+                        c.mean
+                    };
+                }
+            }
+        }
+        map
+    }
+
+    /// Point counts in window order.
+    pub fn counts(&self) -> Grid<u32> {
+        let mut g = Grid::filled(self.size, self.size, 0u32);
+        for row in 0..self.size {
+            for col in 0..self.size {
+                g[Cell::new(row, col)] = self.at(Cell::new(row, col)).count;
+            }
+        }
+        g
+    }
+
+    /// Number of known cells.
+    pub fn known(&self) -> usize {
+        self.cells.iter().filter(|c| c.is_known()).count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn points_land_in_their_cells_and_fuse_by_mean() {
+        let mut g = HeightGrid::new(10, 0.5, 100, (0.0, 0.0));
+        assert_eq!(g.origin(), (-5, -5));
+        assert!(g.insert(0.1, 0.1, 1.0, 1));
+        assert!(g.insert(0.2, 0.4, 2.0, 2));
+        assert!(!g.insert(3.0, 0.0, 1.0, 3), "outside the window");
+        let cell = g.cell_of(0.1, 0.1).unwrap();
+        assert_eq!(cell, Cell::new(5, 5));
+        let c = g.at(cell);
+        assert_eq!(
+            (c.mean, c.min, c.max, c.count, c.last_ns),
+            (1.5, 1.0, 2.0, 2, 2)
+        );
+        assert_eq!(g.cell_centre(cell), (0.25, 0.25));
+        let map = g.height_map(1, 0.0);
+        assert_eq!(map[cell], 1.5);
+        assert!(map[Cell::new(0, 0)].is_nan(), "unknown stays unknown");
+        assert!(g.height_map(3, 0.0)[cell].is_nan());
+    }
+
+    #[test]
+    fn fusion_cap_lets_the_mean_follow_a_changed_surface() {
+        let mut g = HeightGrid::new(4, 1.0, 4, (0.0, 0.0));
+        for _ in 0..100 {
+            g.insert(0.5, 0.5, 0.0, 0);
+        }
+        for _ in 0..40 {
+            g.insert(0.5, 0.5, 1.0, 0);
+        }
+        let c = g.at(g.cell_of(0.5, 0.5).unwrap());
+        assert!(c.mean > 0.99, "{}", c.mean);
+    }
+
+    /// Shifting keeps what stays in the window and forgets what leaves,
+    /// exactly as a window rebuilt from scratch would.
+    #[test]
+    fn recentring_keeps_overlap_and_clears_the_rest() {
+        let pts: Vec<(f64, f64)> = (0..400)
+            .map(|i| {
+                (
+                    ((i * 37) % 97) as f64 * 0.1 - 4.8,
+                    ((i * 61) % 89) as f64 * 0.1 - 4.4,
+                )
+            })
+            .collect();
+        for (mx, my) in [
+            (1.3, 0.0),
+            (-2.1, 3.3),
+            (0.0, -0.7),
+            (25.0, 25.0),
+            (-0.4, -4.9),
+        ] {
+            let mut rolled = HeightGrid::new(20, 0.5, 10, (0.0, 0.0));
+            for (i, &(x, y)) in pts.iter().enumerate() {
+                rolled.insert(x, y, i as f32, 0);
+            }
+            assert!(rolled.recentre((mx, my), 0.0));
+            let mut fresh = HeightGrid::new(20, 0.5, 10, (mx, my));
+            for (i, &(x, y)) in pts.iter().enumerate() {
+                fresh.insert(x, y, i as f32, 0);
+            }
+            assert_eq!(rolled.origin(), fresh.origin());
+            for r in 0..20 {
+                for c in 0..20 {
+                    let (a, b) = (rolled.at(Cell::new(r, c)), fresh.at(Cell::new(r, c)));
+                    assert_eq!(a.count, b.count, "({mx},{my}) cell {r},{c}");
+                    assert!(a.mean == b.mean || (a.mean.is_nan() && b.mean.is_nan()));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn nearest_cell_clamps_to_the_window() {
+        let g = HeightGrid::new(10, 1.0, 1, (0.0, 0.0));
+        assert_eq!(g.nearest_cell(100.0, -100.0), Cell::new(0, 9));
+        assert_eq!(g.cell_of(100.0, 0.0), None);
+    }
+}
+
+/// Counts from rasterising one cloud.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RasterStats {
+    /// Finite points offered.
+    pub points: usize,
+    /// Points fused into the grid.
+    pub kept: usize,
+    /// Dropped: closer than the minimum or farther than the maximum range.
+    pub out_of_range: usize,
+    /// Dropped: inside the robot's body box.
+    pub on_body: usize,
+    /// Dropped: outside the height band around the robot.
+    pub out_of_band: usize,
+    /// Dropped: outside the window.
+    pub outside_window: usize,
+}
+
+/// Point filters and the transform from the lidar to the odom frame, set up
+/// once per cloud.
+#[derive(Debug, Clone, Copy)]
+pub struct Rasteriser {
+    /// odom_from_lidar as a row-major 3 x 4 matrix.
+    odom_from_lidar: [[f64; 4]; 3],
+    /// base_from_lidar as a row-major 3 x 4 matrix.
+    base_from_lidar: [[f64; 4]; 3],
+    min_range_sq: f32,
+    max_range_sq: f32,
+    body_box: [f64; 6],
+    /// Points farther than this from the lidar cannot be on the body.
+    body_reach_sq: f32,
+    /// Absolute z band in the odom frame.
+    band: (f64, f64),
+    stamp_ns: u64,
+}
+
+fn matrix_3x4(iso: &nalgebra::Isometry3<f64>) -> [[f64; 4]; 3] {
+    let m = iso.to_homogeneous();
+    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
+}
+
+#[inline]
+fn apply(m: &[[f64; 4]; 3], p: [f32; 3]) -> [f64; 3] {
+    let (x, y, z) = (p[0] as f64, p[1] as f64, p[2] as f64);
+    std::array::from_fn(|r| m[r][0] * x + m[r][1] * y + m[r][2] * z + m[r][3])
+}
+
+impl Rasteriser {
+    /// Filters from the parameters; `height_band_m` is relative to the base
+    /// origin's height in odom.
+    pub fn new(
+        odom_from_base: &nalgebra::Isometry3<f64>,
+        base_from_lidar: &nalgebra::Isometry3<f64>,
+        filters: &crate::params::Filters,
+        stamp_ns: u64,
+    ) -> Self {
+        let base_z = odom_from_base.translation.vector.z;
+        let b = filters.body_box_m;
+        let lidar = base_from_lidar.translation.vector;
+        let mut reach = 0.0f64;
+        for x in [b[0], b[1]] {
+            for y in [b[2], b[3]] {
+                for z in [b[4], b[5]] {
+                    reach = reach.max(
+                        ((x - lidar.x).powi(2) + (y - lidar.y).powi(2) + (z - lidar.z).powi(2))
+                            .sqrt(),
+                    );
+                }
+            }
+        }
+        Self {
+            odom_from_lidar: matrix_3x4(&(odom_from_base * base_from_lidar)),
+            base_from_lidar: matrix_3x4(base_from_lidar),
+            min_range_sq: (filters.min_range_m * filters.min_range_m) as f32,
+            max_range_sq: (filters.max_range_m * filters.max_range_m) as f32,
+            body_box: b,
+            body_reach_sq: ((reach + 1e-3) * (reach + 1e-3)) as f32,
+            band: (
+                base_z + filters.height_band_m[0],
+                base_z + filters.height_band_m[1],
+            ),
+            stamp_ns,
+        }
+    }
+
+    /// Filters one point (lidar frame) and fuses it into `grid`.
+    #[inline]
+    pub fn add(&self, grid: &mut HeightGrid, p: [f32; 3], stats: &mut RasterStats) {
+        stats.points += 1;
+        let r2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+        if r2 < self.min_range_sq || r2 > self.max_range_sq {
+            stats.out_of_range += 1;
+            return;
+        }
+        if r2 <= self.body_reach_sq {
+            let b = apply(&self.base_from_lidar, p);
+            let bb = &self.body_box;
+            if b[0] >= bb[0]
+                && b[0] <= bb[1]
+                && b[1] >= bb[2]
+                && b[1] <= bb[3]
+                && b[2] >= bb[4]
+                && b[2] <= bb[5]
+            {
+                stats.on_body += 1;
+                return;
+            }
+        }
+        let o = apply(&self.odom_from_lidar, p);
+        if o[2] < self.band.0 || o[2] > self.band.1 {
+            stats.out_of_band += 1;
+            return;
+        }
+        if grid.insert(o[0], o[1], o[2] as f32, self.stamp_ns) {
+            stats.kept += 1;
+        } else {
+            stats.outside_window += 1;
+        }
+    }
+}

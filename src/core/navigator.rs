@@ -1,0 +1,973 @@
+//! The Navigator: the one door into the core. It takes stamped inputs (clouds,
+//! odometry, transforms, goals, clock ticks) and returns what to publish
+//! (path, gait plan, height map, status). It reads no clock, socket or file:
+//! the live node, bag replay and the simulator all drive it the same way.
+//!
+//! ```text
+//! cloud ──> odom_from_base(t) * base_from_lidar ──> filters ──> HeightGrid
+//! goal / period / new data ──> height map ──> kernels (patch cache) ──> VI
+//!     (warm start) ──> policy ──> path from the robot's cell ──> gait commands
+//! ```
+
+use nalgebra::Isometry3;
+
+use super::actions::ActionSet;
+use super::capability::{CapabilityError, CapabilityModel};
+use super::gait;
+use super::grid::{Cell, HeightMap};
+use super::height_grid::{HeightGrid, RasterStats, Rasteriser};
+use super::kernels::{KernelOptions, Kernels, PatchCache, Symmetrise};
+use super::planner::{plan, PlanError};
+use super::pointcloud::CloudLayout;
+use super::transforms::{
+    isometry_from_pose, isometry_from_transform, isometry_from_xyz_rpy, pose_from_isometry, yaw,
+    PoseHistory, TransformTree,
+};
+use super::value_iteration::{ValueMap, ViOptions};
+use crate::msgs::builtin_interfaces::Time;
+use crate::msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion};
+use crate::msgs::grid_map_msgs::{GridMap, GridMapInfo};
+use crate::msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
+use crate::msgs::nav_msgs::{Odometry, Path};
+use crate::msgs::sensor_msgs::PointCloud2;
+use crate::msgs::std_msgs::{Float32MultiArray, Header, MultiArrayDimension, MultiArrayLayout};
+use crate::msgs::tf2_msgs::TFMessage;
+use crate::params::Params;
+
+/// One input, borrowed from the caller.
+#[derive(Debug, Clone, Copy)]
+pub enum Input<'a> {
+    /// A lidar cloud (frame: the lidar's).
+    Cloud(&'a PointCloud2),
+    /// Odometry: `odom_from_base`.
+    Odometry(&'a Odometry),
+    /// A new goal.
+    Goal(&'a PoseStamped),
+    /// Transforms from `/tf` (`is_static` false) or `/tf_static`.
+    Transforms {
+        /// The message.
+        msg: &'a TFMessage,
+        /// True for `/tf_static`.
+        is_static: bool,
+    },
+    /// Nothing new; lets the Navigator notice stale inputs.
+    Tick,
+}
+
+/// Why an input was skipped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum SkipKind {
+    /// A cloud whose layout or data cannot be decoded.
+    BadCloud,
+    /// A cloud older than the previous one.
+    CloudStampBackwards,
+    /// No odometry at the cloud's stamp.
+    NoPoseForCloud,
+    /// Odometry with NaN/Inf or a zero quaternion.
+    BadOdometry,
+    /// Odometry older than the previous one.
+    OdometryStampBackwards,
+    /// A transform with NaN/Inf or a zero quaternion.
+    BadTransform,
+    /// A goal with NaN/Inf, or in a frame with no transform to odom.
+    BadGoal,
+}
+
+impl SkipKind {
+    /// A short name for summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            SkipKind::BadCloud => "bad point cloud",
+            SkipKind::CloudStampBackwards => "cloud stamp went backwards",
+            SkipKind::NoPoseForCloud => "no odometry at the cloud's stamp",
+            SkipKind::BadOdometry => "bad odometry pose",
+            SkipKind::OdometryStampBackwards => "odometry stamp went backwards",
+            SkipKind::BadTransform => "bad transform",
+            SkipKind::BadGoal => "unusable goal",
+        }
+    }
+}
+
+/// One thing to publish, or a skipped input to count and report.
+#[derive(Debug, Clone)]
+pub enum Output {
+    /// The planned path (nav_msgs/Path).
+    Path(Path),
+    /// The triangle-gait commands; empty = stop.
+    GaitPlan(GaitPlan),
+    /// Height, count and value layers (grid_map_msgs/GridMap).
+    HeightMap(GridMap),
+    /// What the Navigator is doing.
+    Status(NavigatorStatus),
+    /// An input that was skipped, and why.
+    Skipped {
+        /// The kind (for counting).
+        kind: SkipKind,
+        /// The detail.
+        reason: String,
+    },
+}
+
+/// Status states (`hexnav_msgs/NavigatorStatus`).
+pub use crate::msgs::hexnav_msgs::NavigatorStatus as StatusMsg;
+
+/// The goal, in the odom frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Goal {
+    x: f64,
+    y: f64,
+    z: f64,
+}
+
+/// The last plan.
+#[derive(Debug, Clone)]
+pub struct CurrentPlan {
+    /// Kernels it was planned over.
+    pub kernels: Kernels,
+    /// Values and policy over the window.
+    pub value_map: ValueMap,
+    /// The planning map (heights, NaN unknown).
+    pub map: HeightMap,
+    /// Goal cell planned to.
+    pub goal_cell: Cell,
+    /// Window origin when planned (global cell index).
+    pub origin: (i64, i64),
+    /// Cells of the path last published (start first).
+    pub path_cells: Vec<Cell>,
+    /// Actions along it.
+    pub path_actions: Vec<usize>,
+    /// `now` when planned [ns].
+    pub planned_ns: u64,
+    /// Status reason (e.g. the goal was clipped).
+    note: String,
+    /// True if the goal was outside the window (planned toward its nearest cell).
+    pub clipped: bool,
+}
+
+/// The Navigator's running counters.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Clouds fused into the grid.
+    pub clouds: usize,
+    /// Plans computed (value iteration runs).
+    pub plans: usize,
+    /// Path re-rollouts from an existing policy as the robot moved.
+    pub follows: usize,
+    /// Points fused, over all clouds.
+    pub points_kept: usize,
+    /// Points offered, over all clouds.
+    pub points_seen: usize,
+}
+
+/// The sans-IO navigation core.
+pub struct Navigator {
+    params: Params,
+    model: CapabilityModel,
+    kernel_options: KernelOptions,
+    vi: ViOptions,
+    grid: Option<HeightGrid>,
+    odom: PoseHistory,
+    tree: TransformTree,
+    base_from_lidar_default: Isometry3<f64>,
+    goal: Option<Goal>,
+    goal_changed: bool,
+    cache: PatchCache,
+    plan: Option<CurrentPlan>,
+    last_cloud_ns: Option<u64>,
+    last_cloud_stamp_ns: Option<u64>,
+    last_odom_ns: Option<u64>,
+    dirty: bool,
+    state: u8,
+    last_reason: String,
+    timer: Box<dyn Fn() -> u64 + Send>,
+    counters: Counters,
+    last_raster: RasterStats,
+}
+
+impl std::fmt::Debug for Navigator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Navigator")
+            .field("state", &self.state)
+            .field("counters", &self.counters)
+            .finish_non_exhaustive()
+    }
+}
+
+fn time(ns: u64) -> Time {
+    Time::from_nanos(ns)
+}
+
+fn stamp_or(header_stamp: &Time, now_ns: u64) -> u64 {
+    match header_stamp.to_nanos() {
+        0 => now_ns,
+        t => t,
+    }
+}
+
+impl Navigator {
+    /// A Navigator with `params` (validated) planning with the hexapod
+    /// capability `model`, which must match the grid resolution and gait table.
+    pub fn new(params: Params, model: CapabilityModel) -> Result<Self, CapabilityError> {
+        let resolution = params.grid.resolution_m as f32;
+        model.check_compatible("hexapod", &ActionSet::hexapod(resolution), Some(resolution))?;
+        if model.num_actions() != 8 * params.gaits.step_length_m.len() {
+            return Err(CapabilityError::Mismatch {
+                what: "gait count",
+                found: (model.num_actions() / 8).to_string(),
+                expected: params.gaits.step_length_m.len().to_string(),
+            });
+        }
+        let p = &params.planner;
+        let vi = ViOptions {
+            goal_reward: p.goal_reward as f32,
+            living_cost: p.living_cost as f32,
+            gamma: p.gamma as f32,
+            max_sweeps: p.max_sweeps,
+            eps: p.epsilon as f32,
+            ..ViOptions::default()
+        };
+        let kernel_options = KernelOptions {
+            prune_below: p.prune_below as f32,
+            symmetrise: match p.symmetrise.as_str() {
+                "all" => Symmetrise::All,
+                "uncertain" => Symmetrise::Uncertain,
+                _ => Symmetrise::Off,
+            },
+        };
+        let keep = (params.timeouts.odom_s * 4.0).max(2.0);
+        Ok(Self {
+            base_from_lidar_default: isometry_from_xyz_rpy(
+                params.lidar.xyz_m,
+                params.lidar.rpy_rad,
+            ),
+            params,
+            model,
+            kernel_options,
+            vi,
+            grid: None,
+            odom: PoseHistory::new(keep),
+            tree: TransformTree::new(),
+            goal: None,
+            goal_changed: false,
+            cache: PatchCache::new(),
+            plan: None,
+            last_cloud_ns: None,
+            last_cloud_stamp_ns: None,
+            last_odom_ns: None,
+            dirty: false,
+            state: StatusMsg::IDLE,
+            last_reason: String::new(),
+            timer: Box::new(|| 0),
+            counters: Counters::default(),
+            last_raster: RasterStats::default(),
+        })
+    }
+
+    /// Gives the Navigator a monotonic clock [ns] for measuring its own
+    /// planning time (the status message reports it). Without one, planning
+    /// times read 0.
+    pub fn with_timer(mut self, timer: impl Fn() -> u64 + Send + 'static) -> Self {
+        self.timer = Box::new(timer);
+        self
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// The height grid (after the first odometry).
+    pub fn grid(&self) -> Option<&HeightGrid> {
+        self.grid.as_ref()
+    }
+
+    /// The last plan.
+    pub fn current_plan(&self) -> Option<&CurrentPlan> {
+        self.plan.as_ref()
+    }
+
+    /// Running counters.
+    pub fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    /// What rasterising the last cloud kept and dropped.
+    pub fn last_raster(&self) -> RasterStats {
+        self.last_raster
+    }
+
+    /// The current status state (one of `NavigatorStatus`'s constants).
+    pub fn state(&self) -> u8 {
+        self.state
+    }
+
+    /// Feeds one input received at `now_ns` (the caller's clock: bag log
+    /// time, ROS time or sim time) and returns what to publish.
+    pub fn handle(&mut self, now_ns: u64, input: Input<'_>) -> Vec<Output> {
+        let mut out = Vec::new();
+        match input {
+            Input::Odometry(msg) => self.on_odometry(now_ns, msg, &mut out),
+            Input::Transforms { msg, is_static } => {
+                for t in &msg.transforms {
+                    match isometry_from_transform(&t.transform) {
+                        Ok(iso) => {
+                            self.tree
+                                .insert(&t.header.frame_id, &t.child_frame_id, iso, is_static)
+                        }
+                        Err(e) => out.push(Output::Skipped {
+                            kind: SkipKind::BadTransform,
+                            reason: format!("{} -> {}: {e}", t.header.frame_id, t.child_frame_id),
+                        }),
+                    }
+                }
+            }
+            Input::Goal(msg) => self.on_goal(msg, &mut out),
+            Input::Cloud(msg) => self.on_cloud(now_ns, msg, &mut out),
+            Input::Tick => {}
+        }
+        self.step(now_ns, &mut out);
+        out
+    }
+
+    fn on_odometry(&mut self, now_ns: u64, msg: &Odometry, out: &mut Vec<Output>) {
+        let pose = match isometry_from_pose(&msg.pose.pose) {
+            Ok(p) => p,
+            Err(e) => {
+                out.push(Output::Skipped {
+                    kind: SkipKind::BadOdometry,
+                    reason: e.to_string(),
+                });
+                return;
+            }
+        };
+        let stamp = stamp_or(&msg.header.stamp, now_ns);
+        if !self.odom.push(stamp, pose) {
+            out.push(Output::Skipped {
+                kind: SkipKind::OdometryStampBackwards,
+                reason: format!(
+                    "stamp {:.3} s is older than the previous odometry",
+                    stamp as f64 / 1e9
+                ),
+            });
+            return;
+        }
+        self.last_odom_ns = Some(now_ns);
+        let xy = (pose.translation.vector.x, pose.translation.vector.y);
+        let g = &self.params.grid;
+        match &mut self.grid {
+            None => {
+                self.grid = Some(HeightGrid::new(
+                    g.size_cells,
+                    g.resolution_m,
+                    g.max_fused_points,
+                    xy,
+                ))
+            }
+            Some(grid) => {
+                grid.recentre(xy, g.recentre_distance_m);
+            }
+        }
+    }
+
+    fn on_goal(&mut self, msg: &PoseStamped, out: &mut Vec<Output>) {
+        let frame = msg.header.frame_id.trim_start_matches('/');
+        let odom_frame = self.params.frames.odom.trim_start_matches('/');
+        let pose = match isometry_from_pose(&msg.pose) {
+            Ok(p) => p,
+            Err(e) => {
+                out.push(Output::Skipped {
+                    kind: SkipKind::BadGoal,
+                    reason: e.to_string(),
+                });
+                return;
+            }
+        };
+        let odom_from_frame = if frame.is_empty() || frame == odom_frame {
+            Some(Isometry3::identity())
+        } else if frame == self.params.frames.base.trim_start_matches('/') {
+            self.odom.latest().map(|(_, p)| p)
+        } else {
+            self.tree.lookup(odom_frame, frame)
+        };
+        let Some(odom_from_frame) = odom_from_frame else {
+            out.push(Output::Skipped {
+                kind: SkipKind::BadGoal,
+                reason: format!("no transform from goal frame '{frame}' to '{odom_frame}'"),
+            });
+            return;
+        };
+        let p = (odom_from_frame * pose).translation.vector;
+        self.goal = Some(Goal {
+            x: p.x,
+            y: p.y,
+            z: p.z,
+        });
+        self.goal_changed = true;
+    }
+
+    fn on_cloud(&mut self, now_ns: u64, msg: &PointCloud2, out: &mut Vec<Output>) {
+        let stamp = stamp_or(&msg.header.stamp, now_ns);
+        if self.last_cloud_stamp_ns.is_some_and(|last| stamp < last) {
+            out.push(Output::Skipped {
+                kind: SkipKind::CloudStampBackwards,
+                reason: format!(
+                    "stamp {:.3} s is older than the previous cloud",
+                    stamp as f64 / 1e9
+                ),
+            });
+            return;
+        }
+        let layout = CloudLayout {
+            width: msg.width,
+            height: msg.height,
+            fields: &msg.fields,
+            is_bigendian: msg.is_bigendian,
+            point_step: msg.point_step,
+            row_step: msg.row_step,
+            data: &msg.data,
+        };
+        let decoder = match layout.decoder() {
+            Ok(d) => d,
+            Err(e) => {
+                out.push(Output::Skipped {
+                    kind: SkipKind::BadCloud,
+                    reason: e.to_string(),
+                });
+                return;
+            }
+        };
+        let hold = (self.params.timeouts.odom_s * 1e9) as u64;
+        let odom_from_base = match self.odom.at(stamp, hold) {
+            Ok(p) => p,
+            Err(e) => {
+                out.push(Output::Skipped {
+                    kind: SkipKind::NoPoseForCloud,
+                    reason: e.to_string(),
+                });
+                return;
+            }
+        };
+        let lidar_frame = msg.header.frame_id.trim_start_matches('/');
+        let base_frame = self.params.frames.base.trim_start_matches('/');
+        let base_from_lidar = if lidar_frame == base_frame {
+            Isometry3::identity()
+        } else {
+            self.tree
+                .lookup(base_frame, lidar_frame)
+                .unwrap_or(self.base_from_lidar_default)
+        };
+        let Some(grid) = self.grid.as_mut() else {
+            return; // unreachable: odometry exists, so the grid does
+        };
+        let raster = Rasteriser::new(
+            &odom_from_base,
+            &base_from_lidar,
+            &self.params.filters,
+            stamp,
+        );
+        let mut stats = RasterStats::default();
+        decoder.for_each_point(|p| raster.add(grid, p, &mut stats));
+        self.last_raster = stats;
+        self.counters.clouds += 1;
+        self.counters.points_kept += stats.kept;
+        self.counters.points_seen += stats.points;
+        self.last_cloud_ns = Some(now_ns);
+        self.last_cloud_stamp_ns = Some(stamp);
+        self.dirty = true;
+    }
+
+    fn header(&self, now_ns: u64) -> Header {
+        Header {
+            stamp: time(now_ns),
+            frame_id: self.params.frames.odom.clone(),
+        }
+    }
+
+    /// Staleness, arrival, replanning or following, after every input.
+    fn step(&mut self, now_ns: u64, out: &mut Vec<Output>) {
+        let Some(goal) = self.goal else {
+            return;
+        };
+        let t = &self.params.timeouts;
+        let age = |last: Option<u64>| last.map(|l| now_ns.saturating_sub(l) as f64 / 1e9);
+        let stale = match (age(self.last_odom_ns), age(self.last_cloud_ns)) {
+            (None, _) => Some("no odometry received".to_string()),
+            (_, None) => Some("no point cloud received".to_string()),
+            (Some(a), _) if a > t.odom_s => {
+                Some(format!("no odometry for {a:.2} s (limit {} s)", t.odom_s))
+            }
+            (_, Some(a)) if a > t.cloud_s => Some(format!(
+                "no point cloud for {a:.2} s (limit {} s)",
+                t.cloud_s
+            )),
+            _ => None,
+        };
+        if let Some(reason) = stale {
+            if self.state != StatusMsg::STALE_INPUT
+                || self.last_reason.split(" for ").next() != reason.split(" for ").next()
+            {
+                self.stop(now_ns, StatusMsg::STALE_INPUT, reason, out);
+            }
+            return;
+        }
+        let Some((_, robot)) = self.odom.latest() else {
+            return;
+        };
+        let r = robot.translation.vector;
+        let distance = ((goal.x - r.x).powi(2) + (goal.y - r.y).powi(2)).sqrt();
+        if distance <= self.params.planner.goal_tolerance_m && !self.goal_changed {
+            if self.state != StatusMsg::REACHED {
+                self.stop(
+                    now_ns,
+                    StatusMsg::REACHED,
+                    format!("{distance:.2} m from the goal"),
+                    out,
+                );
+            }
+            return;
+        }
+        if distance <= self.params.planner.goal_tolerance_m {
+            self.goal_changed = false;
+            self.stop(
+                now_ns,
+                StatusMsg::REACHED,
+                format!("{distance:.2} m from the goal"),
+                out,
+            );
+            return;
+        }
+        let period_ns = (self.params.planner.replan_period_s * 1e9) as u64;
+        let due = match &self.plan {
+            None => self.dirty,
+            Some(p) => self.dirty && now_ns.saturating_sub(p.planned_ns) >= period_ns,
+        };
+        if self.goal_changed || due || (self.state == StatusMsg::STALE_INPUT && self.dirty) {
+            self.replan(now_ns, goal, &robot, out);
+        } else if self.state == StatusMsg::FOLLOWING || self.state == StatusMsg::GOAL_CLIPPED {
+            self.follow(now_ns, goal, &robot, out);
+        }
+    }
+
+    /// Publishes an empty plan (stop) and a status.
+    fn stop(&mut self, now_ns: u64, state: u8, reason: String, out: &mut Vec<Output>) {
+        let header = self.header(now_ns);
+        out.push(Output::GaitPlan(GaitPlan {
+            header: header.clone(),
+            commands: Vec::new(),
+            poses: Vec::new(),
+        }));
+        out.push(Output::Path(Path {
+            header,
+            poses: Vec::new(),
+        }));
+        self.state = state;
+        self.last_reason = reason.clone();
+        let status = self.status(now_ns, reason, 0.0, 0, None);
+        out.push(Output::Status(status));
+    }
+
+    fn status(
+        &self,
+        now_ns: u64,
+        reason: String,
+        planning_ms: f32,
+        iterations: u32,
+        path: Option<(&[Cell], &[usize])>,
+    ) -> NavigatorStatus {
+        let goal = self
+            .goal
+            .map(|g| Point {
+                x: g.x,
+                y: g.y,
+                z: g.z,
+            })
+            .unwrap_or_default();
+        let distance = match (self.goal, self.odom.latest()) {
+            (Some(g), Some((_, r))) => {
+                let v = r.translation.vector;
+                ((g.x - v.x).powi(2) + (g.y - v.y).powi(2)).sqrt() as f32
+            }
+            _ => f32::NAN,
+        };
+        let (path_cells, cycles) = match path {
+            Some((cells, actions)) => {
+                let res = self.params.grid.resolution_m;
+                let cmds = gait::commands(actions, &self.params.gaits, res, 0.0);
+                (cells.len() as u32, cmds.iter().map(|c| c.cycles).sum())
+            }
+            None => (0, 0),
+        };
+        NavigatorStatus {
+            header: self.header(now_ns),
+            state: self.state,
+            reason,
+            planning_time_ms: planning_ms,
+            iterations,
+            path_cells,
+            distance_to_goal_m: distance,
+            cycles_to_goal: cycles,
+            goal,
+        }
+    }
+
+    /// The robot's cell. The body filter leaves the cells under the robot
+    /// empty (the lidar never sees there), so unknown cells of the body's
+    /// footprint get the mean height of the nearest known cells around it.
+    fn start_cell(&self, map: &mut HeightMap, robot: &Isometry3<f64>) -> Option<Cell> {
+        let grid = self.grid.as_ref()?;
+        let v = robot.translation.vector;
+        let cell = grid.cell_of(v.x, v.y)?;
+        let b = self.params.filters.body_box_m;
+        let reach = [b[0], b[1], b[2], b[3]]
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let foot = (reach / grid.resolution()).ceil() as i32;
+        let mut fill = None;
+        for radius in 1..=foot + 3 {
+            let (mut sum, mut n) = (0.0f32, 0);
+            for dr in -radius..=radius {
+                for dc in -radius..=radius {
+                    if dr.abs().max(dc.abs()) != radius {
+                        continue;
+                    }
+                    if let Some(c) = cell.offset(dr, dc, map.rows(), map.cols()) {
+                        if map[c].is_finite() {
+                            sum += map[c];
+                            n += 1;
+                        }
+                    }
+                }
+            }
+            if n > 0 {
+                fill = Some(sum / n as f32);
+                break;
+            }
+        }
+        if !map[cell].is_finite() {
+            fill?;
+        }
+        if let Some(h) = fill {
+            let q = self.params.planner.height_quantum_m as f32;
+            let h = if q > 0.0 { (h / q).round() * q } else { h };
+            for dr in -foot..=foot {
+                for dc in -foot..=foot {
+                    if let Some(c) = cell.offset(dr, dc, map.rows(), map.cols()) {
+                        let (x, y) = grid.cell_centre(c);
+                        let local = robot.inverse() * nalgebra::Point3::new(x, y, v.z);
+                        let inside = local.x >= b[0]
+                            && local.x <= b[1]
+                            && local.y >= b[2]
+                            && local.y <= b[3];
+                        if (inside || c == cell) && !map[c].is_finite() {
+                            map[c] = h;
+                        }
+                    }
+                }
+            }
+        }
+        Some(cell)
+    }
+
+    /// The goal cell: inside the window, or the nearest window cell; if that
+    /// has no ground, the known cell nearest to the goal.
+    fn goal_cell(&self, map: &HeightMap, goal: Goal) -> Option<(Cell, bool, String)> {
+        let grid = self.grid.as_ref()?;
+        let (cell, clipped) = match grid.cell_of(goal.x, goal.y) {
+            Some(c) => (c, false),
+            None => (grid.nearest_cell(goal.x, goal.y), true),
+        };
+        let mut note = if clipped {
+            format!(
+                "goal ({:.2}, {:.2}) is outside the {:.0} m window: planning toward its nearest window cell",
+                goal.x,
+                goal.y,
+                grid.size() as f64 * grid.resolution()
+            )
+        } else {
+            String::new()
+        };
+        if map[cell].is_finite() {
+            return Some((cell, clipped, note));
+        }
+        let best = (0..map.len())
+            .map(|i| map.cell(i))
+            .filter(|&c| map[c].is_finite())
+            .min_by(|&a, &b| {
+                let d = |c: Cell| {
+                    let (x, y) = grid.cell_centre(c);
+                    (x - goal.x).powi(2) + (y - goal.y).powi(2)
+                };
+                d(a).total_cmp(&d(b))
+            })?;
+        if !note.is_empty() {
+            note.push_str("; ");
+        }
+        note.push_str("the goal cell has no ground data yet: planning to the nearest known cell");
+        Some((best, clipped, note))
+    }
+
+    fn replan(&mut self, now_ns: u64, goal: Goal, robot: &Isometry3<f64>, out: &mut Vec<Output>) {
+        let t0 = (self.timer)();
+        self.goal_changed = false;
+        self.dirty = false;
+        let Some(grid) = self.grid.as_ref() else {
+            return;
+        };
+        let p = &self.params.planner;
+        let mut map = grid.height_map(self.params.grid.min_points, p.height_quantum_m);
+        let origin = grid.origin();
+        let Some(start) = self.start_cell(&mut map, robot) else {
+            self.plan = None;
+            return self.stop(
+                now_ns,
+                StatusMsg::NO_PATH,
+                "no ground data around the robot yet".into(),
+                out,
+            );
+        };
+        let Some((goal_cell, clipped, note)) = self.goal_cell(&map, goal) else {
+            self.plan = None;
+            return self.stop(
+                now_ns,
+                StatusMsg::NO_PATH,
+                "no ground data in the window".into(),
+                out,
+            );
+        };
+        let kernels = Kernels::from_model(
+            &map,
+            &self.model,
+            f32::INFINITY,
+            self.kernel_options,
+            &mut self.cache,
+        );
+        let warm = self
+            .plan
+            .as_ref()
+            .filter(|p| p.goal_cell == goal_cell && p.origin == origin)
+            .map(|p| p.value_map.values.clone());
+        self.counters.plans += 1;
+        match plan(&kernels, start, goal_cell, self.vi, warm.as_ref()) {
+            Ok(result) => {
+                let ms = ((self.timer)().saturating_sub(t0)) as f32 / 1e6;
+                let iterations = result.value_map.iterations as u32;
+                let current = CurrentPlan {
+                    kernels,
+                    value_map: result.value_map,
+                    map,
+                    goal_cell,
+                    origin,
+                    path_cells: result.path.cells,
+                    path_actions: result.path.actions,
+                    planned_ns: now_ns,
+                    note,
+                    clipped,
+                };
+                self.state = if clipped {
+                    StatusMsg::GOAL_CLIPPED
+                } else {
+                    StatusMsg::FOLLOWING
+                };
+                self.publish_plan(now_ns, &current, robot, ms, iterations, true, out);
+                self.plan = Some(current);
+            }
+            Err(e) => {
+                let reason = match e {
+                    PlanError::NoPath { .. } => {
+                        format!("no path to the goal through the current grid ({e})")
+                    }
+                    e => e.to_string(),
+                };
+                let ms = ((self.timer)().saturating_sub(t0)) as f32 / 1e6;
+                self.plan = None;
+                self.stop(now_ns, StatusMsg::NO_PATH, reason, out);
+                if let Some(Output::Status(s)) = out.last_mut() {
+                    s.planning_time_ms = ms;
+                }
+            }
+        }
+    }
+
+    /// The robot moved to another cell: follow the existing policy from it.
+    fn follow(&mut self, now_ns: u64, _goal: Goal, robot: &Isometry3<f64>, out: &mut Vec<Output>) {
+        let (Some(grid), Some(plan)) = (self.grid.as_ref(), self.plan.as_ref()) else {
+            return;
+        };
+        if grid.origin() != plan.origin {
+            self.dirty = true; // the window moved: the next step replans
+            return;
+        }
+        let v = robot.translation.vector;
+        let Some(cell) = grid.cell_of(v.x, v.y) else {
+            return;
+        };
+        if plan.path_cells.first() == Some(&cell) {
+            return;
+        }
+        let rolled = if plan.kernels.is_state(cell) {
+            super::path::rollout(&plan.kernels, &plan.value_map, cell, plan.goal_cell).ok()
+        } else {
+            None
+        };
+        match rolled {
+            Some(path) => {
+                let mut plan = self.plan.take().expect("checked above");
+                plan.path_cells = path.cells;
+                plan.path_actions = path.actions;
+                self.counters.follows += 1;
+                self.publish_plan(now_ns, &plan, robot, 0.0, 0, false, out);
+                self.plan = Some(plan);
+            }
+            None => self.dirty = true, // off the policy: replan on the next step
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn publish_plan(
+        &mut self,
+        now_ns: u64,
+        plan: &CurrentPlan,
+        robot: &Isometry3<f64>,
+        planning_ms: f32,
+        iterations: u32,
+        with_map: bool,
+        out: &mut Vec<Output>,
+    ) {
+        let Some(grid) = self.grid.as_ref() else {
+            return;
+        };
+        let header = self.header(now_ns);
+        let res = grid.resolution();
+        let poses: Vec<Pose> = plan
+            .path_cells
+            .iter()
+            .enumerate()
+            .map(|(i, &c)| {
+                let (x, y) = grid.cell_centre(c);
+                let a = plan
+                    .path_actions
+                    .get(i)
+                    .or(plan.path_actions.last())
+                    .copied()
+                    .unwrap_or(0);
+                let z = plan.map[c];
+                let iso = Isometry3::new(
+                    nalgebra::Vector3::new(x, y, if z.is_finite() { z as f64 } else { 0.0 }),
+                    nalgebra::Vector3::z() * gait::direction_yaw(a % 8),
+                );
+                pose_from_isometry(&iso)
+            })
+            .collect();
+        let commands = gait::commands(&plan.path_actions, &self.params.gaits, res, yaw(robot));
+        out.push(Output::Path(Path {
+            header: header.clone(),
+            poses: poses
+                .iter()
+                .map(|p| PoseStamped {
+                    header: header.clone(),
+                    pose: *p,
+                })
+                .collect(),
+        }));
+        out.push(Output::GaitPlan(GaitPlan {
+            header,
+            commands,
+            poses,
+        }));
+        if with_map {
+            out.push(Output::HeightMap(self.grid_map(now_ns, plan)));
+        }
+        self.last_reason = plan.note.clone();
+        let status = self.status(
+            now_ns,
+            plan.note.clone(),
+            planning_ms,
+            iterations,
+            Some((&plan.path_cells, &plan.path_actions)),
+        );
+        out.push(Output::Status(status));
+    }
+
+    /// The window as a grid_map message: layers `elevation` (mean height,
+    /// NaN unknown), `count` (points) and `value` (V, NaN where no way to
+    /// the goal), in grid_map's storage order (column-major, index (0, 0) at
+    /// the +x +y corner).
+    fn grid_map(&self, now_ns: u64, plan: &CurrentPlan) -> GridMap {
+        let Some(grid) = self.grid.as_ref() else {
+            return GridMap::default();
+        };
+        let n = grid.size();
+        let (cx, cy) = grid.centre();
+        let counts = grid.counts();
+        let values = &plan.value_map;
+        let layer = |f: &dyn Fn(Cell) -> f32| {
+            let mut data = Vec::with_capacity(n * n);
+            // grid_map index (i, j): i along -x, j along -y; column-major.
+            for j in 0..n {
+                for i in 0..n {
+                    data.push(f(Cell::new(n - 1 - j, n - 1 - i)));
+                }
+            }
+            Float32MultiArray {
+                layout: MultiArrayLayout {
+                    dim: vec![
+                        MultiArrayDimension {
+                            label: "column_index".into(),
+                            size: n as u32,
+                            stride: (n * n) as u32,
+                        },
+                        MultiArrayDimension {
+                            label: "row_index".into(),
+                            size: n as u32,
+                            stride: n as u32,
+                        },
+                    ],
+                    data_offset: 0,
+                },
+                data,
+            }
+        };
+        let elevation = layer(&|c| plan.map[c]);
+        let count = layer(&|c| counts[c] as f32);
+        let value = layer(&|c| {
+            if values.reaches_goal(c) || c == plan.goal_cell {
+                values.values[c]
+            } else {
+                f32::NAN
+            }
+        });
+        let mut pose = Pose::default();
+        pose.position.x = cx;
+        pose.position.y = cy;
+        pose.orientation = Quaternion::identity();
+        GridMap {
+            header: self.header(now_ns),
+            info: GridMapInfo {
+                resolution: grid.resolution(),
+                length_x: n as f64 * grid.resolution(),
+                length_y: n as f64 * grid.resolution(),
+                pose,
+            },
+            layers: vec!["elevation".into(), "count".into(), "value".into()],
+            basic_layers: vec!["elevation".into()],
+            data: vec![elevation, count, value],
+            outer_start_index: 0,
+            inner_start_index: 0,
+        }
+    }
+}
+
+impl super::pointcloud::FieldView for crate::msgs::sensor_msgs::PointField {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn offset(&self) -> u32 {
+        self.offset
+    }
+    fn datatype(&self) -> u8 {
+        self.datatype
+    }
+    fn count(&self) -> u32 {
+        self.count
+    }
+}
