@@ -94,3 +94,122 @@ fn plan_goes_around_the_wall_and_climbs_only_the_step_with_the_high_gait() {
     assert_eq!(status.cycles_to_goal, cycles);
     assert_eq!(plan.poses.len(), cells.len());
 }
+
+fn run(nav: &mut Navigator, msgs: &[(u64, &'static str, DemoMessage)]) -> Vec<Output> {
+    msgs.iter().flat_map(|(t, _, m)| feed(nav, *t, m)).collect()
+}
+
+fn last_status(outputs: &[Output]) -> Option<&NavigatorStatus> {
+    outputs.iter().rev().find_map(|o| match o {
+        Output::Status(s) => Some(s),
+        _ => None,
+    })
+}
+
+/// Odometry stops arriving while clouds still do (and then clouds stop):
+/// an empty plan (stop) and a STALE_INPUT status with the reason, once.
+#[test]
+fn stale_odometry_or_clouds_stop_the_robot_with_the_reason() {
+    let mut nav = navigator();
+    let rec = demo::recording(2.0, 1_000_000_000);
+    run(&mut nav, &rec);
+    assert_eq!(nav.state(), NavigatorStatus::FOLLOWING);
+    // Only clouds from here on, 0.1 s apart: odometry goes stale after 0.5 s.
+    let last = rec.last().unwrap().0;
+    let cloud = rec
+        .iter()
+        .find(|(_, topic, _)| *topic == "/points")
+        .unwrap()
+        .2
+        .clone();
+    let mut stops = 0;
+    let mut reason = String::new();
+    for k in 1..=10u64 {
+        for o in feed(&mut nav, last + k * 100_000_000, &cloud) {
+            match o {
+                Output::GaitPlan(p) if p.commands.is_empty() => stops += 1,
+                Output::Status(s) if s.state == NavigatorStatus::STALE_INPUT => reason = s.reason,
+                _ => {}
+            }
+        }
+    }
+    // A stop when odometry goes stale, another when the clouds (which
+    // cannot be placed without a pose) go stale too; not one per cloud.
+    assert_eq!(stops, 2, "{reason}");
+    assert!(reason.contains("odometry") && reason.contains("point cloud"), "{reason}");
+    assert_eq!(nav.state(), NavigatorStatus::STALE_INPUT);
+    // Nothing new is stale: no new stop.
+    let out = nav.handle(last + 5_000_000_000, hexnav::core::navigator::Input::Tick);
+    assert!(last_status(&out).is_none());
+}
+
+/// A goal outside the 40 m window: the plan heads for the window cell
+/// nearest to it and the status says the goal was clipped.
+#[test]
+fn goal_outside_the_window_is_clipped_and_reported() {
+    let mut nav = navigator();
+    let mut rec = demo::recording(1.0, 1_000_000_000);
+    for (_, _, m) in &mut rec {
+        if let DemoMessage::Goal(g) = m {
+            g.pose.position.x = 500.0;
+            g.pose.position.y = 0.0;
+        }
+    }
+    let out = run(&mut nav, &rec);
+    let status = last_status(&out).unwrap();
+    assert_eq!(
+        status.state,
+        NavigatorStatus::GOAL_CLIPPED,
+        "{}",
+        status.reason
+    );
+    assert!(status.reason.contains("outside"), "{}", status.reason);
+    let plan = nav.current_plan().unwrap();
+    let grid = nav.grid().unwrap();
+    // The known cell nearest to the goal: the scene ends at x = 8 m.
+    let (x, _) = grid.cell_centre(*plan.path_cells.last().unwrap());
+    assert!(x > 7.5, "ends at x = {x}");
+}
+
+/// Bad poses and frames are skipped with a reason, and nothing breaks.
+#[test]
+fn bad_odometry_and_goal_frames_are_skipped() {
+    let mut nav = navigator();
+    let rec = demo::recording(0.5, 1_000_000_000);
+    run(&mut nav, &rec);
+    let mut odom = rec
+        .iter()
+        .find_map(|(_, _, m)| match m {
+            DemoMessage::Odometry(o) => Some(o.clone()),
+            _ => None,
+        })
+        .unwrap();
+    odom.pose.pose.orientation.w = 0.0;
+    let out = nav.handle(2_000_000_000, Input::Odometry(&odom));
+    assert!(out.iter().any(|o| matches!(
+        o,
+        Output::Skipped {
+            kind: hexnav::core::navigator::SkipKind::BadOdometry,
+            ..
+        }
+    )));
+    // Older than the newest odometry: skipped.
+    let mut old = odom.clone();
+    old.pose.pose.orientation.w = 1.0;
+    old.header.stamp = hexnav::msgs::builtin_interfaces::Time::from_nanos(1_000_000_000);
+    let out = nav.handle(2_000_000_000, Input::Odometry(&old));
+    assert!(out.iter().any(|o| matches!(
+        o,
+        Output::Skipped {
+            kind: hexnav::core::navigator::SkipKind::OdometryStampBackwards,
+            ..
+        }
+    )));
+    let mut goal = hexnav::msgs::geometry_msgs::PoseStamped::default();
+    goal.header.frame_id = "map".into();
+    let out = nav.handle(2_000_000_000, Input::Goal(&goal));
+    match out.iter().find(|o| matches!(o, Output::Skipped { .. })) {
+        Some(Output::Skipped { reason, .. }) => assert!(reason.contains("'map'"), "{reason}"),
+        other => panic!("{other:?}"),
+    }
+}

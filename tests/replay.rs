@@ -318,7 +318,9 @@ fn python() -> Option<PathBuf> {
         Some(p) if !p.is_empty() => Some(PathBuf::from(p)),
         _ if required => panic!("HEXNAV_REQUIRE_PYTHON=1 but HEXNAV_PYTHON is not set"),
         _ => {
-            eprintln!("skipped: set HEXNAV_PYTHON to a Python with rosbags, mcap and mcap-ros2-support");
+            eprintln!(
+                "skipped: set HEXNAV_PYTHON to a Python with rosbags, mcap and mcap-ros2-support"
+            );
             None
         }
     }
@@ -331,17 +333,32 @@ fn independent_readers_decode_the_replay_output() {
     let Some(python) = python() else { return };
     let bag = demo_bag("for_python");
     let out = scratch("for_python_out");
-    let o = hexnav(&["replay", bag.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let o = hexnav(&[
+        "replay",
+        bag.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", text(&o));
     let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/python/replay_check.py");
-    let run = Command::new(&python).arg(&script).arg(&out).output().expect("run python");
+    let run = Command::new(&python)
+        .arg(&script)
+        .arg(&out)
+        .output()
+        .expect("run python");
     assert!(run.status.success(), "replay_check.py: {}", text(&run));
     let got: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
 
-    let plan = read_all::<GaitPlan>(&out, "/hexnav/gait_plan").pop().unwrap();
+    let plan = read_all::<GaitPlan>(&out, "/hexnav/gait_plan")
+        .pop()
+        .unwrap();
     let path = read_all::<PathMsg>(&out, "/hexnav/path").pop().unwrap();
-    let map = read_all::<GridMap>(&out, "/hexnav/height_map").pop().unwrap();
-    let status = read_all::<NavigatorStatus>(&out, "/hexnav/status").pop().unwrap();
+    let map = read_all::<GridMap>(&out, "/hexnav/height_map")
+        .pop()
+        .unwrap();
+    let status = read_all::<NavigatorStatus>(&out, "/hexnav/status")
+        .pop()
+        .unwrap();
     let last = path.poses.last().unwrap().pose.position;
     let round = |v: f64| (v * 1e6).round() / 1e6;
     let want = serde_json::json!({

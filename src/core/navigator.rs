@@ -179,6 +179,7 @@ pub struct Navigator {
     dirty: bool,
     state: u8,
     last_reason: String,
+    stale_key: String,
     timer: Box<dyn Fn() -> u64 + Send>,
     counters: Counters,
     last_raster: RasterStats,
@@ -257,6 +258,7 @@ impl Navigator {
             dirty: false,
             state: StatusMsg::IDLE,
             last_reason: String::new(),
+            stale_key: String::new(),
             timer: Box::new(|| 0),
             counters: Counters::default(),
             last_raster: RasterStats::default(),
@@ -490,22 +492,35 @@ impl Navigator {
         };
         let t = &self.params.timeouts;
         let age = |last: Option<u64>| last.map(|l| now_ns.saturating_sub(l) as f64 / 1e9);
-        let stale = match (age(self.last_odom_ns), age(self.last_cloud_ns)) {
-            (None, _) => Some("no odometry received".to_string()),
-            (_, None) => Some("no point cloud received".to_string()),
-            (Some(a), _) if a > t.odom_s => {
-                Some(format!("no odometry for {a:.2} s (limit {} s)", t.odom_s))
-            }
-            (_, Some(a)) if a > t.cloud_s => Some(format!(
-                "no point cloud for {a:.2} s (limit {} s)",
-                t.cloud_s
+        // Every stale input, each with its age; a status goes out when the
+        // set of stale inputs changes, not on every message.
+        let mut parts: Vec<(&str, String)> = Vec::new();
+        match age(self.last_odom_ns) {
+            None => parts.push(("odometry", "no odometry received".into())),
+            Some(a) if a > t.odom_s => parts.push((
+                "odometry",
+                format!("no odometry for {a:.2} s (limit {} s)", t.odom_s),
             )),
-            _ => None,
-        };
-        if let Some(reason) = stale {
-            if self.state != StatusMsg::STALE_INPUT
-                || self.last_reason.split(" for ").next() != reason.split(" for ").next()
-            {
+            _ => {}
+        }
+        match age(self.last_cloud_ns) {
+            None => parts.push(("cloud", "no point cloud received".into())),
+            Some(a) if a > t.cloud_s => parts.push((
+                "cloud",
+                format!("no point cloud for {a:.2} s (limit {} s)", t.cloud_s),
+            )),
+            _ => {}
+        }
+        if !parts.is_empty() {
+            let key: Vec<&str> = parts.iter().map(|(k, _)| *k).collect();
+            let key = key.join("+");
+            if self.state != StatusMsg::STALE_INPUT || self.stale_key != key {
+                self.stale_key = key;
+                let reason = parts
+                    .into_iter()
+                    .map(|(_, r)| r)
+                    .collect::<Vec<_>>()
+                    .join("; ");
                 self.stop(now_ns, StatusMsg::STALE_INPUT, reason, out);
             }
             return;
