@@ -234,9 +234,9 @@ pub fn replay(
     let mut write_outputs = |writer: &mut BagWriter,
                              now: u64,
                              outputs: Vec<Output>,
+                             planned: bool,
                              summary: &mut Summary|
      -> Result<(), WriteError> {
-        let planned = outputs.iter().any(|o| matches!(o, Output::HeightMap(_)));
         for o in outputs {
             match o {
                 Output::Path(m) => writer.write(topics.path, now, now, &encode(&m))?,
@@ -303,9 +303,12 @@ pub fn replay(
                 goal.pose.position.x = x;
                 goal.pose.position.y = y;
                 writer.write(topics.goal, now, now, &encode(&goal))?;
+                let before = nav.counters().plans;
                 let outputs = nav.handle(now, Input::Goal(&goal));
-                write_outputs(writer, now, outputs, &mut summary)?;
+                let planned = nav.counters().plans > before;
+                write_outputs(writer, now, outputs, planned, &mut summary)?;
             }
+            let before = nav.counters().plans;
             let outputs = match &decoded {
                 Decoded::Cloud(m) => nav.handle(now, Input::Cloud(m)),
                 Decoded::Odometry(m) => nav.handle(now, Input::Odometry(m)),
@@ -323,7 +326,8 @@ pub fn replay(
                 }
                 Decoded::NotInput => continue,
             };
-            write_outputs(writer, now, outputs, &mut summary)?;
+            let planned = nav.counters().plans > before;
+            write_outputs(writer, now, outputs, planned, &mut summary)?;
         }
         let damage = decoder
             .join()

@@ -136,7 +136,10 @@ fn stale_odometry_or_clouds_stop_the_robot_with_the_reason() {
     // A stop when odometry goes stale, another when the clouds (which
     // cannot be placed without a pose) go stale too; not one per cloud.
     assert_eq!(stops, 2, "{reason}");
-    assert!(reason.contains("odometry") && reason.contains("point cloud"), "{reason}");
+    assert!(
+        reason.contains("odometry") && reason.contains("point cloud"),
+        "{reason}"
+    );
     assert_eq!(nav.state(), NavigatorStatus::STALE_INPUT);
     // Nothing new is stale: no new stop.
     let out = nav.handle(last + 5_000_000_000, hexnav::core::navigator::Input::Tick);

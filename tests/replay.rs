@@ -391,3 +391,40 @@ fn independent_readers_decode_the_replay_output() {
         }
     }
 }
+
+/// The real VLP-16 frame of the rosbags-written bag goes through the whole
+/// pipeline with nothing skipped. (One 16-beam frame leaves the ground
+/// between its rings unseen, so there is no path yet; the status says so.)
+#[test]
+fn real_rosbags_bag_replays_without_skips() {
+    let bag = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/derived_realclouds_rosbags_mcap");
+    let out = scratch("real_out");
+    let o = hexnav(&[
+        "replay",
+        bag.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-p",
+        "topics.points:=/velodyne_points",
+        "--goal",
+        "5,0",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary["clouds"], 1);
+    assert_eq!(summary["plans"], 1);
+    assert!(summary["planning_ms_p50"].is_number());
+    assert_eq!(summary["final_state"], "no path");
+    assert!(summary["final_reason"]
+        .as_str()
+        .unwrap()
+        .contains("no path"));
+    let maps: Vec<GridMap> = read_all(&out, "/hexnav/height_map");
+    assert_eq!(maps.len(), 1, "the map the planner saw, without values");
+    assert!(maps[0].data[2].data.iter().all(|v| v.is_nan()));
+    assert!(maps[0].data[1].data.iter().any(|&c| c > 0.0));
+    let statuses: Vec<NavigatorStatus> = read_all(&out, "/hexnav/status");
+    assert_eq!(statuses.last().unwrap().state, NavigatorStatus::NO_PATH);
+}

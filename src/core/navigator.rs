@@ -795,6 +795,8 @@ impl Navigator {
                 };
                 let ms = ((self.timer)().saturating_sub(t0)) as f32 / 1e6;
                 self.plan = None;
+                // The map still shows what the planner saw.
+                out.push(Output::HeightMap(self.grid_map(now_ns, &map, None)));
                 self.stop(now_ns, StatusMsg::NO_PATH, reason, out);
                 if let Some(Output::Status(s)) = out.last_mut() {
                     s.planning_time_ms = ms;
@@ -890,7 +892,11 @@ impl Navigator {
             poses,
         }));
         if with_map {
-            out.push(Output::HeightMap(self.grid_map(now_ns, plan)));
+            out.push(Output::HeightMap(self.grid_map(
+                now_ns,
+                &plan.map,
+                Some((&plan.value_map, plan.goal_cell)),
+            )));
         }
         self.last_reason = plan.note.clone();
         let status = self.status(
@@ -907,14 +913,13 @@ impl Navigator {
     /// NaN unknown), `count` (points) and `value` (V, NaN where no way to
     /// the goal), in grid_map's storage order (column-major, index (0, 0) at
     /// the +x +y corner).
-    fn grid_map(&self, now_ns: u64, plan: &CurrentPlan) -> GridMap {
+    fn grid_map(&self, now_ns: u64, map: &HeightMap, values: Option<(&ValueMap, Cell)>) -> GridMap {
         let Some(grid) = self.grid.as_ref() else {
             return GridMap::default();
         };
         let n = grid.size();
         let (cx, cy) = grid.centre();
         let counts = grid.counts();
-        let values = &plan.value_map;
         let layer = |f: &dyn Fn(Cell) -> f32| {
             let mut data = Vec::with_capacity(n * n);
             // grid_map index (i, j): i along -x, j along -y; column-major.
@@ -942,14 +947,11 @@ impl Navigator {
                 data,
             }
         };
-        let elevation = layer(&|c| plan.map[c]);
+        let elevation = layer(&|c| map[c]);
         let count = layer(&|c| counts[c] as f32);
-        let value = layer(&|c| {
-            if values.reaches_goal(c) || c == plan.goal_cell {
-                values.values[c]
-            } else {
-                f32::NAN
-            }
+        let value = layer(&|c| match values {
+            Some((v, goal)) if v.reaches_goal(c) || c == goal => v.values[c],
+            _ => f32::NAN,
         });
         let mut pose = Pose::default();
         pose.position.x = cx;
