@@ -141,5 +141,43 @@ fn decode(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, decode);
+/// Decode + filter + transform + fuse into the default 200 x 200 grid, one
+/// core: the Navigator's per-cloud work before planning. The lidar sits 0.3 m
+/// above the base, rotated a little, so every point goes through the full
+/// transform and all three filters.
+fn rasterise(c: &mut Criterion) {
+    let params = hexnav::params::Params::default();
+    let odom_from_base =
+        hexnav::core::transforms::isometry_from_xyz_rpy([3.0, -2.0, 0.4], [0.0, 0.0, 0.3]);
+    let base_from_lidar =
+        hexnav::core::transforms::isometry_from_xyz_rpy([0.1, 0.0, 0.3], [0.0, 0.05, 0.0]);
+    let mut group = c.benchmark_group("rasterise");
+    for cloud in clouds() {
+        group.throughput(Throughput::Elements(cloud.points()));
+        let mut grid = hexnav::core::height_grid::HeightGrid::new(200, 0.2, 64, (3.0, -2.0));
+        let raster = hexnav::core::height_grid::Rasteriser::new(
+            &odom_from_base,
+            &base_from_lidar,
+            &params.filters,
+            1,
+            &grid,
+        );
+        group.bench_with_input(
+            BenchmarkId::new("decode_filter_fuse", cloud.name),
+            &cloud,
+            |b, cloud| {
+                b.iter(|| {
+                    let mut stats = hexnav::core::height_grid::RasterStats::default();
+                    black_box(cloud.layout())
+                        .for_each_point(|p| raster.add(&mut grid, p, &mut stats))
+                        .expect("valid layout");
+                    black_box(stats)
+                })
+            },
+        );
+    }
+    group.finish();
+}
+
+criterion_group!(benches, decode, rasterise);
 criterion_main!(benches);

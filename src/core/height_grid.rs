@@ -55,6 +55,8 @@ pub struct HeightGrid {
     inv_resolution: f64,
     /// `origin mod size`: the buffer slot of the window's first cell.
     start: (usize, usize),
+    /// `inv_count[n] = 1 / n` for the fusion weights.
+    inv_count: Vec<f32>,
     max_fused: u32,
     origin: (i64, i64),
     cells: Vec<CellStats>,
@@ -69,6 +71,9 @@ impl HeightGrid {
             resolution: resolution_m,
             inv_resolution: 1.0 / resolution_m,
             start: (0, 0),
+            inv_count: (0..=max_fused.max(1))
+                .map(|n| 1.0 / n.max(1) as f32)
+                .collect(),
             max_fused: max_fused.max(1),
             origin: (0, 0),
             cells: vec![CellStats::UNKNOWN; size * size],
@@ -191,23 +196,42 @@ impl HeightGrid {
         let Some(s) = self.slot(x, y) else {
             return false;
         };
-        let max_fused = self.max_fused;
-        let c = &mut self.cells[s];
-        if c.count == 0 {
-            c.mean = z;
-            c.count = 1;
-        } else {
-            // A running mean; past the cap, new points keep their weight, so
-            // the mean follows a changed surface.
-            if c.count < max_fused {
-                c.count += 1;
+        self.fuse_slot(s, z, stamp_ns);
+        true
+    }
+
+    /// Fuses one point into window column `rx`, row `ry` (both < size).
+    #[inline]
+    fn fuse_local(&mut self, rx: usize, ry: usize, z: f32, stamp_ns: u64) {
+        let wrap = |s: usize, r: usize| {
+            let v = s + r;
+            if v >= self.size {
+                v - self.size
+            } else {
+                v
             }
-            c.mean += (z - c.mean) / c.count as f32;
+        };
+        let slot = wrap(self.start.1, ry) * self.size + wrap(self.start.0, rx);
+        self.fuse_slot(slot, z, stamp_ns);
+    }
+
+    #[inline]
+    fn fuse_slot(&mut self, s: usize, z: f32, stamp_ns: u64) {
+        let c = &mut self.cells[s];
+        // A running mean; past the cap, new points keep their weight, so the
+        // mean follows a changed surface. (1 / count from a table: no divide.)
+        if c.count < self.max_fused {
+            c.count += 1;
         }
+        let w = self.inv_count[c.count as usize];
+        c.mean = if c.count == 1 {
+            z
+        } else {
+            c.mean + (z - c.mean) * w
+        };
         c.min = c.min.min(z);
         c.max = c.max.max(z);
         c.last_ns = stamp_ns;
-        true
     }
 
     /// The cell at window row `row` (along +y) and column `col` (along +x).
@@ -360,6 +384,56 @@ mod tests {
         }
     }
 
+    /// The f32 cell-unit fast path puts points where the f64 odom path says,
+    /// and each filter drops what it should.
+    #[test]
+    fn rasteriser_fuses_where_the_odom_transform_says_and_filters() {
+        use crate::core::transforms::isometry_from_xyz_rpy;
+        let filters = crate::params::Filters::default();
+        let odom_from_base = isometry_from_xyz_rpy([103.7, -51.2, 0.4], [0.0, 0.0, 0.7]);
+        let base_from_lidar = isometry_from_xyz_rpy([0.1, 0.0, 0.3], [0.02, 0.05, 0.3]);
+        let odom_from_lidar = odom_from_base * base_from_lidar;
+        let centre = (
+            odom_from_base.translation.vector.x,
+            odom_from_base.translation.vector.y,
+        );
+        let mut grid = HeightGrid::new(100, 0.2, 64, centre);
+        let raster = Rasteriser::new(&odom_from_base, &base_from_lidar, &filters, 7, &grid);
+        let mut stats = RasterStats::default();
+        let mut expected = std::collections::HashMap::new();
+        for i in 0..4000 {
+            let a = i as f32 * 0.37;
+            let r = 0.5 + (i % 97) as f32 * 0.3;
+            let p = [r * a.cos(), r * a.sin(), -0.7 + (i % 13) as f32 * 0.01];
+            raster.add(&mut grid, p, &mut stats);
+            let o = odom_from_lidar * nalgebra::Point3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+            if let Some(c) = grid.cell_of(o.x, o.y) {
+                let fx = o.x / 0.2 - (o.x / 0.2).floor();
+                let fy = o.y / 0.2 - (o.y / 0.2).floor();
+                if fx > 1e-3 && fx < 1.0 - 1e-3 && fy > 1e-3 && fy < 1.0 - 1e-3 {
+                    *expected.entry(c).or_insert(0u32) += 1;
+                }
+            }
+        }
+        assert_eq!(stats.points, 4000);
+        assert!(stats.kept > 1000 && stats.outside_window > 100, "{stats:?}");
+        for (cell, n) in expected {
+            assert!(grid.at(cell).count >= n.min(64), "{cell:?}");
+        }
+        // Filters: too close, on the body, above the band.
+        let mut s = RasterStats::default();
+        raster.add(&mut grid, [0.1, 0.0, 0.0], &mut s);
+        raster.add(&mut grid, [0.0, 0.0, -0.35], &mut s);
+        raster.add(&mut grid, [3.0, 0.0, 2.5], &mut s);
+        raster.add(&mut grid, [f32::NAN, 0.0, 0.0], &mut s);
+        assert_eq!(
+            (s.out_of_range, s.on_body, s.out_of_band),
+            (1, 1, 1),
+            "{s:?}"
+        );
+        assert_eq!(s.kept, 0);
+    }
+
     #[test]
     fn nearest_cell_clamps_to_the_window() {
         let g = HeightGrid::new(10, 1.0, 1, (0.0, 0.0));
@@ -385,43 +459,48 @@ pub struct RasterStats {
     pub outside_window: usize,
 }
 
-/// Point filters and the transform from the lidar to the odom frame, set up
-/// once per cloud.
+/// Point filters and the transform from the lidar into the window, set up
+/// once per cloud. The hot loop runs in `f32` in window-cell units (the
+/// window origin and the cell size are folded into the transform in `f64`),
+/// so a point costs two small matrix products, three compares and a fuse.
 #[derive(Debug, Clone, Copy)]
 pub struct Rasteriser {
-    /// odom_from_lidar as a row-major 3 x 4 matrix.
-    odom_from_lidar: [[f64; 4]; 3],
-    /// base_from_lidar as a row-major 3 x 4 matrix.
-    base_from_lidar: [[f64; 4]; 3],
+    /// Lidar -> (column, row) in cells from the window's first cell, and z
+    /// in odom metres; row-major 3 x 4.
+    cells_from_lidar: [[f32; 4]; 3],
+    /// base_from_lidar, row-major 3 x 4.
+    base_from_lidar: [[f32; 4]; 3],
     min_range_sq: f32,
     max_range_sq: f32,
-    body_box: [f64; 6],
+    body_box: [f32; 6],
     /// Points farther than this from the lidar cannot be on the body.
     body_reach_sq: f32,
     /// Absolute z band in the odom frame.
-    band: (f64, f64),
+    band: (f32, f32),
+    /// Window size in cells, and the window it was set up for.
+    size: f32,
+    origin: (i64, i64),
     stamp_ns: u64,
 }
 
-fn matrix_3x4(iso: &nalgebra::Isometry3<f64>) -> [[f64; 4]; 3] {
-    let m = iso.to_homogeneous();
-    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
+fn matrix_3x4(m: &nalgebra::Matrix4<f64>) -> [[f32; 4]; 3] {
+    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)] as f32))
 }
 
 #[inline]
-fn apply(m: &[[f64; 4]; 3], p: [f32; 3]) -> [f64; 3] {
-    let (x, y, z) = (p[0] as f64, p[1] as f64, p[2] as f64);
-    std::array::from_fn(|r| m[r][0] * x + m[r][1] * y + m[r][2] * z + m[r][3])
+fn apply(m: &[[f32; 4]; 3], p: [f32; 3]) -> [f32; 3] {
+    std::array::from_fn(|r| m[r][0] * p[0] + m[r][1] * p[1] + m[r][2] * p[2] + m[r][3])
 }
 
 impl Rasteriser {
-    /// Filters from the parameters; `height_band_m` is relative to the base
-    /// origin's height in odom.
+    /// Filters from the parameters (`height_band_m` is relative to the base
+    /// origin's height in odom), for points fused into `grid` as it is now.
     pub fn new(
         odom_from_base: &nalgebra::Isometry3<f64>,
         base_from_lidar: &nalgebra::Isometry3<f64>,
         filters: &crate::params::Filters,
         stamp_ns: u64,
+        grid: &HeightGrid,
     ) -> Self {
         let base_z = odom_from_base.translation.vector.z;
         let b = filters.body_box_m;
@@ -437,22 +516,39 @@ impl Rasteriser {
                 }
             }
         }
+        // cells = S * (odom - origin_m): x, y scaled to cells, z kept.
+        let inv = grid.inv_resolution;
+        let origin_m = (
+            grid.origin.0 as f64 * grid.resolution,
+            grid.origin.1 as f64 * grid.resolution,
+        );
+        let mut m = (odom_from_base * base_from_lidar).to_homogeneous();
+        m[(0, 3)] -= origin_m.0;
+        m[(1, 3)] -= origin_m.1;
+        for c in 0..4 {
+            m[(0, c)] *= inv;
+            m[(1, c)] *= inv;
+        }
         Self {
-            odom_from_lidar: matrix_3x4(&(odom_from_base * base_from_lidar)),
-            base_from_lidar: matrix_3x4(base_from_lidar),
+            cells_from_lidar: matrix_3x4(&m),
+            base_from_lidar: matrix_3x4(&base_from_lidar.to_homogeneous()),
             min_range_sq: (filters.min_range_m * filters.min_range_m) as f32,
             max_range_sq: (filters.max_range_m * filters.max_range_m) as f32,
-            body_box: b,
+            body_box: b.map(|v| v as f32),
             body_reach_sq: ((reach + 1e-3) * (reach + 1e-3)) as f32,
             band: (
-                base_z + filters.height_band_m[0],
-                base_z + filters.height_band_m[1],
+                (base_z + filters.height_band_m[0]) as f32,
+                (base_z + filters.height_band_m[1]) as f32,
             ),
+            size: grid.size as f32,
+            origin: grid.origin,
             stamp_ns,
         }
     }
 
-    /// Filters one point (lidar frame) and fuses it into `grid`.
+    /// Filters one point (lidar frame) and fuses it into `grid`, which must
+    /// be the grid this was set up for, not moved since (else nothing is
+    /// fused).
     #[inline]
     pub fn add(&self, grid: &mut HeightGrid, p: [f32; 3], stats: &mut RasterStats) {
         stats.points += 1;
@@ -475,12 +571,15 @@ impl Rasteriser {
                 return;
             }
         }
-        let o = apply(&self.odom_from_lidar, p);
-        if o[2] < self.band.0 || o[2] > self.band.1 {
+        let [cx, cy, z] = apply(&self.cells_from_lidar, p);
+        if z < self.band.0 || z > self.band.1 {
             stats.out_of_band += 1;
             return;
         }
-        if grid.insert(o[0], o[1], o[2] as f32, self.stamp_ns) {
+        // Also false for NaN; cx, cy >= 0 so `as` truncation is floor.
+        if cx >= 0.0 && cy >= 0.0 && cx < self.size && cy < self.size && grid.origin == self.origin
+        {
+            grid.fuse_local(cx as usize, cy as usize, z, self.stamp_ns);
             stats.kept += 1;
         } else {
             stats.outside_window += 1;

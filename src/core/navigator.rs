@@ -466,6 +466,7 @@ impl Navigator {
             &base_from_lidar,
             &self.params.filters,
             stamp,
+            grid,
         );
         let mut stats = RasterStats::default();
         decoder.for_each_point(|p| raster.add(grid, p, &mut stats));

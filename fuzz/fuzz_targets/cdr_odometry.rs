@@ -1,0 +1,19 @@
+//! Fuzzes CDR decoding of `nav_msgs/Odometry`, an input of the
+//! Navigator: any bytes decode to a message or an error, never a panic; a
+//! decoded message re-encodes, decodes again, and re-encodes to the same
+//! bytes (the first decode may have read big-endian or odd padding).
+
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+
+type Msg = hexnav::msgs::nav_msgs::Odometry;
+
+fuzz_target!(|data: &[u8]| {
+    let Ok(msg) = hexnav::msgs::decode::<Msg>(data) else {
+        return;
+    };
+    let again = hexnav::msgs::encode(&msg);
+    let back = hexnav::msgs::decode::<Msg>(&again).expect("re-encoded message decodes");
+    assert_eq!(hexnav::msgs::encode(&back), again, "encoding is stable");
+});
