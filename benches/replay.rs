@@ -1,14 +1,15 @@
 //! Replay throughput: a 10 Hz recording of 32k-point clouds (plus 50 Hz
 //! odometry) through the whole pipeline — bag reading, CDR decoding, the
 //! Navigator (rasterising, replanning at its default 1 s period, following)
-//! and writing the output bag with the inputs copied. Target: >= 50x real
-//! time, i.e. >= 500 clouds/s (criterion's "elements" here are clouds).
+//! and writing the output bag. Target: >= 50x real time, i.e. >= 500
+//! clouds/s (criterion's "elements" here are clouds). The input bag is zstd
+//! (the writer's default), so reading includes decompression.
 
 use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
-use hexnav::bag::{BagReader, BagWriter, WriteOptions};
+use hexnav::bag::{BagReader, BagWriter, Compression, WriteOptions};
 use hexnav::core::capability::CapabilityModel;
 use hexnav::core::navigator::Navigator;
 use hexnav::params::Params;
@@ -30,9 +31,16 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("replay");
     group.sample_size(10);
     group.throughput(Throughput::Elements(clouds));
-    for (name, copy_inputs) in [
-        ("10hz_32k_points_with_inputs", true),
-        ("10hz_32k_points_outputs_only", false),
+    // As `hexnav replay` runs by default (inputs copied, lz4), uncompressed,
+    // and with `--outputs-only`.
+    for (name, copy_inputs, compression) in [
+        ("10hz_32k_points_with_inputs_lz4", true, Compression::Lz4),
+        (
+            "10hz_32k_points_with_inputs_uncompressed",
+            true,
+            Compression::None,
+        ),
+        ("10hz_32k_points_outputs_only", false, Compression::Lz4),
     ] {
         let mut run = 0;
         group.bench_function(name, |b| {
@@ -40,7 +48,11 @@ fn bench(c: &mut Criterion) {
                 run += 1;
                 let out = dir.join(format!("{name}_{run}.mcap"));
                 let mut nav = Navigator::new(Params::default(), model.clone()).unwrap();
-                let mut writer = BagWriter::create(&out, &WriteOptions::default()).unwrap();
+                let write_options = WriteOptions {
+                    compression,
+                    ..WriteOptions::default()
+                };
+                let mut writer = BagWriter::create(&out, &write_options).unwrap();
                 let options = ReplayOptions {
                     goal: None,
                     copy_inputs,
