@@ -26,16 +26,7 @@ fn clouds(bag: &str, topic: &str) -> Vec<PointCloud2> {
 }
 
 fn points(c: &PointCloud2) -> Vec<[f32; 3]> {
-    let layout = CloudLayout {
-        width: c.width,
-        height: c.height,
-        fields: &c.fields,
-        is_bigendian: c.is_bigendian,
-        point_step: c.point_step,
-        row_step: c.row_step,
-        data: &c.data,
-    };
-    let decoded = layout.to_vec().unwrap();
+    let decoded = CloudLayout::of(c).to_vec().unwrap();
     assert_eq!(decoded.stats.non_finite, 0);
     decoded.points
 }

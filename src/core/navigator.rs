@@ -419,16 +419,7 @@ impl Navigator {
             });
             return;
         }
-        let layout = CloudLayout {
-            width: msg.width,
-            height: msg.height,
-            fields: &msg.fields,
-            is_bigendian: msg.is_bigendian,
-            point_step: msg.point_step,
-            row_step: msg.row_step,
-            data: &msg.data,
-        };
-        let decoder = match layout.decoder() {
+        let decoder = match CloudLayout::of(msg).decoder() {
             Ok(d) => d,
             Err(e) => {
                 out.push(Output::Skipped {
@@ -972,20 +963,5 @@ impl Navigator {
             outer_start_index: 0,
             inner_start_index: 0,
         }
-    }
-}
-
-impl super::pointcloud::FieldView for crate::msgs::sensor_msgs::PointField {
-    fn name(&self) -> &str {
-        &self.name
-    }
-    fn offset(&self) -> u32 {
-        self.offset
-    }
-    fn datatype(&self) -> u8 {
-        self.datatype
-    }
-    fn count(&self) -> u32 {
-        self.count
     }
 }

@@ -701,6 +701,36 @@ fn read(point: &[u8], channel: Channel, big_endian: bool) -> f32 {
     }
 }
 
+impl FieldView for crate::msgs::sensor_msgs::PointField {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn offset(&self) -> u32 {
+        self.offset
+    }
+    fn datatype(&self) -> u8 {
+        self.datatype
+    }
+    fn count(&self) -> u32 {
+        self.count
+    }
+}
+
+impl<'a> CloudLayout<'a, crate::msgs::sensor_msgs::PointField> {
+    /// The layout of a wire `PointCloud2`, borrowing its fields and data.
+    pub fn of(msg: &'a crate::msgs::sensor_msgs::PointCloud2) -> Self {
+        Self {
+            width: msg.width,
+            height: msg.height,
+            fields: &msg.fields,
+            is_bigendian: msg.is_bigendian,
+            point_step: msg.point_step,
+            row_step: msg.row_step,
+            data: &msg.data,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
