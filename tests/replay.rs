@@ -428,3 +428,65 @@ fn real_rosbags_bag_replays_without_skips() {
     let statuses: Vec<NavigatorStatus> = read_all(&out, "/hexnav/status");
     assert_eq!(statuses.last().unwrap().state, NavigatorStatus::NO_PATH);
 }
+
+/// An input topic recorded with a schema hexnav does not read (here /odom as
+/// an unknown type): its messages are counted and skipped, the rest plays.
+#[test]
+fn input_topic_with_an_unknown_schema_is_skipped() {
+    let bag = scratch("unknown_schema.mcap");
+    let mut w = BagWriter::create(&bag, &WriteOptions::default()).unwrap();
+    let odom = w
+        .add_topic(
+            "/odom",
+            "acme_msgs/msg/Pose2D",
+            "float64 x\nfloat64 y\n",
+            &OfferedQos::reliable(10),
+        )
+        .unwrap();
+    let points = w
+        .add_topic(
+            "/points",
+            PointCloud2::TYPE_NAME,
+            &PointCloud2::schema_text(),
+            &OfferedQos::sensor_data(),
+        )
+        .unwrap();
+    for (t, _, msg) in demo::recording_with(1.0, 1_000_000_000, 0.5) {
+        match msg {
+            demo::DemoMessage::Odometry(_) => {
+                w.write(odom, t, t, &[0, 1, 0, 0, 0, 0, 0, 0]).unwrap()
+            }
+            demo::DemoMessage::Cloud(c) => w.write(points, t, t, &encode(&c)).unwrap(),
+            _ => {}
+        }
+    }
+    w.finish().unwrap();
+    let out = scratch("unknown_schema_out");
+    let o = hexnav(&[
+        "replay",
+        bag.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let entry = &summary["skipped"]["input topic of another type"];
+    assert_eq!(entry["count"], 51, "{summary}");
+    assert!(entry["first_reason"]
+        .as_str()
+        .unwrap()
+        .contains("acme_msgs/msg/Pose2D"));
+    // Clouds without odometry cannot be placed: counted too, nothing fused.
+    assert_eq!(summary["clouds"], 0);
+    assert_eq!(
+        summary["skipped"]["no odometry at the cloud's stamp"]["count"], 10,
+        "{summary}"
+    );
+    // The unknown topic is still copied through.
+    let reader = BagReader::open(&out).unwrap();
+    assert_eq!(
+        reader.topic("/odom").unwrap().type_name,
+        "acme_msgs/msg/Pose2D"
+    );
+}
