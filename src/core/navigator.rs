@@ -551,7 +551,7 @@ impl Navigator {
         if self.goal_changed || due || (self.state == StatusMsg::STALE_INPUT && self.dirty) {
             self.replan(now_ns, goal, &robot, out);
         } else if self.state == StatusMsg::FOLLOWING || self.state == StatusMsg::GOAL_CLIPPED {
-            self.follow(now_ns, goal, &robot, out);
+            self.follow(now_ns, &robot, out);
         }
     }
 
@@ -798,7 +798,7 @@ impl Navigator {
     }
 
     /// The robot moved to another cell: follow the existing policy from it.
-    fn follow(&mut self, now_ns: u64, _goal: Goal, robot: &Isometry3<f64>, out: &mut Vec<Output>) {
+    fn follow(&mut self, now_ns: u64, robot: &Isometry3<f64>, out: &mut Vec<Output>) {
         let (Some(grid), Some(plan)) = (self.grid.as_ref(), self.plan.as_ref()) else {
             return;
         };
@@ -818,16 +818,18 @@ impl Navigator {
         } else {
             None
         };
-        match rolled {
-            Some(path) => {
-                let mut plan = self.plan.take().expect("checked above");
+        match (rolled, self.plan.take()) {
+            (Some(path), Some(mut plan)) => {
                 plan.path_cells = path.cells;
                 plan.path_actions = path.actions;
                 self.counters.follows += 1;
                 self.publish_plan(now_ns, &plan, robot, 0.0, 0, false, out);
                 self.plan = Some(plan);
             }
-            None => self.dirty = true, // off the policy: replan on the next step
+            (_, plan) => {
+                self.plan = plan;
+                self.dirty = true; // off the policy: replan on the next step
+            }
         }
     }
 

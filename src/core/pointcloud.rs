@@ -39,24 +39,27 @@
 
 use thiserror::Error;
 
-/// `sensor_msgs/PointField` datatype codes and their sizes.
+/// `sensor_msgs/PointField` datatype codes (the wire type's constants) and
+/// their sizes.
 pub mod datatype {
+    use crate::msgs::sensor_msgs::PointField;
+
     /// `int8`.
-    pub const INT8: u8 = 1;
+    pub const INT8: u8 = PointField::INT8;
     /// `uint8`.
-    pub const UINT8: u8 = 2;
+    pub const UINT8: u8 = PointField::UINT8;
     /// `int16`.
-    pub const INT16: u8 = 3;
+    pub const INT16: u8 = PointField::INT16;
     /// `uint16`.
-    pub const UINT16: u8 = 4;
+    pub const UINT16: u8 = PointField::UINT16;
     /// `int32`.
-    pub const INT32: u8 = 5;
+    pub const INT32: u8 = PointField::INT32;
     /// `uint32`.
-    pub const UINT32: u8 = 6;
+    pub const UINT32: u8 = PointField::UINT32;
     /// `float32`.
-    pub const FLOAT32: u8 = 7;
+    pub const FLOAT32: u8 = PointField::FLOAT32;
     /// `float64`.
-    pub const FLOAT64: u8 = 8;
+    pub const FLOAT64: u8 = PointField::FLOAT64;
 
     /// Bytes per element of a datatype; `None` for an unknown code.
     pub fn size(code: u8) -> Option<u32> {
