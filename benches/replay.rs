@@ -31,16 +31,16 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("replay");
     group.sample_size(10);
     group.throughput(Throughput::Elements(clouds));
-    // As `hexnav replay` runs by default (inputs copied, lz4), uncompressed,
-    // and with `--outputs-only`.
+    // As `hexnav replay` runs by default (outputs only, lz4), and with
+    // `--with-inputs` (lz4 and uncompressed).
     for (name, copy_inputs, compression) in [
+        ("10hz_32k_points_outputs_only", false, Compression::Lz4),
         ("10hz_32k_points_with_inputs_lz4", true, Compression::Lz4),
         (
             "10hz_32k_points_with_inputs_uncompressed",
             true,
             Compression::None,
         ),
-        ("10hz_32k_points_outputs_only", false, Compression::Lz4),
     ] {
         let mut run = 0;
         group.bench_function(name, |b| {

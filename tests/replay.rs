@@ -83,6 +83,7 @@ fn replay_plans_around_the_wall_with_the_high_gait_only_on_the_step() {
         bag.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
+        "--with-inputs",
         "--json",
     ]);
     assert!(o.status.success(), "{}", text(&o));
@@ -92,7 +93,8 @@ fn replay_plans_around_the_wall_with_the_high_gait_only_on_the_step() {
     assert_eq!(summary["final_state"], "following");
     assert!(summary["skipped"].as_object().unwrap().is_empty());
 
-    // Inputs are copied through; every output topic is there.
+    // With --with-inputs the inputs are copied through; every output topic
+    // is there.
     let plans: Vec<GaitPlan> = read_all(&out, "/hexnav/gait_plan");
     let paths: Vec<PathMsg> = read_all(&out, "/hexnav/path");
     let maps: Vec<GridMap> = read_all(&out, "/hexnav/height_map");
@@ -171,9 +173,13 @@ fn damaged_bag_plays_up_to_the_damage_and_exits_3() {
         clouds > 20 && clouds < 200,
         "{clouds} clouds before the damage"
     );
-    // The output is a complete bag holding what was read.
+    // The output is a complete bag holding what was read; by default it
+    // holds hexnav's outputs only.
     let plans: Vec<GaitPlan> = read_all(&out, "/hexnav/gait_plan");
     assert!(!plans.is_empty());
+    let reader = BagReader::open(&out).unwrap();
+    let names: Vec<&str> = reader.topics().iter().map(|t| t.name.as_str()).collect();
+    assert!(names.iter().all(|n| n.starts_with("/hexnav/")), "{names:?}");
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("skipped"),
         "{}",
@@ -338,6 +344,7 @@ fn independent_readers_decode_the_replay_output() {
         bag.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
+        "--with-inputs",
     ]);
     assert!(o.status.success(), "{}", text(&o));
     let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/python/replay_check.py");
@@ -467,6 +474,7 @@ fn input_topic_with_an_unknown_schema_is_skipped() {
         bag.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
+        "--with-inputs",
         "--json",
     ]);
     assert_eq!(o.status.code(), Some(3), "{}", text(&o));
@@ -483,7 +491,7 @@ fn input_topic_with_an_unknown_schema_is_skipped() {
         summary["skipped"]["no odometry at the cloud's stamp"]["count"], 10,
         "{summary}"
     );
-    // The unknown topic is still copied through.
+    // With --with-inputs the unknown topic is still copied through.
     let reader = BagReader::open(&out).unwrap();
     assert_eq!(
         reader.topic("/odom").unwrap().type_name,

@@ -1,5 +1,5 @@
 //! `hexnav replay`: run the Navigator over a recorded bag in bag time and
-//! write what it would have published, next to the inputs, into a new bag.
+//! write what it would have published (and, asked, the inputs) into a new bag.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -19,9 +19,11 @@ use super::{emit, InputError, UsageError};
 ///
 /// Reads the input topics (by default /points, /odom, /goal_pose, /tf,
 /// /tf_static; see params/hexnav.yaml) in log-time order, runs the Navigator
-/// in bag time, and writes an output bag with every input message plus
-/// /hexnav/path, /hexnav/gait_plan, /hexnav/height_map and /hexnav/status.
-/// Open it in Foxglove, or play it with `ros2 bag play`.
+/// in bag time, and writes an output bag with what hexnav publishes:
+/// /hexnav/path, /hexnav/gait_plan, /hexnav/height_map and /hexnav/status
+/// (plus the goal given with --goal). Open it in Foxglove together with the
+/// input bag (both files at once), or pass --with-inputs for one bag that
+/// holds both (slower: the inputs are recompressed).
 ///
 /// Exit status: 0 done, 1 error, 3 done but damaged or unusable input was
 /// skipped (listed in the summary).
@@ -48,9 +50,11 @@ pub struct ReplayArgs {
     /// Replace the output if it exists.
     #[arg(long)]
     pub force: bool,
-    /// Write only hexnav's outputs, not the input messages.
+    /// Copy every input message into the output bag too, so one file shows
+    /// the clouds with the plans (about half the speed: the copies are
+    /// compressed again).
     #[arg(long)]
-    pub outputs_only: bool,
+    pub with_inputs: bool,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -190,7 +194,7 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<()> {
     let bar = super::progress_bar(reader.message_count().unwrap_or(0), quiet, "replay");
     let options = ReplayOptions {
         goal: args.goal,
-        copy_inputs: !args.outputs_only,
+        copy_inputs: args.with_inputs,
     };
     let mut summary = replay(&reader, &mut writer, &mut nav, &options, || bar.inc(1))
         .with_context(|| format!("replaying {}", args.bag.display()))?;

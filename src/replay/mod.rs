@@ -7,6 +7,8 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
+mod queue;
+
 use crate::bag::{BagError, BagMessage, BagReader, BagWriter, OfferedQos, TopicId, WriteError};
 use crate::core::navigator::{Input, Navigator, Output};
 use crate::msgs::builtin_interfaces::Time;
@@ -158,12 +160,28 @@ fn decode_input(
     decoded.unwrap_or_else(|e| Decoded::Skip("undecodable message", format!("{name}: {e}")))
 }
 
+/// Bytes each queue between the replay's stages may hold.
+const QUEUE_BYTES: usize = 64 << 20;
+
+/// Work for the writing stage.
+enum WriteJob {
+    /// Copy an input message through.
+    Copy(BagMessage),
+    /// Write one of hexnav's outputs, stamped `now`.
+    Write {
+        topic: TopicId,
+        now: u64,
+        data: Vec<u8>,
+    },
+}
+
 struct OutTopics {
     path: TopicId,
     gait: TopicId,
     map: TopicId,
     status: TopicId,
-    goal: TopicId,
+    /// Only when a goal is given on the command line.
+    goal: Option<TopicId>,
 }
 
 /// What to replay and how.
@@ -211,12 +229,17 @@ pub fn replay(
             &NavigatorStatus::schema_text(),
             &OfferedQos::reliable(10),
         )?,
-        goal: writer.add_topic(
-            &t.goal,
-            PoseStamped::TYPE_NAME,
-            &PoseStamped::schema_text(),
-            &OfferedQos::reliable(1),
-        )?,
+        goal: options
+            .goal
+            .map(|_| {
+                writer.add_topic(
+                    &t.goal,
+                    PoseStamped::TYPE_NAME,
+                    &PoseStamped::schema_text(),
+                    &OfferedQos::reliable(1),
+                )
+            })
+            .transpose()?,
     };
     let expected = [
         (t.points.as_str(), PointCloud2::TYPE_NAME),
@@ -231,32 +254,10 @@ pub fn replay(
     let mut last_ns = 0u64;
     let mut last_status: Option<NavigatorStatus> = None;
 
-    let mut write_outputs = |writer: &mut BagWriter,
-                             now: u64,
-                             outputs: Vec<Output>,
-                             planned: bool,
-                             summary: &mut Summary|
-     -> Result<(), WriteError> {
-        for o in outputs {
-            match o {
-                Output::Path(m) => writer.write(topics.path, now, now, &encode(&m))?,
-                Output::GaitPlan(m) => writer.write(topics.gait, now, now, &encode(&m))?,
-                Output::HeightMap(m) => writer.write(topics.map, now, now, &encode(&m))?,
-                Output::Status(m) => {
-                    writer.write(topics.status, now, now, &encode(&m))?;
-                    if planned {
-                        planning_ms.push(m.planning_time_ms as f64);
-                    }
-                    last_status = Some(m);
-                }
-                Output::Skipped { kind, reason } => summary.skip(kind.name(), reason),
-            }
-        }
-        Ok(())
-    };
-
-    // Reading, decompressing and decoding run on their own thread, ahead of
-    // the Navigator and the writer by at most a few messages.
+    // Three stages, each on its own thread: reading, decompressing and
+    // decoding; the Navigator; and writing (copying and compressing). The
+    // queues between them hold up to QUEUE_BYTES each, enough to ride out a
+    // replan without stalling the reader.
     let mut goal_pending = options.goal;
     let messages = reader.messages()?;
     let copy_inputs = options.copy_inputs;
@@ -266,12 +267,17 @@ pub fn replay(
         t.goal.clone(),
         t.tf_static.clone(),
     );
-    std::thread::scope(|scope| -> Result<(), ReplayError> {
-        let (tx, rx) = std::sync::mpsc::sync_channel::<(BagMessage, Decoded)>(8);
+    let written = std::thread::scope(|scope| -> Result<(), WriteError> {
+        let (decoded_tx, decoded_rx) = queue::bounded::<(BagMessage, Decoded)>(QUEUE_BYTES);
         let decoder = scope.spawn(move || {
             let mut messages = messages;
             for msg in messages.by_ref() {
                 let decoded = decode_input(&msg, &expected, &names);
+                // A decoded cloud holds a second copy of the payload.
+                let mut bytes = msg.data.len() + 64;
+                if matches!(decoded, Decoded::Cloud(_)) {
+                    bytes += msg.data.len();
+                }
                 let msg = if copy_inputs {
                     msg
                 } else {
@@ -280,20 +286,68 @@ pub fn replay(
                         ..msg
                     }
                 };
-                if tx.send((msg, decoded)).is_err() {
+                if decoded_tx.send((msg, decoded), bytes).is_err() {
                     break;
                 }
             }
             messages.damage().to_vec()
         });
-        for (msg, decoded) in rx {
+        let (write_tx, write_rx) = queue::bounded::<WriteJob>(QUEUE_BYTES);
+        let writing = scope.spawn(move || -> Result<(), WriteError> {
+            for job in write_rx {
+                match job {
+                    WriteJob::Copy(msg) => writer.copy_message(&msg)?,
+                    WriteJob::Write { topic, now, data } => writer.write(topic, now, now, &data)?,
+                }
+            }
+            Ok(())
+        });
+        let mut send = |job: WriteJob| -> bool {
+            let bytes = match &job {
+                WriteJob::Copy(msg) => msg.data.len(),
+                WriteJob::Write { data, .. } => data.len(),
+            } + 64;
+            write_tx.send(job, bytes).is_ok()
+        };
+        let mut handle_outputs = |send: &mut dyn FnMut(WriteJob) -> bool,
+                                  now: u64,
+                                  outputs: Vec<Output>,
+                                  planned: bool,
+                                  summary: &mut Summary|
+         -> bool {
+            for o in outputs {
+                let (topic, data) = match o {
+                    Output::Path(m) => (topics.path, encode(&m)),
+                    Output::GaitPlan(m) => (topics.gait, encode(&m)),
+                    Output::HeightMap(m) => (topics.map, encode(&m)),
+                    Output::Status(m) => {
+                        let data = encode(&m);
+                        if planned {
+                            planning_ms.push(m.planning_time_ms as f64);
+                        }
+                        last_status = Some(m);
+                        (topics.status, data)
+                    }
+                    Output::Skipped { kind, reason } => {
+                        summary.skip(kind.name(), reason);
+                        continue;
+                    }
+                };
+                if !send(WriteJob::Write { topic, now, data }) {
+                    return false;
+                }
+            }
+            true
+        };
+        for (msg, decoded) in decoded_rx {
             summary.messages_read += 1;
             progress();
             let now = msg.log_time_ns;
             first_ns.get_or_insert(now);
             last_ns = last_ns.max(now);
-            if copy_inputs {
-                writer.copy_message(&msg)?;
+            // A failed send means the writer stopped on an error, returned below.
+            if copy_inputs && !send(WriteJob::Copy(msg)) {
+                break;
             }
             if let Some((x, y)) = goal_pending.take() {
                 let mut goal = PoseStamped {
@@ -302,11 +356,16 @@ pub fn replay(
                 };
                 goal.pose.position.x = x;
                 goal.pose.position.y = y;
-                writer.write(topics.goal, now, now, &encode(&goal))?;
+                let data = encode(&goal);
                 let before = nav.counters().plans;
                 let outputs = nav.handle(now, Input::Goal(&goal));
                 let planned = nav.counters().plans > before;
-                write_outputs(writer, now, outputs, planned, &mut summary)?;
+                let goal_sent = topics
+                    .goal
+                    .is_none_or(|topic| send(WriteJob::Write { topic, now, data }));
+                if !goal_sent || !handle_outputs(&mut send, now, outputs, planned, &mut summary) {
+                    break;
+                }
             }
             let before = nav.counters().plans;
             let outputs = match &decoded {
@@ -327,16 +386,23 @@ pub fn replay(
                 Decoded::NotInput => continue,
             };
             let planned = nav.counters().plans > before;
-            write_outputs(writer, now, outputs, planned, &mut summary)?;
+            if !handle_outputs(&mut send, now, outputs, planned, &mut summary) {
+                break;
+            }
         }
+        drop(write_tx);
+        let written = writing
+            .join()
+            .unwrap_or_else(|e| std::panic::resume_unwind(e));
         let damage = decoder
             .join()
             .unwrap_or_else(|e| std::panic::resume_unwind(e));
         for d in damage {
             summary.skip("damaged bag", d.to_string());
         }
-        Ok(())
-    })?;
+        written
+    });
+    written?;
 
     let counters = nav.counters();
     summary.clouds = counters.clouds;
