@@ -9,4 +9,5 @@ pub mod msgs;
 pub mod params;
 pub mod render;
 pub mod replay;
+pub mod sim;
 pub mod train;

@@ -1,0 +1,7 @@
+//! The simulator: worlds like the paper's, a spinning lidar cast against
+//! their terrain, odometry with drift, and a hexapod that executes the
+//! Navigator's gait commands cycle by cycle. Sans-IO like the core: it takes
+//! a seed and returns stamped messages; the `hexnav sim` command records
+//! them and draws the run.
+
+pub mod terrain;
