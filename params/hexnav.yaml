@@ -40,6 +40,7 @@ hexnav:
       replan_period_s: 1.0          # replan at most this often while data arrives; 0 = every cloud [s]
       goal_tolerance_m: 0.3         # goal reached within this horizontal distance [m]
       height_quantum_m: 0.01        # heights are rounded to this before planning [m]
+      fill_unknown_m: 1.0           # plan over unknown cells this close to known ground as their nearest known cell; 0 = seen cells only [m]
     timeouts:
       odom_s: 0.5                   # odometry older than this behind the newest input: stop [s]
       cloud_s: 1.0                  # no cloud for this long: stop [s]

@@ -176,6 +176,11 @@ pub struct PlannerParams {
     /// Heights are rounded to this before planning, as the capability
     /// module was trained (also makes unchanged patches hit the cache) [m].
     pub height_quantum_m: f64,
+    /// Unknown cells within this of known ground are planned over as the
+    /// nearest known cell (nearest-neighbour inpainting, as grid_map's
+    /// inpaint filter): the ring the lidar cannot see around the robot,
+    /// and gaps behind corners. 0 = plan over seen cells only [m].
+    pub fill_unknown_m: f64,
 }
 
 impl Default for PlannerParams {
@@ -192,6 +197,7 @@ impl Default for PlannerParams {
             replan_period_s: 1.0,
             goal_tolerance_m: 0.3,
             height_quantum_m: 0.01,
+            fill_unknown_m: 1.0,
         }
     }
 }
@@ -464,6 +470,7 @@ impl Params {
         non_negative("planner.replan_period_s", p.replan_period_s)?;
         non_negative("planner.goal_tolerance_m", p.goal_tolerance_m)?;
         non_negative("planner.height_quantum_m", p.height_quantum_m)?;
+        non_negative("planner.fill_unknown_m", p.fill_unknown_m)?;
         positive("timeouts.odom_s", self.timeouts.odom_s)?;
         positive("timeouts.cloud_s", self.timeouts.cloud_s)?;
         let t = &self.gaits;

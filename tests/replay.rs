@@ -400,8 +400,10 @@ fn independent_readers_decode_the_replay_output() {
 }
 
 /// The real VLP-16 frame of the rosbags-written bag goes through the whole
-/// pipeline with nothing skipped. (One 16-beam frame leaves the ground
-/// between its rings unseen, so there is no path yet; the status says so.)
+/// pipeline with nothing skipped. One 16-beam frame leaves the ground
+/// between its rings unseen: planning over seen cells only there is no path
+/// yet (the status says so); with the default inpainting of unknown cells
+/// near known ground there is one.
 #[test]
 fn real_rosbags_bag_replays_without_skips() {
     let bag = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -414,6 +416,8 @@ fn real_rosbags_bag_replays_without_skips() {
         out.to_str().unwrap(),
         "-p",
         "topics.points:=/velodyne_points",
+        "-p",
+        "planner.fill_unknown_m:=0",
         "--goal",
         "5,0",
         "--json",
@@ -434,6 +438,24 @@ fn real_rosbags_bag_replays_without_skips() {
     assert!(maps[0].data[1].data.iter().any(|&c| c > 0.0));
     let statuses: Vec<NavigatorStatus> = read_all(&out, "/hexnav/status");
     assert_eq!(statuses.last().unwrap().state, NavigatorStatus::NO_PATH);
+
+    let filled = scratch("real_out_filled");
+    let o = hexnav(&[
+        "replay",
+        bag.to_str().unwrap(),
+        "--out",
+        filled.to_str().unwrap(),
+        "-p",
+        "topics.points:=/velodyne_points",
+        "--goal",
+        "5,0",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary["final_state"], "following", "{summary}");
+    let plans: Vec<GaitPlan> = read_all(&filled, "/hexnav/gait_plan");
+    assert!(!plans.last().unwrap().commands.is_empty());
 }
 
 /// An input topic recorded with a schema hexnav does not read (here /odom as

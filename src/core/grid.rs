@@ -154,7 +154,65 @@ impl<T> std::ops::IndexMut<Cell> for Grid<T> {
 /// maze, a hole in terrain, an unknown cell in a live map).
 pub type HeightMap = Grid<f32>;
 
+/// Nearest-neighbour inpainting: every unknown (NaN) cell within
+/// `radius_cells` 8-connected steps of a known cell takes the height of the
+/// nearest one (breadth-first, ties to the first in row-major order).
+/// Returns how many cells were filled.
+pub fn fill_unknown(map: &mut HeightMap, radius_cells: usize) -> usize {
+    if radius_cells == 0 {
+        return 0;
+    }
+    let (rows, cols) = (map.rows(), map.cols());
+    let mut frontier: Vec<Cell> = (0..map.len())
+        .map(|i| map.cell(i))
+        .filter(|&c| map[c].is_finite())
+        .collect();
+    let mut filled = 0;
+    for _ in 0..radius_cells {
+        let mut next = Vec::new();
+        for &c in &frontier {
+            let h = map[c];
+            for dr in -1..=1 {
+                for dc in -1..=1 {
+                    if let Some(n) = c.offset(dr, dc, rows, cols) {
+                        if map[n].is_nan() {
+                            map[n] = h;
+                            filled += 1;
+                            next.push(n);
+                        }
+                    }
+                }
+            }
+        }
+        if next.is_empty() {
+            break;
+        }
+        frontier = next;
+    }
+    filled
+}
+
 /// True if the height map has ground at `cell` (inside and finite).
 pub fn has_ground(map: &HeightMap, cell: Cell) -> bool {
     map.get(cell).is_some_and(|h| h.is_finite())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fill_unknown_reaches_radius_steps_from_the_nearest_known_cell() {
+        let mut m = Grid::filled(1, 9, f32::NAN);
+        m[Cell::new(0, 0)] = 1.0;
+        m[Cell::new(0, 8)] = 3.0;
+        assert_eq!(fill_unknown(&mut m, 2), 4);
+        let row: Vec<f32> = m.as_slice().to_vec();
+        assert_eq!(&row[..3], &[1.0, 1.0, 1.0]);
+        assert!(row[3].is_nan() && row[4].is_nan() && row[5].is_nan());
+        assert_eq!(&row[6..], &[3.0, 3.0, 3.0]);
+        let mut none = Grid::filled(2, 2, f32::NAN);
+        assert_eq!(fill_unknown(&mut none, 5), 0);
+        assert_eq!(fill_unknown(&mut m, 0), 0);
+    }
 }

@@ -732,6 +732,8 @@ impl Navigator {
                 out,
             );
         };
+        let fill_cells = (p.fill_unknown_m / grid.resolution()).floor() as usize;
+        super::grid::fill_unknown(&mut map, fill_cells);
         let Some((goal_cell, clipped, note)) = self.goal_cell(&map, goal) else {
             self.plan = None;
             return self.stop(
