@@ -23,6 +23,7 @@ hexnav:
       min_points: 1                 # points before a cell's height is known [points]
       max_fused_points: 64          # temporal fusion: a cell's mean weighs at most this many points [points]
       recentre_distance_m: 1.0      # recentre the window once the robot is this far from its centre [m]
+      height_estimate: mean         # cell height: mean of its points (the paper's) | visible_max (highest point below the lowest ray over the cell) [mode]
     filters:
       min_range_m: 0.3              # drop points closer to the lidar [m]
       max_range_m: 30.0             # drop points farther from the lidar [m]
@@ -40,7 +41,10 @@ hexnav:
       replan_period_s: 1.0          # replan at most this often while data arrives; 0 = every cloud [s]
       goal_tolerance_m: 0.3         # goal reached within this horizontal distance [m]
       height_quantum_m: 0.01        # heights are rounded to this before planning [m]
-      fill_unknown_m: 1.0           # plan over unknown cells this close to known ground as their nearest known cell; 0 = seen cells only [m]
+      fill_unknown_m: 2.0           # plan over unknown cells this close to the robot at the height of the ground under it (the lidar's blind ring); 0 = seen cells only [m]
+      base_height_m: 0.15           # base frame height above the ground under the feet [m]
+      inpaint_m: 1.0                # then plan over unknown cells this close to known ground at the lowest known height beside them (gaps between lidar rings); 0 = off [m]
+      allow_unknown: false          # then plan over the remaining unknown cells as ground at the robot's feet (optimistic, as Nav2) [bool]
     timeouts:
       odom_s: 0.5                   # odometry older than this behind the newest input: stop [s]
       cloud_s: 1.0                  # no cloud for this long: stop [s]

@@ -9,9 +9,9 @@
 use std::path::Path;
 
 use crate::bag::{BagWriter, FinishedBag, OfferedQos, WriteError, WriteOptions};
-use crate::core::transforms::{isometry_from_xyz_rpy, pose_from_isometry};
+use crate::core::transforms::{isometry_from_xyz_rpy, pose_from_isometry, transform_from_isometry};
 use crate::msgs::builtin_interfaces::Time;
-use crate::msgs::geometry_msgs::{PoseStamped, Transform, TransformStamped};
+use crate::msgs::geometry_msgs::{PoseStamped, TransformStamped};
 use crate::msgs::nav_msgs::Odometry;
 use crate::msgs::sensor_msgs::{PointCloud2, PointField};
 use crate::msgs::std_msgs::Header;
@@ -127,20 +127,11 @@ pub fn recording_with(
     let mut out = Vec::new();
     let base = isometry_from_xyz_rpy([0.0, 0.0, BASE_HEIGHT_M], [0.0, 0.0, 0.0]);
     let lidar = isometry_from_xyz_rpy(LIDAR_XYZ_M, [0.0, 0.0, 0.0]);
-    let t = lidar.translation.vector;
-    let q = lidar.rotation.quaternion();
-    let mut tf = TransformStamped {
+    let tf = TransformStamped {
         header: Header::new(Time::from_nanos(start_ns), "base_link"),
         child_frame_id: "lidar".into(),
-        transform: Transform::default(),
+        transform: transform_from_isometry(&lidar),
     };
-    tf.transform.translation.x = t.x;
-    tf.transform.translation.y = t.y;
-    tf.transform.translation.z = t.z;
-    tf.transform.rotation.x = q.i;
-    tf.transform.rotation.y = q.j;
-    tf.transform.rotation.z = q.k;
-    tf.transform.rotation.w = q.w;
     out.push((
         start_ns,
         "/tf_static",

@@ -106,6 +106,11 @@ pub struct GridParams {
     pub max_fused_points: u32,
     /// The window recentres on the robot once it is this far from the centre [m].
     pub recentre_distance_m: f64,
+    /// A cell's height: `mean` of its points (the paper's), or
+    /// `visible_max`, its highest point no higher than the lowest lidar
+    /// ray that passed over it (steps and walls do not bleed into the
+    /// cells beside them).
+    pub height_estimate: String,
 }
 
 impl Default for GridParams {
@@ -116,6 +121,7 @@ impl Default for GridParams {
             min_points: 1,
             max_fused_points: 64,
             recentre_distance_m: 1.0,
+            height_estimate: "mean".into(),
         }
     }
 }
@@ -176,11 +182,23 @@ pub struct PlannerParams {
     /// Heights are rounded to this before planning, as the capability
     /// module was trained (also makes unchanged patches hit the cache) [m].
     pub height_quantum_m: f64,
-    /// Unknown cells within this of known ground are planned over as the
-    /// nearest known cell (nearest-neighbour inpainting, as grid_map's
-    /// inpaint filter): the ring the lidar cannot see around the robot,
-    /// and gaps behind corners. 0 = plan over seen cells only [m].
+    /// Unknown cells within this of the robot are planned over at the
+    /// height of the ground under it (as elevation_mapping initialises the
+    /// area around a legged robot's feet): a lidar cannot see the ground
+    /// close around itself, nor round a corner until it is there.
+    /// 0 = plan over seen cells only [m].
     pub fill_unknown_m: f64,
+    /// Height of the base frame above the ground under the feet [m].
+    pub base_height_m: f64,
+    /// Then unknown cells within this of known ground are planned over at
+    /// the lowest known height next to them, layer by layer (the gaps
+    /// between a sparse lidar's rings; walls do not spread into them).
+    /// 0 = off [m].
+    pub inpaint_m: f64,
+    /// Plan over the cells still unknown after that as ground at the
+    /// robot's feet (optimistic, as Nav2's `allow_unknown`): a sparse lidar
+    /// sees little far ahead, and the plan corrects itself as it does.
+    pub allow_unknown: bool,
 }
 
 impl Default for PlannerParams {
@@ -197,7 +215,10 @@ impl Default for PlannerParams {
             replan_period_s: 1.0,
             goal_tolerance_m: 0.3,
             height_quantum_m: 0.01,
-            fill_unknown_m: 1.0,
+            fill_unknown_m: 2.0,
+            base_height_m: 0.15,
+            inpaint_m: 1.0,
+            allow_unknown: false,
         }
     }
 }
@@ -461,6 +482,15 @@ impl Params {
                 format!("must be in [0, 1), got {}", p.prune_below),
             ));
         }
+        if !["mean", "visible_max"].contains(&self.grid.height_estimate.as_str()) {
+            return Err(invalid(
+                "grid.height_estimate",
+                format!(
+                    "must be mean or visible_max, got {:?}",
+                    self.grid.height_estimate
+                ),
+            ));
+        }
         if !["off", "uncertain", "all"].contains(&p.symmetrise.as_str()) {
             return Err(invalid(
                 "planner.symmetrise",
@@ -471,6 +501,8 @@ impl Params {
         non_negative("planner.goal_tolerance_m", p.goal_tolerance_m)?;
         non_negative("planner.height_quantum_m", p.height_quantum_m)?;
         non_negative("planner.fill_unknown_m", p.fill_unknown_m)?;
+        non_negative("planner.base_height_m", p.base_height_m)?;
+        non_negative("planner.inpaint_m", p.inpaint_m)?;
         positive("timeouts.odom_s", self.timeouts.odom_s)?;
         positive("timeouts.cloud_s", self.timeouts.cloud_s)?;
         let t = &self.gaits;

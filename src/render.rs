@@ -96,3 +96,90 @@ pub fn render_plan(
     }
     img
 }
+
+/// A simulated run from above: the terrain's heights (grey ramp, black =
+/// no ground), the last plan (cyan), the true trajectory (red), the start
+/// (green) and the goal (magenta). Points are world `(x, y)` [m]; the
+/// terrain's cell `(0, 0)` has its lower-left corner at `origin`; row 0 is
+/// drawn at the bottom.
+pub fn render_run(
+    heights: &HeightMap,
+    resolution_m: f64,
+    origin: (f64, f64),
+    trajectory: &[(f64, f64)],
+    plan: &[(f64, f64)],
+    goal: (f64, f64),
+    scale: u32,
+) -> RgbImage {
+    let s = scale.max(1);
+    let (rows, cols) = (heights.rows() as u32, heights.cols() as u32);
+    let finite: Vec<f32> = heights
+        .as_slice()
+        .iter()
+        .copied()
+        .filter(|h| h.is_finite())
+        .collect();
+    let lo = finite.iter().copied().fold(f32::INFINITY, f32::min);
+    let hi = finite.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let span = if hi > lo { hi - lo } else { 1.0 };
+    let mut img = RgbImage::from_pixel(cols * s, rows * s, Rgb([0, 0, 0]));
+    for r in 0..rows {
+        for c in 0..cols {
+            let h = heights[Cell::new(r as usize, c as usize)];
+            let px = if h.is_finite() {
+                let t = (h - lo) / span;
+                let g = (70.0 + 180.0 * t) as u8;
+                Rgb([g, g, g])
+            } else {
+                Rgb([0, 0, 0])
+            };
+            for dy in 0..s {
+                for dx in 0..s {
+                    img.put_pixel(c * s + dx, (rows - 1 - r) * s + dy, px);
+                }
+            }
+        }
+    }
+    let (w, h) = (cols * s, rows * s);
+    let to_px = |(x, y): (f64, f64)| -> Option<(i64, i64)> {
+        let px = (x - origin.0) / resolution_m * s as f64;
+        let py = (y - origin.1) / resolution_m * s as f64;
+        (px >= 0.0 && py >= 0.0 && px < w as f64 && py < h as f64)
+            .then_some((px as i64, (h as f64 - 1.0 - py) as i64))
+    };
+    let dot = |img: &mut RgbImage, p: (f64, f64), radius: i64, colour: Rgb<u8>| {
+        if let Some((cx, cy)) = to_px(p) {
+            for dy in -radius..=radius {
+                for dx in -radius..=radius {
+                    let (x, y) = (cx + dx, cy + dy);
+                    if x >= 0 && y >= 0 && (x as u32) < w && (y as u32) < h {
+                        img.put_pixel(x as u32, y as u32, colour);
+                    }
+                }
+            }
+        }
+    };
+    let line = |img: &mut RgbImage, pts: &[(f64, f64)], colour: Rgb<u8>| {
+        for seg in pts.windows(2) {
+            let (a, b) = (seg[0], seg[1]);
+            let n = (((b.0 - a.0).hypot(b.1 - a.1) / resolution_m * s as f64) as usize).max(1);
+            for i in 0..=n {
+                let u = i as f64 / n as f64;
+                dot(
+                    img,
+                    (a.0 + u * (b.0 - a.0), a.1 + u * (b.1 - a.1)),
+                    0,
+                    colour,
+                );
+            }
+        }
+    };
+    line(&mut img, plan, Rgb([0, 200, 230]));
+    line(&mut img, trajectory, Rgb([230, 30, 30]));
+    let r = (s as i64 / 2).max(2);
+    if let Some(&start) = trajectory.first() {
+        dot(&mut img, start, r, Rgb([20, 200, 20]));
+    }
+    dot(&mut img, goal, r, Rgb([255, 0, 255]));
+    img
+}

@@ -4,6 +4,7 @@ mod demo_bag;
 mod eval;
 mod plan;
 mod replay;
+mod sim;
 mod train;
 
 use std::path::{Path, PathBuf};
@@ -49,6 +50,8 @@ enum Command {
     DemoBag(demo_bag::DemoBagArgs),
     /// Replay a recorded bag through the Navigator; record what it publishes.
     Replay(replay::ReplayArgs),
+    /// Run a world in closed loop (lidar, odometry, Navigator, hexapod) and record it.
+    Sim(sim::SimArgs),
 }
 
 /// Benchmark environment names on the command line.
@@ -88,6 +91,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Plan(args) => plan::run(args),
         Command::Replay(args) => replay::run(args, cli.quiet),
         Command::DemoBag(args) => demo_bag::run(args),
+        Command::Sim(args) => sim::run(args, cli.quiet),
     }
 }
 

@@ -75,7 +75,7 @@ pub enum CompressionName {
     Zstd,
 }
 
-fn parse_xy(s: &str) -> Result<(f64, f64), String> {
+pub(super) fn parse_xy(s: &str) -> Result<(f64, f64), String> {
     let parts: Vec<&str> = s.split(',').collect();
     match parts.as_slice() {
         [x, y] => {
@@ -138,7 +138,7 @@ fn default_out(bag: &Path) -> PathBuf {
 }
 
 /// Removes a previous output at `out` when allowed.
-fn clear_out(out: &Path, force: bool, is_default: bool) -> anyhow::Result<()> {
+pub(super) fn clear_out(out: &Path, force: bool, is_default: bool) -> anyhow::Result<()> {
     if !out.exists() {
         return Ok(());
     }

@@ -154,40 +154,42 @@ impl<T> std::ops::IndexMut<Cell> for Grid<T> {
 /// maze, a hole in terrain, an unknown cell in a live map).
 pub type HeightMap = Grid<f32>;
 
-/// Nearest-neighbour inpainting: every unknown (NaN) cell within
-/// `radius_cells` 8-connected steps of a known cell takes the height of the
-/// nearest one (breadth-first, ties to the first in row-major order).
-/// Returns how many cells were filled.
-pub fn fill_unknown(map: &mut HeightMap, radius_cells: usize) -> usize {
-    if radius_cells == 0 {
-        return 0;
-    }
+/// Fills unknown (NaN) cells up to `layers` 8-connected steps from known
+/// ones, one layer at a time: each takes the lowest height among its known
+/// neighbours of the layers before. Gaps between ground take the ground's
+/// height, and a wall beside a gap does not spread into it. Returns how
+/// many cells were filled.
+pub fn inpaint_lowest(map: &mut HeightMap, layers: usize) -> usize {
     let (rows, cols) = (map.rows(), map.cols());
-    let mut frontier: Vec<Cell> = (0..map.len())
-        .map(|i| map.cell(i))
-        .filter(|&c| map[c].is_finite())
-        .collect();
     let mut filled = 0;
-    for _ in 0..radius_cells {
-        let mut next = Vec::new();
-        for &c in &frontier {
-            let h = map[c];
+    for _ in 0..layers {
+        let mut layer: Vec<(Cell, f32)> = Vec::new();
+        for i in 0..map.len() {
+            let c = map.cell(i);
+            if !map[c].is_nan() {
+                continue;
+            }
+            let mut lowest = f32::INFINITY;
             for dr in -1..=1 {
                 for dc in -1..=1 {
                     if let Some(n) = c.offset(dr, dc, rows, cols) {
-                        if map[n].is_nan() {
-                            map[n] = h;
-                            filled += 1;
-                            next.push(n);
+                        if map[n].is_finite() {
+                            lowest = lowest.min(map[n]);
                         }
                     }
                 }
             }
+            if lowest.is_finite() {
+                layer.push((c, lowest));
+            }
         }
-        if next.is_empty() {
+        if layer.is_empty() {
             break;
         }
-        frontier = next;
+        filled += layer.len();
+        for (c, h) in layer {
+            map[c] = h;
+        }
     }
     filled
 }
@@ -202,17 +204,23 @@ mod tests {
     use super::*;
 
     #[test]
-    fn fill_unknown_reaches_radius_steps_from_the_nearest_known_cell() {
-        let mut m = Grid::filled(1, 9, f32::NAN);
-        m[Cell::new(0, 0)] = 1.0;
-        m[Cell::new(0, 8)] = 3.0;
-        assert_eq!(fill_unknown(&mut m, 2), 4);
-        let row: Vec<f32> = m.as_slice().to_vec();
-        assert_eq!(&row[..3], &[1.0, 1.0, 1.0]);
-        assert!(row[3].is_nan() && row[4].is_nan() && row[5].is_nan());
-        assert_eq!(&row[6..], &[3.0, 3.0, 3.0]);
+    fn inpainting_takes_the_lowest_neighbour_layer_by_layer() {
+        // ground 0 | gap | wall 1 | gap ... : the gap next to the wall
+        // takes the ground, not the wall.
+        let mut m = Grid::from_vec(
+            1,
+            7,
+            vec![0.0, f32::NAN, 1.0, f32::NAN, f32::NAN, f32::NAN, 0.5],
+        )
+        .unwrap();
+        assert_eq!(inpaint_lowest(&mut m, 1), 3);
+        assert_eq!(m.as_slice()[1], 0.0);
+        assert_eq!(m.as_slice()[3], 1.0);
+        assert!(m.as_slice()[4].is_nan());
+        assert_eq!(m.as_slice()[5], 0.5);
+        assert_eq!(inpaint_lowest(&mut m, 5), 1);
+        assert_eq!(m.as_slice()[4], 0.5);
         let mut none = Grid::filled(2, 2, f32::NAN);
-        assert_eq!(fill_unknown(&mut none, 5), 0);
-        assert_eq!(fill_unknown(&mut m, 0), 0);
+        assert_eq!(inpaint_lowest(&mut none, 3), 0);
     }
 }

@@ -16,6 +16,19 @@ fn floor_i64(v: f64) -> i64 {
     i - ((i as f64) > v) as i64
 }
 
+/// How a cell's height is estimated from its points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HeightEstimate {
+    /// The mean of its points (the paper's choice). Points on the vertical
+    /// faces of steps and walls pull a cell's mean toward its neighbour's.
+    Mean,
+    /// Its highest point, but no higher than the lowest lidar ray that
+    /// passed over it (and no lower than its lowest point): the top of what
+    /// stands there, with the face points of a neighbouring step or wall,
+    /// which rays over the cell show to be above its ground, cut off.
+    VisibleMax,
+}
+
 /// What a cell knows.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CellStats {
@@ -29,6 +42,9 @@ pub struct CellStats {
     pub count: u32,
     /// Stamp of the last point [ns].
     pub last_ns: u64,
+    /// Lowest height at which a lidar ray passed over the cell without
+    /// hitting it [m]: its ground is below that (+inf until a ray has).
+    pub ceiling: f32,
 }
 
 impl CellStats {
@@ -38,6 +54,7 @@ impl CellStats {
         max: f32::NEG_INFINITY,
         count: 0,
         last_ns: 0,
+        ceiling: f32::INFINITY,
     };
 
     /// True once any point landed here.
@@ -234,6 +251,22 @@ impl HeightGrid {
         c.last_ns = stamp_ns;
     }
 
+    /// Lowers the ceiling of window column `rx`, row `ry` (both < size) to `z`.
+    #[inline]
+    fn lower_ceiling_local(&mut self, rx: usize, ry: usize, z: f32) {
+        let wrap = |s: usize, r: usize| {
+            let v = s + r;
+            if v >= self.size {
+                v - self.size
+            } else {
+                v
+            }
+        };
+        let slot = wrap(self.start.1, ry) * self.size + wrap(self.start.0, rx);
+        let c = &mut self.cells[slot];
+        c.ceiling = c.ceiling.min(z);
+    }
+
     /// The cell at window row `row` (along +y) and column `col` (along +x).
     pub fn at(&self, cell: Cell) -> &CellStats {
         let n = self.size as i64;
@@ -269,21 +302,26 @@ impl HeightGrid {
         )
     }
 
-    /// The window as a planning map (row 0 = lowest y): mean heights of cells
-    /// with at least `min_points` points, rounded to `quantum_m` (0 = not
-    /// rounded); NaN elsewhere.
-    pub fn height_map(&self, min_points: u32, quantum_m: f64) -> HeightMap {
+    /// The window as a planning map (row 0 = lowest y): the height of cells
+    /// with at least `min_points` points by `estimate`, rounded to
+    /// `quantum_m` (0 = not rounded); NaN elsewhere.
+    pub fn height_map(
+        &self,
+        min_points: u32,
+        quantum_m: f64,
+        estimate: HeightEstimate,
+    ) -> HeightMap {
         let mut map = Grid::filled(self.size, self.size, f32::NAN);
         let q = quantum_m as f32;
         for row in 0..self.size {
             for col in 0..self.size {
                 let c = self.at(Cell::new(row, col));
                 if c.count >= min_points.max(1) {
-                    map[Cell::new(row, col)] = if q > 0.0 {
-                        (c.mean / q).round() * q
-                    } else {
-                        c.mean
+                    let h = match estimate {
+                        HeightEstimate::Mean => c.mean,
+                        HeightEstimate::VisibleMax => c.ceiling.clamp(c.min, c.max),
                     };
+                    map[Cell::new(row, col)] = if q > 0.0 { (h / q).round() * q } else { h };
                 }
             }
         }
@@ -326,10 +364,10 @@ mod tests {
             (1.5, 1.0, 2.0, 2, 2)
         );
         assert_eq!(g.cell_centre(cell), (0.25, 0.25));
-        let map = g.height_map(1, 0.0);
+        let map = g.height_map(1, 0.0, HeightEstimate::Mean);
         assert_eq!(map[cell], 1.5);
         assert!(map[Cell::new(0, 0)].is_nan(), "unknown stays unknown");
-        assert!(g.height_map(3, 0.0)[cell].is_nan());
+        assert!(g.height_map(3, 0.0, HeightEstimate::Mean)[cell].is_nan());
     }
 
     #[test]
@@ -481,7 +519,16 @@ pub struct Rasteriser {
     size: f32,
     origin: (i64, i64),
     stamp_ns: u64,
+    /// Lower the ceilings of the cells each kept point's ray passes over.
+    clear: bool,
+    /// Cell edge [m].
+    resolution: f32,
 }
+
+/// How far before a point its ray stops lowering ceilings [m]: range noise
+/// puts points a few centimetres beyond the surface the ray hit, and at a
+/// grazing angle that last stretch runs inside the solid.
+pub const CLEAR_MARGIN_M: f32 = 0.1;
 
 fn matrix_3x4(m: &nalgebra::Matrix4<f64>) -> [[f32; 4]; 3] {
     std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)] as f32))
@@ -543,6 +590,81 @@ impl Rasteriser {
             size: grid.size as f32,
             origin: grid.origin,
             stamp_ns,
+            clear: true,
+            resolution: grid.resolution as f32,
+        }
+    }
+
+    /// Without ray clearing (ceilings stay as they are).
+    pub fn without_clearing(mut self) -> Self {
+        self.clear = false;
+        self
+    }
+
+    /// Walks the ray from the lidar to `end` (window cells, odom z) over
+    /// the cells before the one it ends in, lowering each one's ceiling to
+    /// the lowest height of the ray above it (2-D DDA).
+    #[inline]
+    fn lower_ceilings(&self, grid: &mut HeightGrid, end: [f32; 3]) {
+        let m = &self.cells_from_lidar;
+        let (x0, y0, z0) = (m[0][3], m[1][3], m[2][3]);
+        if !(x0 >= 0.0 && y0 >= 0.0 && x0 < self.size && y0 < self.size) {
+            return;
+        }
+        let (dx, dy, dz) = (end[0] - x0, end[1] - y0, end[2] - z0);
+        let res = self.resolution;
+        let length_m = ((dx * res).powi(2) + (dy * res).powi(2) + dz * dz).sqrt();
+        let t_stop = 1.0 - CLEAR_MARGIN_M / length_m.max(1e-6);
+        if t_stop <= 0.0 {
+            return;
+        }
+        let (mut ix, mut iy) = (x0 as i64, y0 as i64);
+        let (ex, ey) = (end[0] as i64, end[1] as i64);
+        let step_x: i64 = if dx > 0.0 { 1 } else { -1 };
+        let step_y: i64 = if dy > 0.0 { 1 } else { -1 };
+        // Ray parameter t in [0, 1] at the next x / y boundary, and per cell.
+        let inv = |d: f32| {
+            if d.abs() > 1e-9 {
+                1.0 / d.abs()
+            } else {
+                f32::INFINITY
+            }
+        };
+        let (dtx, dty) = (inv(dx), inv(dy));
+        let frac = |p: f32, i: i64, step: i64| {
+            if step > 0 {
+                (i + 1) as f32 - p
+            } else {
+                p - i as f32
+            }
+        };
+        let mut tx = frac(x0, ix, step_x) * dtx;
+        let mut ty = frac(y0, iy, step_y) * dty;
+        let mut t_in = 0.0f32;
+        let n = self.size as i64;
+        // At most one step per cell boundary between the two ends.
+        let steps = (ex - ix).abs() + (ey - iy).abs();
+        for _ in 0..steps {
+            if t_in >= t_stop {
+                break;
+            }
+            let t_out = tx.min(ty).min(t_stop);
+            // The ray's lowest height over this cell.
+            let z = z0 + dz * if dz < 0.0 { t_out } else { t_in };
+            if ix >= 0 && iy >= 0 && ix < n && iy < n {
+                grid.lower_ceiling_local(ix as usize, iy as usize, z);
+            }
+            if tx < ty {
+                ix += step_x;
+                tx += dtx;
+            } else {
+                iy += step_y;
+                ty += dty;
+            }
+            t_in = t_out;
+            if ix == ex && iy == ey {
+                break;
+            }
         }
     }
 
@@ -581,6 +703,9 @@ impl Rasteriser {
         {
             grid.fuse_local(cx as usize, cy as usize, z, self.stamp_ns);
             stats.kept += 1;
+            if self.clear {
+                self.lower_ceilings(grid, [cx, cy, z]);
+            }
         } else {
             stats.outside_window += 1;
         }

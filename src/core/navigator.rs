@@ -15,7 +15,7 @@ use super::actions::ActionSet;
 use super::capability::{CapabilityError, CapabilityModel};
 use super::gait;
 use super::grid::{Cell, HeightMap};
-use super::height_grid::{HeightGrid, RasterStats, Rasteriser};
+use super::height_grid::{HeightEstimate, HeightGrid, RasterStats, Rasteriser};
 use super::kernels::{KernelOptions, Kernels, PatchCache, Symmetrise};
 use super::planner::{plan, PlanError};
 use super::pointcloud::CloudLayout;
@@ -675,6 +675,47 @@ impl Navigator {
         Some(cell)
     }
 
+    /// Unknown cells within `planner.fill_unknown_m` of the robot get the
+    /// height of the ground under it (base height minus
+    /// `planner.base_height_m`), rounded like the map.
+    fn fill_near_robot(&self, map: &mut HeightMap, robot: &Isometry3<f64>) {
+        let Some(grid) = self.grid.as_ref() else {
+            return;
+        };
+        let p = &self.params.planner;
+        let v = robot.translation.vector;
+        let Some(centre) = grid.cell_of(v.x, v.y) else {
+            return;
+        };
+        let ground = self.ground_under(robot);
+        let reach = (p.fill_unknown_m / grid.resolution()).floor() as i32;
+        let r2 = p.fill_unknown_m * p.fill_unknown_m;
+        for dr in -reach..=reach {
+            for dc in -reach..=reach {
+                let Some(c) = centre.offset(dr, dc, map.rows(), map.cols()) else {
+                    continue;
+                };
+                let (x, y) = grid.cell_centre(c);
+                if map[c].is_nan() && (x - v.x).powi(2) + (y - v.y).powi(2) <= r2 {
+                    map[c] = ground;
+                }
+            }
+        }
+    }
+
+    /// The ground height under the robot (base height minus
+    /// `planner.base_height_m`), rounded like the map.
+    fn ground_under(&self, robot: &Isometry3<f64>) -> f32 {
+        let p = &self.params.planner;
+        let q = p.height_quantum_m as f32;
+        let ground = (robot.translation.vector.z - p.base_height_m) as f32;
+        if q > 0.0 {
+            (ground / q).round() * q
+        } else {
+            ground
+        }
+    }
+
     /// The goal cell: inside the window, or the nearest window cell; if that
     /// has no ground, the known cell nearest to the goal.
     fn goal_cell(&self, map: &HeightMap, goal: Goal) -> Option<(Cell, bool, String)> {
@@ -721,7 +762,12 @@ impl Navigator {
             return;
         };
         let p = &self.params.planner;
-        let mut map = grid.height_map(self.params.grid.min_points, p.height_quantum_m);
+        let estimate = if self.params.grid.height_estimate == "mean" {
+            HeightEstimate::Mean
+        } else {
+            HeightEstimate::VisibleMax
+        };
+        let mut map = grid.height_map(self.params.grid.min_points, p.height_quantum_m, estimate);
         let origin = grid.origin();
         let Some(start) = self.start_cell(&mut map, robot) else {
             self.plan = None;
@@ -732,8 +778,17 @@ impl Navigator {
                 out,
             );
         };
-        let fill_cells = (p.fill_unknown_m / grid.resolution()).floor() as usize;
-        super::grid::fill_unknown(&mut map, fill_cells);
+        self.fill_near_robot(&mut map, robot);
+        let layers = (p.inpaint_m / grid.resolution()).floor() as usize;
+        super::grid::inpaint_lowest(&mut map, layers);
+        if p.allow_unknown {
+            let ground = self.ground_under(robot);
+            for h in map.as_mut_slice() {
+                if h.is_nan() {
+                    *h = ground;
+                }
+            }
+        }
         let Some((goal_cell, clipped, note)) = self.goal_cell(&map, goal) else {
             self.plan = None;
             return self.stop(

@@ -74,6 +74,17 @@ pub fn pose_from_isometry(iso: &Isometry3<f64>) -> Pose {
     pose
 }
 
+/// An isometry as a `geometry_msgs/Transform`.
+pub fn transform_from_isometry(iso: &Isometry3<f64>) -> Transform {
+    let pose = pose_from_isometry(iso);
+    let mut t = Transform::default();
+    t.translation.x = pose.position.x;
+    t.translation.y = pose.position.y;
+    t.translation.z = pose.position.z;
+    t.rotation = pose.orientation;
+    t
+}
+
 /// An isometry from translation and roll/pitch/yaw.
 pub fn isometry_from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Isometry3<f64> {
     Isometry3::from_parts(

@@ -181,10 +181,7 @@ impl Hexapod {
     pub fn set_plan(&mut self, plan: &GaitPlan) {
         self.commands = plan.commands.clone();
         self.command = 0;
-        self.left_m = self
-            .commands
-            .first()
-            .map_or(0.0, |c| c.distance_m as f64);
+        self.left_m = self.commands.first().map_or(0.0, |c| c.distance_m as f64);
     }
 
     /// The body's pose at `t_s` (between cycle ends, interpolated along the
@@ -251,13 +248,14 @@ impl Hexapod {
         };
         let p = &self.params;
         let step = (cmd.step_length_m as f64).min(self.left_m);
-        if !(step.is_finite() && step > 0.0) || !(cmd.direction_in_body_rad as f64).is_finite() {
+        if !(step.is_finite() && step > 0.0 && (cmd.direction_in_body_rad as f64).is_finite()) {
             // An unusable command: skip it.
             self.left_m = 0.0;
             return self.command + 1 < self.commands.len();
         }
         self.left_m -= step;
-        let heading = self.pose.yaw + cmd.direction_in_body_rad as f64 + gauss(rng) * p.heading_noise_rad;
+        let heading =
+            self.pose.yaw + cmd.direction_in_body_rad as f64 + gauss(rng) * p.heading_noise_rad;
         let length = step * (1.0 + gauss(rng) * p.step_noise);
         let from = self.pose;
         let target = Pose2 {
@@ -417,7 +415,14 @@ mod tests {
             }
         }
         let terrain = Terrain::new(h, RESOLUTION_M, (0.0, 0.0));
-        let robot = Hexapod::new(HexapodParams::default(), Pose2 { x: 0.0, y: 0.0, yaw: 0.0 });
+        let robot = Hexapod::new(
+            HexapodParams::default(),
+            Pose2 {
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.0,
+            },
+        );
         let dynamics = true_dynamics();
         let mut checked = 0;
         for i in 0..terrain.heights().len() {
@@ -445,7 +450,14 @@ mod tests {
         let mut h = Grid::filled(1, 6, 0.0f32);
         h[Cell::new(0, 2)] = 0.5; // a thin wall
         let t = Terrain::new(h, 0.2, (0.0, 0.0));
-        let robot = Hexapod::new(HexapodParams::default(), Pose2 { x: 0.0, y: 0.0, yaw: 0.0 });
+        let robot = Hexapod::new(
+            HexapodParams::default(),
+            Pose2 {
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.0,
+            },
+        );
         // 0.38 -> 0.62 jumps over nothing: it crosses the wall cell.
         assert_eq!(
             crossed_cells(&t, (0.38, 0.1), (0.62, 0.1)).unwrap(),
@@ -512,6 +524,9 @@ mod tests {
         let first_riser_x = 12.0 * 0.2;
         let second_riser_x = 15.0 * 0.2;
         assert!(x > first_riser_x && x < second_riser_x, "{x}");
-        assert_eq!(robot.stats().stalls, records.iter().filter(|r| !r.moved).count());
+        assert_eq!(
+            robot.stats().stalls,
+            records.iter().filter(|r| !r.moved).count()
+        );
     }
 }

@@ -5,3 +5,8 @@
 //! them and draws the run.
 
 pub mod terrain;
+pub mod world;
+pub mod hexapod;
+pub mod lidar;
+pub mod closed_loop;
+pub mod record;

@@ -34,9 +34,10 @@ impl Terrain {
     /// lower-left corner at `origin_m`.
     pub fn new(heights: HeightMap, resolution_m: f64, origin_m: (f64, f64)) -> Self {
         let finite = heights.as_slice().iter().copied().filter(|h| h.is_finite());
-        let (min_height, max_height) = finite.fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), h| {
-            (lo.min(h), hi.max(h))
-        });
+        let (min_height, max_height) = finite
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), h| {
+                (lo.min(h), hi.max(h))
+            });
         Self {
             heights,
             resolution_m,

@@ -180,10 +180,7 @@ impl World {
     /// Checks that the start and goal are on the map, on ground, and not
     /// inside an obstacle (some neighbour can step onto them).
     pub fn validate(&self) -> Result<(), WorldError> {
-        for (what, (x, y)) in [
-            ("start", (self.start.0, self.start.1)),
-            ("goal", self.goal),
-        ] {
+        for (what, (x, y)) in [("start", (self.start.0, self.start.1)), ("goal", self.goal)] {
             let bad = |why: String| WorldError::BadPoint { what, x, y, why };
             if !(x.is_finite() && y.is_finite()) {
                 return Err(bad("is not a finite point".into()));
@@ -350,7 +347,7 @@ impl World {
     /// goal far apart on the same reachable ground.
     pub fn random(seed: u64) -> Self {
         let m = 60;
-        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0f_4a11);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x005e_ed0f_4a11);
         let t = hexapod::generate(m, &mut rng);
         let mut h = t.heights;
         // A wall all round, so the lidar sees the edge.
@@ -524,11 +521,7 @@ fn far_pair(t: &Terrain, rng: &mut impl Rng) -> ((f64, f64), (f64, f64)) {
     far_pair_within(t, f64::INFINITY, rng)
 }
 
-fn far_pair_within(
-    t: &Terrain,
-    radius_m: f64,
-    rng: &mut impl Rng,
-) -> ((f64, f64), (f64, f64)) {
+fn far_pair_within(t: &Terrain, radius_m: f64, rng: &mut impl Rng) -> ((f64, f64), (f64, f64)) {
     let h = t.heights();
     let (x0, y0, x1, y1) = t.bounds();
     let centre = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
@@ -569,7 +562,9 @@ mod tests {
         for name in WORLD_NAMES.iter().filter(|n| **n != "real_map") {
             let w = World::named(name, 1, None).unwrap();
             w.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
-            let cycles = w.optimal_cycles().unwrap_or_else(|| panic!("{name} unreachable"));
+            let cycles = w
+                .optimal_cycles()
+                .unwrap_or_else(|| panic!("{name} unreachable"));
             assert!(cycles > 5.0, "{name}: {cycles}");
             assert!(w.time_limit_s > cycles * LIMIT_CYCLE_S);
         }
@@ -601,7 +596,11 @@ mod tests {
     fn bad_start_or_goal_is_refused() {
         let mut w = World::narrow();
         w.goal = (100.0, 0.5);
-        assert!(w.validate().unwrap_err().to_string().contains("off the map"));
+        assert!(w
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("off the map"));
         let mut w = World::narrow();
         w.goal = (4.5, 1.0); // inside the dividing wall
         assert!(w.validate().unwrap_err().to_string().contains("obstacle"));

@@ -1,0 +1,291 @@
+//! `hexnav sim`: run a world in closed loop and record it.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::Args;
+
+use hexnav::bag::{BagWriter, WriteOptions};
+use hexnav::core::actions::ActionSet;
+use hexnav::sim::closed_loop::{Outcome, Sim, SimParams, SimSummary};
+use hexnav::sim::lidar::RaycastMethod;
+use hexnav::sim::record::Recorder;
+use hexnav::sim::world::{World, WorldError, WORLD_NAMES};
+
+use super::replay::{load_params, weights_path};
+use super::{emit, InputError, OffMapError, UsageError};
+
+/// The real outdoor lidar map `real_map` is built from, beside the crate.
+const REAL_MAP_PCD: &str = "../shared/data/hdl_localization_map2.pcd";
+
+/// Run a world in closed loop: lidar, odometry, the Navigator and the hexapod.
+///
+/// The simulated robot walks the Navigator's triangle-gait commands cycle by
+/// cycle; its true capability is the core's hexapod environment (a cycle
+/// across a step higher than the gait can climb stalls). Everything is
+/// recorded to a rosbag2 bag: /points, /odom, /tf, /tf_static, /goal_pose,
+/// hexnav's /hexnav/* outputs and the true pose on /sim/ground_truth (replay
+/// it with `hexnav replay`, open it in Foxglove). Also writes a PNG of the
+/// true trajectory over the terrain with the last plan.
+///
+/// Worlds: stairs, uneven, u_turn, narrow, left_turn, random (seeded),
+/// real_map (the lidar map in ../shared/data, or --map FILE.pcd).
+///
+/// Exit status: 0 goal reached, 1 error, 2 bad command line, 3 bad map file,
+/// 4 not reached (time limit, or no path: the robot was stopped).
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    /// The world.
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(WORLD_NAMES))]
+    pub world: String,
+    /// Seed of the noise (lidar, odometry, execution) and of `random`'s terrain.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output bag folder [default: sim_<world>_<seed>, replaced if it is a
+    /// previous run's].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// The trajectory picture [default: <out>.png]; `--png none` for none.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// Replace the output if it exists.
+    #[arg(long)]
+    pub force: bool,
+    /// The lidar map for real_map (.pcd).
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    /// Goal `x,y` in the world frame [m] instead of the world's own.
+    #[arg(long, value_parser = super::replay::parse_xy, allow_hyphen_values = true)]
+    pub goal: Option<(f64, f64)>,
+    /// Time limit [s] instead of the world's own.
+    #[arg(long)]
+    pub time_limit: Option<f64>,
+    /// Navigator parameter file (ROS 2 format, see params/hexnav.yaml).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Override one Navigator parameter: `-p planner.replan_period_s:=0.5`.
+    #[arg(short = 'p', long = "param", value_name = "NAME:=VALUE")]
+    pub overrides: Vec<String>,
+    /// Ray caster: dda (exact, fast) or parry (the reference, slower).
+    #[arg(long, value_enum, default_value = "dda")]
+    pub raycast: RaycastName,
+    /// Lidar azimuth step [deg] (default 0.2: 1800 steps a revolution).
+    #[arg(long)]
+    pub lidar_azimuth_step_deg: Option<f64>,
+    /// Lidar revolutions per second [Hz] (default 10).
+    #[arg(long)]
+    pub lidar_rate_hz: Option<f64>,
+    /// Lidar maximum range [m] (default 30).
+    #[arg(long)]
+    pub lidar_max_range_m: Option<f64>,
+    /// Leave the clouds out of the bag (smaller; replay then has nothing to map).
+    #[arg(long)]
+    pub no_clouds: bool,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `--raycast` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RaycastName {
+    /// The exact 2-D DDA march (spinning fast path).
+    Dda,
+    /// parry3d against the terrain mesh.
+    Parry,
+}
+
+/// Builds the world from the command line.
+fn world(args: &SimArgs) -> anyhow::Result<World> {
+    let map = if args.world == "real_map" {
+        let path = args.map.clone().unwrap_or_else(|| {
+            super::params_dir()
+                .parent()
+                .map(|p| p.join(REAL_MAP_PCD))
+                .unwrap_or_else(|| PathBuf::from(REAL_MAP_PCD))
+        });
+        Some((super::read_file(&path)?, path))
+    } else {
+        None
+    };
+    let mut world = match World::named(&args.world, args.seed, map.as_ref().map(|m| &m.0[..])) {
+        Ok(w) => w,
+        Err(e @ (WorldError::Map(_) | WorldError::MapPoints(_) | WorldError::EmptyMap(_))) => {
+            let path = map.map(|m| m.1.display().to_string()).unwrap_or_default();
+            return Err(InputError(format!("{path}: {e}")).into());
+        }
+        Err(e) => return Err(UsageError(e.to_string()).into()),
+    };
+    if let Some(goal) = args.goal {
+        world.goal = goal;
+        world.time_limit_s = world.default_time_limit();
+    }
+    if let Some(limit) = args.time_limit {
+        if !(limit.is_finite() && limit > 0.0) {
+            return Err(UsageError(format!("--time-limit {limit}: must be > 0")).into());
+        }
+        world.time_limit_s = limit;
+    }
+    if let Err(e) = world.validate() {
+        return Err(OffMapError(e.to_string()).into());
+    }
+    Ok(world)
+}
+
+/// Runs `hexnav sim`.
+pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
+    let wall = Instant::now();
+    let world = world(&args)?;
+    let params = load_params(args.params.as_deref(), &args.overrides)?;
+    let weights = weights_path(&params);
+    let resolution = params.grid.resolution_m as f32;
+    if (params.grid.resolution_m - world.terrain.resolution()).abs() > 1e-9 {
+        return Err(UsageError(format!(
+            "grid.resolution_m must be the worlds' {} m",
+            world.terrain.resolution()
+        ))
+        .into());
+    }
+    let model = super::load_model(
+        &weights,
+        "hexapod",
+        &ActionSet::hexapod(resolution),
+        Some(resolution),
+    )?;
+    let mut sim_params = SimParams {
+        raycast: match args.raycast {
+            RaycastName::Dda => RaycastMethod::Dda,
+            RaycastName::Parry => RaycastMethod::Parry,
+        },
+        ..SimParams::default()
+    };
+    if let Some(v) = args.lidar_azimuth_step_deg {
+        sim_params.lidar.azimuth_step_deg = v;
+    }
+    if let Some(v) = args.lidar_rate_hz {
+        sim_params.lidar.rate_hz = v;
+    }
+    if let Some(v) = args.lidar_max_range_m {
+        sim_params.lidar.max_range_m = v;
+    }
+    let topics = params.topics.clone();
+    let limit = world.time_limit_s;
+    let name = world.name.clone();
+    let mut sim = match Sim::new(world, sim_params, params, model, args.seed) {
+        Ok(sim) => sim,
+        Err(e @ hexnav::sim::closed_loop::SimError::Capability(_)) => return Err(e.into()),
+        Err(e) => return Err(UsageError(e.to_string()).into()),
+    };
+
+    let is_default = args.out.is_none();
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("sim_{name}_{}", args.seed)));
+    super::replay::clear_out(&out, args.force, is_default)?;
+    let mut writer = BagWriter::create(&out, &WriteOptions::default())
+        .with_context(|| format!("creating {}", out.display()))?;
+    let recorder = Recorder::new(&mut writer, &topics)?;
+    let bar = super::progress_bar((limit * 10.0) as u64, quiet, "sim");
+    let mut failed = None;
+    let no_clouds = args.no_clouds;
+    let summary = sim.run(|sim, messages| {
+        bar.set_position((sim.time_s() * 10.0) as u64);
+        if failed.is_some() {
+            return;
+        }
+        for m in &messages {
+            if no_clouds && matches!(m.message, hexnav::sim::closed_loop::SimMessage::Cloud(_)) {
+                continue;
+            }
+            if let Err(e) = recorder.write(&mut writer, m) {
+                failed = Some(e);
+                return;
+            }
+        }
+    });
+    bar.finish_and_clear();
+    if let Some(e) = failed {
+        return Err(anyhow::Error::new(e).context(format!("writing {}", out.display())));
+    }
+    writer
+        .finish()
+        .with_context(|| format!("finishing {}", out.display()))?;
+    let png = args
+        .png
+        .clone()
+        .unwrap_or_else(|| out.with_extension("png"));
+    if png.as_os_str() != "none" {
+        let t = &sim.world().terrain;
+        let img = hexnav::render::render_run(
+            t.heights(),
+            t.resolution(),
+            t.origin(),
+            sim.trajectory(),
+            sim.last_path(),
+            sim.world().goal,
+            4,
+        );
+        img.save(&png)
+            .with_context(|| format!("writing {}", png.display()))?;
+    }
+    let wall_s = wall.elapsed().as_secs_f64();
+    if args.json {
+        let mut v = serde_json::to_value(&summary)?;
+        v["wall_s"] = serde_json::json!(wall_s);
+        v["out"] = serde_json::json!(out.display().to_string());
+        emit(&serde_json::to_string(&v)?)?;
+    } else {
+        print_summary(&summary, wall_s, &out)?;
+    }
+    match summary.outcome {
+        Some(Outcome::Reached) => Ok(()),
+        _ => Err(OffMapError(format!(
+            "goal not reached ({})",
+            match summary.outcome {
+                Some(Outcome::NoPath) => format!("no path: {}", summary.final_reason),
+                _ => format!("time limit of {:.0} s", summary.time_limit_s),
+            }
+        ))
+        .into()),
+    }
+}
+
+fn print_summary(s: &SimSummary, wall_s: f64, out: &std::path::Path) -> anyhow::Result<()> {
+    let outcome = match s.outcome {
+        Some(Outcome::Reached) => "reached".to_string(),
+        Some(Outcome::NoPath) => format!("not reached: no path ({})", s.final_reason),
+        Some(Outcome::TimeLimit) | None => {
+            format!("not reached: time limit ({:.0} s)", s.time_limit_s)
+        }
+    };
+    emit(&format!("world      {} (seed {})", s.world, s.seed))?;
+    emit(&format!(
+        "goal       {outcome}, {:.2} m from it at the end",
+        s.distance_to_goal_m
+    ))?;
+    emit(&format!(
+        "time       {:.1} s simulated in {:.1} s ({:.0}x real time)",
+        s.sim_time_s,
+        wall_s,
+        if wall_s > 0.0 {
+            s.sim_time_s / wall_s
+        } else {
+            0.0
+        }
+    ))?;
+    let best = s
+        .optimal_cycles
+        .map_or("-".to_string(), |c| format!("{c:.0}"));
+    emit(&format!(
+        "walked     {:.2} m in {} tripod cycles (best path: {best}), {} stalled ({} slipped)",
+        s.robot.distance_m, s.robot.cycles, s.robot.stalls, s.robot.slips
+    ))?;
+    emit(&format!(
+        "planning   {} plans, {} path updates, {} clouds",
+        s.replans, s.follows, s.clouds
+    ))?;
+    emit(&format!("recorded   {}", out.display()))?;
+    Ok(())
+}

@@ -1,0 +1,256 @@
+//! The simulator in closed loop: a world reached with no infeasible step
+//! taken, determinism, recorded bags that replay to the same plans, and
+//! clear errors for bad worlds, goals and maps.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use hexnav::bag::BagReader;
+use hexnav::core::capability::CapabilityModel;
+use hexnav::msgs::decode;
+use hexnav::msgs::hexnav_msgs::GaitPlan;
+use hexnav::params::Params;
+use hexnav::sim::closed_loop::{Outcome, Sim, SimParams};
+use hexnav::sim::world::{true_dynamics, World};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn model() -> CapabilityModel {
+    let bytes = std::fs::read(root().join("params/capability-hexapod.safetensors")).unwrap();
+    CapabilityModel::from_safetensors(&bytes).unwrap()
+}
+
+fn hexnav(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hexnav"))
+        .args(args)
+        .output()
+        .expect("run hexnav")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "status {:?}\nstdout:\n{}\nstderr:\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hexnav-sim-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    let _ = std::fs::remove_dir_all(&p);
+    let _ = std::fs::remove_file(&p);
+    p
+}
+
+/// The uneven world is reached in closed loop, and every cycle the robot
+/// walked is one the true capability allows, checked here cell by cell
+/// against the core's hexapod environment.
+#[test]
+fn uneven_ground_is_reached_with_only_feasible_steps() {
+    let world = World::uneven();
+    let limit = world.time_limit_s;
+    let mut sim = Sim::new(world, SimParams::default(), Params::default(), model(), 0).unwrap();
+    let summary = sim.run(|_, _| {});
+    assert_eq!(summary.outcome, Some(Outcome::Reached), "{summary:?}");
+    assert!(summary.sim_time_s < limit);
+    assert!(summary.distance_to_goal_m < 0.5, "{summary:?}");
+    let terrain = &sim.world().terrain;
+    let dynamics = true_dynamics();
+    let mut moves = 0;
+    for c in sim.cycles().iter().filter(|c| c.moved) {
+        let a = terrain.cell_of(c.from.0, c.from.1).unwrap();
+        let b = terrain.cell_of(c.to.0, c.to.1).unwrap();
+        let (ha, hb) = (terrain.ground(a).unwrap(), terrain.ground(b).unwrap());
+        let limit = dynamics
+            .actions
+            .actions
+            .iter()
+            .find(|act| act.gait == Some(c.gait as usize))
+            .unwrap()
+            .max_climb_m;
+        assert!(
+            (hb - ha).abs() <= limit + 1e-4,
+            "cycle at {:.1} s climbed {:.2} m on gait {}",
+            c.start_s,
+            hb - ha,
+            c.gait
+        );
+        moves += 1;
+    }
+    assert!(moves > 10);
+}
+
+fn sim_bag(world: &str, seed: &str, out: &Path, limit: &str) -> Output {
+    hexnav(&[
+        "sim",
+        "--world",
+        world,
+        "--seed",
+        seed,
+        "--out",
+        out.to_str().unwrap(),
+        "--time-limit",
+        limit,
+        "--png",
+        "none",
+        "--json",
+    ])
+}
+
+fn mcap_of(bag: &Path) -> PathBuf {
+    std::fs::read_dir(bag)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "mcap"))
+        .unwrap()
+}
+
+fn read_plans(bag: &Path) -> Vec<(u64, GaitPlan)> {
+    let reader = BagReader::open(bag).unwrap();
+    reader
+        .messages()
+        .unwrap()
+        .filter(|m| m.topic.name == "/hexnav/gait_plan")
+        .map(|m| (m.log_time_ns, decode::<GaitPlan>(&m.data).unwrap()))
+        .collect()
+}
+
+/// The same world and seed give the same bag, byte for byte; and replaying
+/// that bag through `hexnav replay` gives the plans the closed loop
+/// published, at the same times.
+#[test]
+fn runs_are_deterministic_and_replay_to_the_same_plans() {
+    let a = scratch("det_a");
+    let b = scratch("det_b");
+    for out in [&a, &b] {
+        let o = sim_bag("left_turn", "3", out, "8");
+        // Not reached in 8 s: exit 4, but the bag is complete.
+        assert_eq!(o.status.code(), Some(4), "{}", text(&o));
+        let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(summary["outcome"], "time_limit");
+    }
+    let (ma, mb) = (mcap_of(&a), mcap_of(&b));
+    assert_eq!(std::fs::read(&ma).unwrap(), std::fs::read(&mb).unwrap());
+
+    let recorded = read_plans(&a);
+    assert!(recorded.len() >= 3, "{} plans", recorded.len());
+    assert!(recorded.iter().any(|(_, p)| !p.commands.is_empty()));
+    let replayed_bag = scratch("det_replayed");
+    let o = hexnav(&[
+        "replay",
+        a.to_str().unwrap(),
+        "--out",
+        replayed_bag.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let replayed = read_plans(&replayed_bag);
+    assert_eq!(replayed.len(), recorded.len());
+    for ((ta, pa), (tb, pb)) in recorded.iter().zip(&replayed) {
+        assert_eq!(ta, tb);
+        assert_eq!(pa, pb);
+    }
+    // The ground truth is recorded beside the inputs.
+    let reader = BagReader::open(&a).unwrap();
+    for topic in [
+        "/points",
+        "/odom",
+        "/tf",
+        "/tf_static",
+        "/goal_pose",
+        "/sim/ground_truth",
+    ] {
+        assert!(
+            reader
+                .topic(topic)
+                .and_then(|t| t.message_count)
+                .unwrap_or(0)
+                > 0,
+            "{topic}"
+        );
+    }
+}
+
+#[test]
+fn bad_worlds_goals_and_maps_are_clear_errors() {
+    let o = hexnav(&["sim", "--world", "moon"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("stairs"));
+
+    let out = scratch("bad_goal");
+    let o = hexnav(&[
+        "sim",
+        "--world",
+        "narrow",
+        "--goal",
+        "100,1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(4), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("off the map"));
+    let o = hexnav(&[
+        "sim",
+        "--world",
+        "narrow",
+        "--goal",
+        "4.5,1.0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(4), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("obstacle"));
+
+    let pcd = scratch("broken.pcd");
+    std::fs::write(&pcd, b"VERSION .7\nFIELDS x y z\nSIZE 4 4\n").unwrap();
+    let o = hexnav(&[
+        "sim",
+        "--world",
+        "real_map",
+        "--map",
+        pcd.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
+}
+
+/// The real outdoor map becomes a world with a reachable start and goal.
+#[test]
+fn the_real_map_is_a_world() {
+    let pcd = std::fs::read(root().join("../shared/data/hdl_localization_map2.pcd")).unwrap();
+    let w = World::named("real_map", 0, Some(&pcd)).unwrap();
+    w.validate().unwrap();
+    assert!(w.terrain.rows() > 100 && w.terrain.cols() > 100);
+    let cycles = w.optimal_cycles().expect("reachable");
+    assert!(cycles > 20.0, "{cycles}");
+}
+
+/// A goal walled in: the run ends (no path or the time limit), never hangs.
+#[test]
+fn an_unreachable_goal_ends_the_run() {
+    let mut world = World::u_turn();
+    // Inside the closed end of the upper corridor, walled off.
+    let h = world.terrain.heights().clone();
+    let mut h2 = h.clone();
+    for r in 10..20 {
+        h2[hexnav::core::grid::Cell::new(r, 6)] = 1.2;
+    }
+    world.terrain = hexnav::sim::terrain::Terrain::new(h2, 0.2, (0.0, 0.0));
+    world.goal = (0.7, 3.1);
+    world.time_limit_s = 30.0;
+    assert!(world.optimal_cycles().is_none());
+    let mut sim = Sim::new(world, SimParams::default(), Params::default(), model(), 0).unwrap();
+    let summary = sim.run(|_, _| {});
+    assert!(
+        matches!(summary.outcome, Some(Outcome::NoPath | Outcome::TimeLimit)),
+        "{summary:?}"
+    );
+    assert!(summary.sim_time_s <= 30.1);
+}
