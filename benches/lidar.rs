@@ -88,16 +88,6 @@ fn scans(c: &mut Criterion) {
             &mut rng,
         );
         eprintln!("{method}: {stats:?}");
-        let on_cpu_ns = || -> u64 {
-            std::fs::read_to_string("/proc/thread-self/schedstat").unwrap().split_whitespace().next().unwrap().parse().unwrap()
-        };
-        let n = if method == RaycastMethod::Parry { 20 } else { 200 };
-        let (c0, w0) = (on_cpu_ns(), std::time::Instant::now());
-        for _ in 0..n {
-            black_box(lidar.scan_with(&caster, &terrain, black_box(&world_from_lidar), Time::default(), "lidar", &mut rng));
-        }
-        let (cpu, wall) = ((on_cpu_ns() - c0) as f64 / n as f64 / 1e6, w0.elapsed().as_secs_f64() / n as f64 * 1e3);
-        eprintln!("CPU {method}: {cpu:.3} ms on-cpu, {wall:.3} ms wall per scan");
         group.bench_function(method.name(), |b| {
             b.iter(|| {
                 lidar.scan_with(

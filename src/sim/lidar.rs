@@ -24,14 +24,15 @@
 //! cell once. It stops at the ray's range, where the ray leaves the world
 //! (a straight line never re-enters a rectangle), or when the ray is above
 //! the highest ground and not descending. A line through a cell corner
-//! (within 1e-12 of its length) touches all four cells there, so a ray
+//! (to 1e-12 of its distance) touches all four cells there, so a ray
 //! exactly through the corner of a taller cell meets its vertical edge, as
 //! with parry's inclusive edges. Without that, rounding would pick the side
 //! such a ray passes on, and a lidar at a cell centre with an azimuth along
-//! a diagonal sends whole columns of rays exactly through corners. A ray with (almost) no horizontal
-//! component — less than 1e-12 of its length — is cast against its own cell
-//! only. A ray that starts under the ground hits at distance 0 with a zero
-//! normal (parry's convention for a ray starting inside a solid).
+//! a diagonal sends whole columns of rays exactly through corners. A ray
+//! with (almost) no horizontal component, less than 1e-12 of its length,
+//! is cast against its own cell only. A ray that starts under the ground
+//! hits at distance 0 with a zero normal (parry's convention for a ray
+//! starting inside a solid).
 //!
 //! **The spinning fast path.** When the lidar's spin axis is vertical in
 //! the world (body level, lidar upright), the beams of one azimuth share one
@@ -42,9 +43,10 @@
 //! marches the cells of the line once, keeping the lowest beam not yet
 //! resolved: in each cell it checks that beam, and after a hit (or once that
 //! beam has run out of range) the next beam in the same cell; a beam that
-//! does not hit in a cell means no higher beam does. It gives the same hits
-//! as casting each ray ([`Raycaster::DdaPerRay`]); when the lidar is tilted
-//! the scan falls back to casting each ray.
+//! does not hit in a cell means no higher beam does. A single ray is the
+//! same march with one beam, so the fast path gives the same hits as casting
+//! each ray ([`Raycaster::DdaPerRay`]; the tests compare whole scans); when
+//! the lidar is tilted the scan falls back to casting each ray.
 //!
 //! **The reference.** [`TerrainMesh`] casts with parry3d against
 //! [`Terrain::to_trimesh`], the same ground as triangles. parry's `solid`
@@ -75,9 +77,12 @@
 //! in metres: 100 for a surface faced head-on at the sensor, falling with
 //! grazing angle and distance (there is no material in the terrain).
 //!
-//! Speed (one core, `benches/lidar.rs`, a 200 x 200 cell terrain, 28,800
-//! rays a scan): the fast path ~0.5 ms a scan, casting each ray ~7 ms,
-//! parry ~35 ms.
+//! Speed (`benches/lidar.rs`: one scan of 28,800 rays on a 200 x 200 cell
+//! terrain, noise and the cloud included; one core of this 2-core machine,
+//! medians measured while other builds ran): the fast path 3.0 ms
+//! (9.7 M rays/s), the DDA one ray at a time 16 ms (1.8 M rays/s), parry
+//! 33 ms (0.9 M rays/s). The march visits ~67 cells an azimuth there, the
+//! rest (noise, intensity, the point bytes) is a quarter of the fast path.
 //!
 //! Pure: no I/O, no clock; noise comes from the caller's generator. Nothing
 //! here panics on any input: a non-finite pose gives an empty cloud, a
@@ -162,21 +167,21 @@ pub struct LidarModel {
     /// Beams (rings), evenly spaced from `min_elevation_deg` (ring 0) to
     /// `max_elevation_deg`; one beam is at `min_elevation_deg`.
     pub beams: u32,
-    /// Elevation of the lowest beam above the lidar's xy plane [deg].
+    /// Elevation of the lowest beam above the lidar's xy plane \[deg\].
     pub min_elevation_deg: f64,
-    /// Elevation of the highest beam [deg].
+    /// Elevation of the highest beam \[deg\].
     pub max_elevation_deg: f64,
-    /// Azimuth between successive firings [deg]; a revolution has
+    /// Azimuth between successive firings \[deg\]; a revolution has
     /// `360 / azimuth_step_deg` steps (rounded up unless within 1e-6 of a
     /// whole number).
     pub azimuth_step_deg: f64,
-    /// Revolutions per second [Hz].
+    /// Revolutions per second \[Hz\].
     pub rate_hz: f64,
-    /// Shortest range returned [m].
+    /// Shortest range returned \[m\].
     pub min_range_m: f64,
-    /// Longest range returned [m].
+    /// Longest range returned \[m\].
     pub max_range_m: f64,
-    /// Standard deviation of the Gaussian range noise [m].
+    /// Standard deviation of the Gaussian range noise \[m\].
     pub range_noise_m: f64,
 }
 
@@ -283,7 +288,7 @@ impl LidarModel {
         Ok(Lidar::new(*self, steps as usize))
     }
 
-    /// The elevation of ring `beam` [deg] (ring 0 the lowest).
+    /// The elevation of ring `beam` \[deg\] (ring 0 the lowest).
     pub fn elevation_deg(&self, beam: usize) -> f64 {
         if self.beams <= 1 {
             return self.min_elevation_deg;
@@ -390,7 +395,7 @@ impl Raycaster {
 /// Where a ray first meets the ground.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RayHit {
-    /// Distance from the ray's origin along its direction [m].
+    /// Distance from the ray's origin along its direction \[m\].
     pub distance_m: f64,
     /// Unit surface normal in the world, facing the ray: `+z` for a cell
     /// top, `±x` / `±y` for a vertical face; zero if the ray started under
@@ -912,90 +917,133 @@ impl<'a> TerrainView<'a> {
         let res = self.resolution_m;
         let mut col = self.index(origin.x + s_lo * u[0], self.x0, self.cols);
         let mut row = self.index(origin.y + s_lo * u[1], self.y0, self.rows);
-        // The s at which the line crosses the next cell edge along an axis.
-        // (From each edge's own coordinate: no error builds up along the
-        // line; by a reciprocal: no division on the march's critical path.)
-        let inverse = |du: f64| if du == 0.0 { 0.0 } else { 1.0 / du };
-        let (inv_ux, inv_uy) = (inverse(u[0]), inverse(u[1]));
-        let next_s = |o: f64, du: f64, inv: f64, lo: f64, i: usize| -> f64 {
-            if du > 0.0 {
-                (lo + (i + 1) as f64 * res - o) * inv
-            } else if du < 0.0 {
-                (lo + i as f64 * res - o) * inv
+        // The s at which the line crosses the next cell edge along an axis:
+        // from each edge's own coordinate (no error builds up along the
+        // line), by a reciprocal (no division on the march's critical path);
+        // infinite along an axis the line does not move on. Nothing below is
+        // NaN, so plain comparisons stand for min and max.
+        let axis_edge = |o: f64, du: f64, lo: f64| {
+            let (inv, ahead, never) = if du == 0.0 {
+                (0.0, 0, f64::INFINITY)
             } else {
-                f64::INFINITY
-            }
+                (1.0 / du, usize::from(du > 0.0), 0.0)
+            };
+            move |i: usize| (lo + (i + ahead) as f64 * res - o) * inv + never
         };
-        let mut next_x = next_s(origin.x, u[0], inv_ux, self.x0, col);
-        let mut next_y = next_s(origin.y, u[1], inv_uy, self.y0, row);
-        let (x_normal, y_normal) = (-Vector3::x() * u[0].signum(), -Vector3::y() * u[1].signum());
-        // The next column and row along the line, if inside the world.
-        let step_col = |col: usize| {
-            if u[0] > 0.0 {
-                Some(col + 1).filter(|&c| c < self.cols)
-            } else {
-                col.checked_sub(1)
-            }
-        };
-        let step_row = |row: usize| {
-            if u[1] > 0.0 {
-                Some(row + 1).filter(|&r| r < self.rows)
-            } else {
-                row.checked_sub(1)
-            }
-        };
+        let (edge_x, edge_y) = (
+            axis_edge(origin.x, u[0], self.x0),
+            axis_edge(origin.y, u[1], self.y0),
+        );
+        // Steps as wrapping additions: below 0 wraps past the world too.
+        let (dcol, drow) = (
+            if u[0] > 0.0 { 1 } else { usize::MAX },
+            if u[1] > 0.0 { 1 } else { usize::MAX },
+        );
         let mut fan = Fan {
             beams: &beams[..n],
             hits: &mut hits[..n],
             z0: origin.z,
             max_range_m,
+            max_height_m: self.max_height_m,
+            normals: [
+                entry_normal,
+                -Vector3::x() * u[0].signum(),
+                -Vector3::y() * u[1].signum(),
+            ],
             next: 0,
         };
+        let mut entry = Entry::Start;
         let mut s_in = s_lo;
+        // The lowest unresolved beam, kept at hand: most cells only need
+        // the test whether it meets the ground in them (then `Fan::cell`
+        // resolves it and any beams above it that do too).
+        let mut lowest = fan.beams[0];
         loop {
-            let s_out = next_x.min(next_y).min(s_hi).max(s_in);
-            if fan.cell(self.height(row, col), s_in, s_out, entry_normal)
-                || fan.climbed_above(s_out, self.max_height_m)
-                || s_out >= s_hi
-            {
-                return;
-            }
-            let corner = (next_x - next_y).abs() <= CORNER_TOLERANCE * next_x.min(next_y).max(1.0);
-            if corner {
-                // Through a cell corner: the two cells beside the diagonal
-                // step touch the line there; check both, then step across.
-                let s = next_x.min(next_y).max(s_in);
-                let (beside_x, beside_y) = (step_col(col), step_row(row));
-                if let Some(c) = beside_x {
-                    if fan.cell(self.height(row, c), s, s, x_normal) {
-                        return;
-                    }
+            let (next_x, next_y) = (edge_x(col), edge_y(row));
+            let nearer = lesser(next_x, next_y);
+            let s_out = greater(lesser(nearer, s_hi), s_in);
+            // `Fan::cell`'s test for the lowest beam, the same expressions
+            // (a NaN height, a void, fails it).
+            let h = self.height(row, col);
+            let ground = f64::from(h);
+            let z_in = fan.z0 + s_in * lowest.t_per_s * lowest.dz;
+            let z_out = fan.z0 + s_out * lowest.t_per_s * lowest.dz;
+            if z_in < ground || (lowest.dz < 0.0 && z_out <= ground) {
+                if fan.cell(h, s_in, s_out, entry) {
+                    return;
                 }
-                if let Some(r) = beside_y {
-                    if fan.cell(self.height(r, col), s, s, y_normal) {
-                        return;
-                    }
-                }
-                let (Some(c), Some(r)) = (beside_x, beside_y) else {
+                let Some(&b) = fan.beams.get(fan.next) else {
                     return;
                 };
-                (col, row, s_in) = (c, r, s);
-                next_x = next_s(origin.x, u[0], inv_ux, self.x0, col);
-                next_y = next_s(origin.y, u[1], inv_uy, self.y0, row);
-                entry_normal = x_normal;
+                lowest = b;
+            } else if lowest.dz >= 0.0 && z_out > fan.max_height_m {
+                // Rising above all the ground: every beam left does.
+                return;
+            }
+            if s_out >= s_hi {
+                return;
+            }
+            s_in = greater(nearer, s_in);
+            if (next_x - next_y).abs() <= CORNER_TOLERANCE * greater(nearer, 1.0) {
+                // Through a cell corner: the two cells beside the diagonal
+                // step touch the line there; check both, then step across.
+                let (beside_col, beside_row) = (col.wrapping_add(dcol), row.wrapping_add(drow));
+                if beside_col < self.cols
+                    && fan.cell(self.height(row, beside_col), s_in, s_in, Entry::X)
+                {
+                    return;
+                }
+                if beside_row < self.rows
+                    && fan.cell(self.height(beside_row, col), s_in, s_in, Entry::Y)
+                {
+                    return;
+                }
+                let Some(&b) = fan.beams.get(fan.next) else {
+                    return;
+                };
+                lowest = b;
+                (col, row, entry) = (beside_col, beside_row, Entry::X);
             } else if next_x < next_y {
-                let Some(c) = step_col(col) else { return };
-                (col, s_in) = (c, s_in.max(next_x));
-                next_x = next_s(origin.x, u[0], inv_ux, self.x0, col);
-                entry_normal = x_normal;
+                col = col.wrapping_add(dcol);
+                entry = Entry::X;
             } else {
-                let Some(r) = step_row(row) else { return };
-                (row, s_in) = (r, s_in.max(next_y));
-                next_y = next_s(origin.y, u[1], inv_uy, self.y0, row);
-                entry_normal = y_normal;
+                row = row.wrapping_add(drow);
+                entry = Entry::Y;
+            }
+            if col >= self.cols || row >= self.rows {
+                return;
             }
         }
     }
+}
+
+/// The smaller of two numbers that are not NaN.
+#[inline]
+fn lesser(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// The larger of two numbers that are not NaN.
+#[inline]
+fn greater(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// How the line entered a cell: the first cell (from the origin, or from
+/// outside the world), or across an edge along x or y.
+#[derive(Debug, Clone, Copy)]
+enum Entry {
+    Start = 0,
+    X = 1,
+    Y = 2,
 }
 
 /// The beams of a fan being resolved cell by cell along their line, the
@@ -1003,63 +1051,58 @@ impl<'a> TerrainView<'a> {
 struct Fan<'a> {
     /// By ascending slope.
     beams: &'a [FanBeam],
-    /// Each beam's hit, once resolved.
+    /// Each beam's hit, once resolved; as long as `beams`.
     hits: &'a mut [Option<RayHit>],
-    /// The origin's height [m].
+    /// The origin's height \[m\].
     z0: f64,
     max_range_m: f64,
+    /// The highest ground \[m\].
+    max_height_m: f64,
+    /// The normal of the face crossed, by [`Entry`].
+    normals: [Vector3<f64>; 3],
     /// The lowest beam not yet resolved.
     next: usize,
 }
 
 impl Fan<'_> {
     /// Resolves what can be resolved in a cell of ground height `h` (NaN:
-    /// none) that the line crosses from `s_in` to `s_out`, entered through
-    /// a face of normal `entry_normal`. True once every beam is resolved.
-    #[inline]
-    fn cell(&mut self, h: f32, s_in: f64, s_out: f64, entry_normal: Vector3<f64>) -> bool {
-        let n = self.beams.len();
-        if !h.is_finite() {
-            return self.next == n;
-        }
-        let h = f64::from(h);
-        while self.next < n {
-            let b = self.beams[self.next];
-            let t_in = s_in * b.t_per_s;
-            let t_out = s_out * b.t_per_s;
-            let hit = if self.z0 + t_in * b.dz < h {
-                // Under this cell's top on entering it: its face (or, in the
-                // first cell, under the ground from the start).
-                Some((t_in, entry_normal))
-            } else if b.dz < 0.0 && self.z0 + t_out * b.dz <= h {
-                // Down through the top inside the cell.
-                let t = ((self.z0 - h) / -b.dz).clamp(t_in, t_out);
-                Some((t, Vector3::z()))
-            } else {
-                None
-            };
-            match hit {
-                Some((distance_m, normal)) => {
-                    if distance_m <= self.max_range_m {
-                        self.hits[self.next] = Some(RayHit { distance_m, normal });
+    /// none) that the line crosses from `s_in` to `s_out`, entered as
+    /// `entry` says. True once the fan is done: every beam resolved, or the
+    /// lowest unresolved one rising above the highest ground.
+    fn cell(&mut self, h: f32, s_in: f64, s_out: f64, entry: Entry) -> bool {
+        if h.is_finite() {
+            let h = f64::from(h);
+            while let Some(&b) = self.beams.get(self.next) {
+                let t_in = s_in * b.t_per_s;
+                let t_out = s_out * b.t_per_s;
+                let hit = if self.z0 + t_in * b.dz < h {
+                    // Under this cell's top on entering it: its face (or,
+                    // in the first cell, under the ground from the start).
+                    Some((t_in, self.normals[entry as usize]))
+                } else if b.dz < 0.0 && self.z0 + t_out * b.dz <= h {
+                    // Down through the top inside the cell.
+                    let t = greater(lesser((self.z0 - h) / -b.dz, t_out), t_in);
+                    Some((t, Vector3::z()))
+                } else {
+                    None
+                };
+                match hit {
+                    Some((distance_m, normal)) => {
+                        if distance_m <= self.max_range_m {
+                            self.hits[self.next] = Some(RayHit { distance_m, normal });
+                        }
+                        self.next += 1;
                     }
-                    self.next += 1;
+                    // Out of range in this cell: a miss; try the next beam.
+                    None if t_out >= self.max_range_m => self.next += 1,
+                    // No hit here: none for the beams above either.
+                    None => break,
                 }
-                // Out of range in this cell: a miss; try the next beam.
-                None if t_out >= self.max_range_m => self.next += 1,
-                // No hit here: none for the beams above either.
-                None => break,
             }
         }
-        self.next == n
-    }
-
-    /// True if the lowest unresolved beam rises and is above `max_height_m`
-    /// at `s` (so every unresolved beam is, for good).
-    fn climbed_above(&self, s: f64, max_height_m: f64) -> bool {
         self.beams
             .get(self.next)
-            .is_some_and(|b| b.dz >= 0.0 && self.z0 + s * b.t_per_s * b.dz > max_height_m)
+            .is_none_or(|b| b.dz >= 0.0 && self.z0 + s_out * b.t_per_s * b.dz > self.max_height_m)
     }
 }
 

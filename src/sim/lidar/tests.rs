@@ -915,3 +915,40 @@ fn a_ray_through_a_cell_corner_meets_the_taller_cell_on_either_side() {
         }
     }
 }
+
+/// A generator stuck on its largest output.
+struct Stuck;
+
+impl rand::RngCore for Stuck {
+    fn next_u32(&mut self) -> u32 {
+        u32::MAX
+    }
+    fn next_u64(&mut self) -> u64 {
+        u64::MAX
+    }
+    fn fill_bytes(&mut self, dst: &mut [u8]) {
+        dst.fill(u8::MAX);
+    }
+}
+
+#[test]
+fn a_broken_generator_still_gives_a_finite_cloud() {
+    // Its uniforms never land inside the unit disc: the polar method gives
+    // up after its tries and the cloud is still made, of finite points.
+    let lidar = LidarModel::default().validate().expect("valid");
+    let terrain = flat_floor(200, 0.2);
+    let pose = isometry_from_xyz_rpy([0.0, 0.0, 0.6], [0.0, 0.0, 0.0]);
+    let (cloud, stats) = lidar.scan_with(
+        &Raycaster::Dda,
+        &terrain,
+        &pose,
+        Time::default(),
+        "lidar",
+        &mut Stuck,
+    );
+    assert_eq!(stats.hits, 7 * 1800);
+    let decoded = CloudLayout::of(&cloud).decoder().expect("layout").to_vec();
+    assert!(cloud.width > 1000, "{stats:?}");
+    assert_eq!(decoded.points.len(), cloud.width as usize);
+    assert_eq!(decoded.stats.non_finite, 0);
+}
