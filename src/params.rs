@@ -121,7 +121,7 @@ impl Default for GridParams {
             min_points: 1,
             max_fused_points: 64,
             recentre_distance_m: 1.0,
-            height_estimate: "mean".into(),
+            height_estimate: "visible_max".into(),
         }
     }
 }
@@ -195,10 +195,21 @@ pub struct PlannerParams {
     /// between a sparse lidar's rings; walls do not spread into them).
     /// 0 = off [m].
     pub inpaint_m: f64,
-    /// Plan over the cells still unknown after that as ground at the
-    /// robot's feet (optimistic, as Nav2's `allow_unknown`): a sparse lidar
-    /// sees little far ahead, and the plan corrects itself as it does.
+    /// Plan over the cells still unknown after that as rough ground only
+    /// the highest step crosses (slow but sure, as Nav2's `allow_unknown`
+    /// plans through unknown space): a 16-beam lidar sees little far ahead
+    /// and nothing of a step down until past it; the plan corrects itself
+    /// as the cells are seen.
     pub allow_unknown: bool,
+    /// A planned step the robot has not made after this long while walking
+    /// its plan (it stalled: the step was beyond its gait) is marked as
+    /// failing at that cell, and the Navigator replans without it.
+    /// 0 = never [s].
+    pub stall_timeout_s: f64,
+    /// Cells whose centre is within this of a wall (a cell more than the
+    /// highest step above them) cannot be entered: the body needs room, as
+    /// Nav2's inflation layer keeps it [m].
+    pub inflation_m: f64,
 }
 
 impl Default for PlannerParams {
@@ -215,10 +226,12 @@ impl Default for PlannerParams {
             replan_period_s: 1.0,
             goal_tolerance_m: 0.3,
             height_quantum_m: 0.01,
-            fill_unknown_m: 2.0,
+            fill_unknown_m: 0.0,
             base_height_m: 0.15,
-            inpaint_m: 1.0,
-            allow_unknown: false,
+            inpaint_m: 0.0,
+            allow_unknown: true,
+            stall_timeout_s: 3.0,
+            inflation_m: 0.28,
         }
     }
 }
@@ -503,6 +516,8 @@ impl Params {
         non_negative("planner.fill_unknown_m", p.fill_unknown_m)?;
         non_negative("planner.base_height_m", p.base_height_m)?;
         non_negative("planner.inpaint_m", p.inpaint_m)?;
+        non_negative("planner.stall_timeout_s", p.stall_timeout_s)?;
+        non_negative("planner.inflation_m", p.inflation_m)?;
         positive("timeouts.odom_s", self.timeouts.odom_s)?;
         positive("timeouts.cloud_s", self.timeouts.cloud_s)?;
         let t = &self.gaits;

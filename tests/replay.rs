@@ -402,8 +402,8 @@ fn independent_readers_decode_the_replay_output() {
 /// The real VLP-16 frame of the rosbags-written bag goes through the whole
 /// pipeline with nothing skipped. One 16-beam frame leaves the ground
 /// between its rings unseen: planning over seen cells only there is no path
-/// yet (the status says so); with the defaults (the blind ring around the
-/// robot at its feet' height, gaps between rings inpainted) there is one.
+/// yet (the status says so); with the default `allow_unknown` (unknown
+/// cells crossed on the high step) there is one.
 #[test]
 fn real_rosbags_bag_replays_without_skips() {
     let bag = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -420,6 +420,8 @@ fn real_rosbags_bag_replays_without_skips() {
         "planner.fill_unknown_m:=0",
         "-p",
         "planner.inpaint_m:=0",
+        "-p",
+        "planner.allow_unknown:=false",
         "--goal",
         "5,0",
         "--json",

@@ -47,12 +47,13 @@ fn scratch(name: &str) -> PathBuf {
     p
 }
 
-/// The uneven world is reached in closed loop, and every cycle the robot
-/// walked is one the true capability allows, checked here cell by cell
-/// against the core's hexapod environment.
+/// The stairs are climbed and descended in closed loop within the time
+/// limit; every cycle the robot walked is one the true capability allows
+/// (checked here cell by cell against the core's hexapod environment), and
+/// the 0.25 m risers were crossed on the high step.
 #[test]
-fn uneven_ground_is_reached_with_only_feasible_steps() {
-    let world = World::uneven();
+fn stairs_are_climbed_with_only_feasible_steps() {
+    let world = World::stairs();
     let limit = world.time_limit_s;
     let mut sim = Sim::new(world, SimParams::default(), Params::default(), model(), 0).unwrap();
     let summary = sim.run(|_, _| {});
@@ -61,11 +62,10 @@ fn uneven_ground_is_reached_with_only_feasible_steps() {
     assert!(summary.distance_to_goal_m < 0.5, "{summary:?}");
     let terrain = &sim.world().terrain;
     let dynamics = true_dynamics();
-    let mut moves = 0;
+    let (mut moves, mut high_risers) = (0, 0);
     for c in sim.cycles().iter().filter(|c| c.moved) {
-        let a = terrain.cell_of(c.from.0, c.from.1).unwrap();
-        let b = terrain.cell_of(c.to.0, c.to.1).unwrap();
-        let (ha, hb) = (terrain.ground(a).unwrap(), terrain.ground(b).unwrap());
+        let cells =
+            hexnav::sim::hexapod::crossed_cells(terrain, c.from, c.to).expect("inside the world");
         let limit = dynamics
             .actions
             .actions
@@ -73,16 +73,24 @@ fn uneven_ground_is_reached_with_only_feasible_steps() {
             .find(|act| act.gait == Some(c.gait as usize))
             .unwrap()
             .max_climb_m;
-        assert!(
-            (hb - ha).abs() <= limit + 1e-4,
-            "cycle at {:.1} s climbed {:.2} m on gait {}",
-            c.start_s,
-            hb - ha,
-            c.gait
-        );
+        for w in cells.windows(2) {
+            let (ha, hb) = (terrain.ground(w[0]).unwrap(), terrain.ground(w[1]).unwrap());
+            assert!(
+                (hb - ha).abs() <= limit + 1e-4,
+                "cycle at {:.1} s crossed {:.2} m on gait {}",
+                c.start_s,
+                hb - ha,
+                c.gait
+            );
+            if ((hb - ha).abs() - 0.25).abs() < 1e-3 {
+                assert_eq!(c.gait, 0, "a 0.25 m riser on gait {}", c.gait);
+                high_risers += 1;
+            }
+        }
         moves += 1;
     }
-    assert!(moves > 10);
+    assert!(moves > 20);
+    assert_eq!(high_risers, 2, "up and down the 0.25 m riser");
 }
 
 fn sim_bag(world: &str, seed: &str, out: &Path, limit: &str) -> Output {

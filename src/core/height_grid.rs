@@ -530,6 +530,14 @@ pub struct Rasteriser {
 /// grazing angle that last stretch runs inside the solid.
 pub const CLEAR_MARGIN_M: f32 = 0.1;
 
+/// Only rays to points within this of the lidar lower ceilings [m]: far
+/// cells are seen again, closer, before the robot gets there.
+pub const CLEAR_RANGE_M: f32 = 12.0;
+
+/// Rays lower no ceilings within this of the lidar [m]: the robot's own
+/// cells, where odometry error can put the lidar inside a wall beside it.
+pub const CLEAR_START_M: f32 = 0.5;
+
 fn matrix_3x4(m: &nalgebra::Matrix4<f64>) -> [[f32; 4]; 3] {
     std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)] as f32))
 }
@@ -614,8 +622,12 @@ impl Rasteriser {
         let (dx, dy, dz) = (end[0] - x0, end[1] - y0, end[2] - z0);
         let res = self.resolution;
         let length_m = ((dx * res).powi(2) + (dy * res).powi(2) + dz * dz).sqrt();
+        if length_m > CLEAR_RANGE_M {
+            return;
+        }
         let t_stop = 1.0 - CLEAR_MARGIN_M / length_m.max(1e-6);
-        if t_stop <= 0.0 {
+        let t_start = CLEAR_START_M / length_m.max(1e-6);
+        if t_stop <= t_start {
             return;
         }
         let (mut ix, mut iy) = (x0 as i64, y0 as i64);
@@ -651,7 +663,7 @@ impl Rasteriser {
             let t_out = tx.min(ty).min(t_stop);
             // The ray's lowest height over this cell.
             let z = z0 + dz * if dz < 0.0 { t_out } else { t_in };
-            if ix >= 0 && iy >= 0 && ix < n && iy < n {
+            if t_out > t_start && ix >= 0 && iy >= 0 && ix < n && iy < n {
                 grid.lower_ceiling_local(ix as usize, iy as usize, z);
             }
             if tx < ty {

@@ -157,6 +157,8 @@ pub struct Counters {
     pub points_kept: usize,
     /// Points offered, over all clouds.
     pub points_seen: usize,
+    /// Planned steps marked failing after a stall.
+    pub stalls: usize,
 }
 
 /// The sans-IO navigation core.
@@ -182,6 +184,10 @@ pub struct Navigator {
     stale_key: String,
     timer: Box<dyn Fn() -> u64 + Send>,
     counters: Counters,
+    /// The step being walked: global cell, action, since when [ns].
+    walking: Option<((i64, i64), usize, u64)>,
+    /// Steps that stalled: (global cell, action).
+    failed: std::collections::BTreeSet<((i64, i64), usize)>,
     last_raster: RasterStats,
 }
 
@@ -261,6 +267,8 @@ impl Navigator {
             stale_key: String::new(),
             timer: Box::new(|| 0),
             counters: Counters::default(),
+            walking: None,
+            failed: std::collections::BTreeSet::new(),
             last_raster: RasterStats::default(),
         })
     }
@@ -543,6 +551,7 @@ impl Navigator {
             );
             return;
         }
+        self.check_stall(now_ns);
         let period_ns = (self.params.planner.replan_period_s * 1e9) as u64;
         let due = match &self.plan {
             None => self.dirty,
@@ -619,7 +628,8 @@ impl Navigator {
 
     /// The robot's cell. The body filter leaves the cells under the robot
     /// empty (the lidar never sees there), so unknown cells of the body's
-    /// footprint get the mean height of the nearest known cells around it.
+    /// footprint get the height of the ground under the base (once any
+    /// cell around the robot is known).
     fn start_cell(&self, map: &mut HeightMap, robot: &Isometry3<f64>) -> Option<Cell> {
         let grid = self.grid.as_ref()?;
         let v = robot.translation.vector;
@@ -631,7 +641,7 @@ impl Navigator {
         let foot = (reach / grid.resolution()).ceil() as i32;
         let mut fill = None;
         for radius in 1..=foot + 3 {
-            let (mut sum, mut n) = (0.0f32, 0);
+            let mut n = 0;
             for dr in -radius..=radius {
                 for dc in -radius..=radius {
                     if dr.abs().max(dc.abs()) != radius {
@@ -639,23 +649,23 @@ impl Navigator {
                     }
                     if let Some(c) = cell.offset(dr, dc, map.rows(), map.cols()) {
                         if map[c].is_finite() {
-                            sum += map[c];
                             n += 1;
                         }
                     }
                 }
             }
             if n > 0 {
-                fill = Some(sum / n as f32);
+                fill = Some(());
                 break;
             }
         }
         if !map[cell].is_finite() {
             fill?;
         }
-        if let Some(h) = fill {
-            let q = self.params.planner.height_quantum_m as f32;
-            let h = if q > 0.0 { (h / q).round() * q } else { h };
+        if fill.is_some() {
+            // The feet stand on the ground under the base; the cells around
+            // may be a corridor's walls.
+            let h = self.ground_under(robot);
             for dr in -foot..=foot {
                 for dc in -foot..=foot {
                     if let Some(c) = cell.offset(dr, dc, map.rows(), map.cols()) {
@@ -769,6 +779,9 @@ impl Navigator {
         };
         let mut map = grid.height_map(self.params.grid.min_points, p.height_quantum_m, estimate);
         let origin = grid.origin();
+        // The blind ring first, at the robot's feet, so the footprint fill
+        // below cannot take a wall's height from a corridor's sides.
+        self.fill_near_robot(&mut map, robot);
         let Some(start) = self.start_cell(&mut map, robot) else {
             self.plan = None;
             return self.stop(
@@ -778,9 +791,9 @@ impl Navigator {
                 out,
             );
         };
-        self.fill_near_robot(&mut map, robot);
         let layers = (p.inpaint_m / grid.resolution()).floor() as usize;
         super::grid::inpaint_lowest(&mut map, layers);
+        let unknown: Vec<bool> = map.as_slice().iter().map(|h| h.is_nan()).collect();
         if p.allow_unknown {
             let ground = self.ground_under(robot);
             for h in map.as_mut_slice() {
@@ -798,13 +811,14 @@ impl Navigator {
                 out,
             );
         };
-        let kernels = Kernels::from_model(
+        let mut kernels = Kernels::from_model(
             &map,
             &self.model,
             f32::INFINITY,
             self.kernel_options,
             &mut self.cache,
         );
+        self.override_kernels(&mut kernels, &map, &unknown, origin, goal_cell);
         let warm = self
             .plan
             .as_ref()
@@ -851,6 +865,147 @@ impl Navigator {
                     s.planning_time_ms = ms;
                 }
             }
+        }
+    }
+
+    /// Unknown cells (and steps into them) only the high step crosses; steps
+    /// that stalled do not happen.
+    fn override_kernels(
+        &self,
+        kernels: &mut Kernels,
+        map: &HeightMap,
+        unknown: &[bool],
+        origin: (i64, i64),
+        goal: Cell,
+    ) {
+        let actions = ActionSet::hexapod(self.params.grid.resolution_m as f32);
+        let (rows, cols) = (map.rows(), map.cols());
+        let is_unknown = |c: Cell| unknown[c.row * cols + c.col];
+        let failed: std::collections::BTreeSet<(Cell, usize)> = self
+            .failed
+            .iter()
+            .filter_map(|&((gx, gy), a)| {
+                let (c, r) = (gx - origin.0, gy - origin.1);
+                (c >= 0 && r >= 0 && (c as usize) < cols && (r as usize) < rows)
+                    .then(|| (Cell::new(r as usize, c as usize), a))
+            })
+            .collect();
+        let high = 0;
+        let climb = actions
+            .actions
+            .iter()
+            .map(|a| a.max_climb_m)
+            .fold(0.0f32, f32::max);
+        // Inflation: cells too close to a wall for the body.
+        let res = self.params.grid.resolution_m;
+        let r = self.params.planner.inflation_m;
+        let reach = (r / res).ceil() as i32;
+        let mut inflated = vec![false; map.len()];
+        if r > 0.0 {
+            for (i, flag) in inflated.iter_mut().enumerate() {
+                let c = map.cell(i);
+                let h = map[c];
+                'cell: for dr in -reach..=reach {
+                    for dc in -reach..=reach {
+                        let Some(o) = c.offset(dr, dc, rows, cols) else {
+                            continue;
+                        };
+                        let wall = map[o] > h + climb;
+                        if is_unknown(c) || is_unknown(o) || !wall {
+                            continue;
+                        }
+                        // Distance from c's centre to o's nearest point.
+                        let gap = |d: i32| ((d.abs() as f64) - 0.5).max(0.0) * res;
+                        if gap(dr).hypot(gap(dc)) < r {
+                            *flag = true;
+                            break 'cell;
+                        }
+                    }
+                }
+            }
+        }
+        let is_inflated = |c: Cell| inflated[c.row * cols + c.col] && c != goal;
+        let mut cells = Vec::new();
+        for i in 0..map.len() {
+            let c = map.cell(i);
+            let near = |f: &dyn Fn(Cell) -> bool| {
+                (-1..=1).any(|dr| (-1..=1).any(|dc| c.offset(dr, dc, rows, cols).is_some_and(f)))
+            };
+            let near_unknown = self.params.planner.allow_unknown && near(&is_unknown);
+            let has_failed = failed.range((c, 0)..=(c, usize::MAX)).next().is_some();
+            if near_unknown || has_failed || near(&is_inflated) {
+                cells.push(c);
+            }
+        }
+        if cells.is_empty() {
+            return;
+        }
+        kernels.override_outcomes(&cells, |c, a| {
+            if failed.contains(&(c, a)) {
+                return Some(None);
+            }
+            let act = actions.actions.get(a)?;
+            let to = c.offset(act.drow, act.dcol, rows, cols)?;
+            if is_inflated(to) {
+                return Some(None);
+            }
+            if self.params.planner.allow_unknown && (is_unknown(c) || is_unknown(to)) {
+                if act.gait == Some(high) {
+                    Some(Some((act.drow, act.dcol)))
+                } else {
+                    Some(None)
+                }
+            } else {
+                None
+            }
+        });
+    }
+
+    /// While the robot walks a plan: if it has stayed in its cell with the
+    /// same first step for `planner.stall_timeout_s`, that step (cell and
+    /// action) is marked failing and the next step replans.
+    fn check_stall(&mut self, now_ns: u64) {
+        let timeout = self.params.planner.stall_timeout_s;
+        if timeout <= 0.0
+            || !(self.state == StatusMsg::FOLLOWING || self.state == StatusMsg::GOAL_CLIPPED)
+        {
+            self.walking = None;
+            return;
+        }
+        let (Some(plan), Some(grid)) = (self.plan.as_ref(), self.grid.as_ref()) else {
+            self.walking = None;
+            return;
+        };
+        let (Some(&cell), Some(&action)) = (plan.path_cells.first(), plan.path_actions.first())
+        else {
+            self.walking = None;
+            return;
+        };
+        let Some((_, robot)) = self.odom.latest() else {
+            return;
+        };
+        let v = robot.translation.vector;
+        if grid.cell_of(v.x, v.y) != Some(cell) {
+            return; // moved on: follow() takes it from here
+        }
+        let global = (
+            plan.origin.0 + cell.col as i64,
+            plan.origin.1 + cell.row as i64,
+        );
+        match self.walking {
+            Some((g, a, since)) if g == global && a == action => {
+                if now_ns.saturating_sub(since) as f64 / 1e9 >= timeout {
+                    self.failed.insert((global, action));
+                    self.counters.stalls += 1;
+                    self.walking = None;
+                    self.dirty = true;
+                    // Replan now, whatever the period.
+                    if let Some(p) = self.plan.as_mut() {
+                        p.planned_ns = 0;
+                    }
+                }
+            }
+            _ => self.walking = Some((global, action, now_ns)),
         }
     }
 

@@ -38,6 +38,10 @@ pub struct HexapodParams {
     pub slip_probability: f64,
     /// Largest slip [m] (kept inside the cell).
     pub slip_m: f64,
+    /// Radius of the body's footprint [m]: no cell under it may be a wall
+    /// (more than the high step above the ground the body stands on) or a
+    /// void.
+    pub footprint_radius_m: f64,
 }
 
 impl Default for HexapodParams {
@@ -50,6 +54,7 @@ impl Default for HexapodParams {
             yaw_noise_rad: 0.005,
             slip_probability: 0.3,
             slip_m: 0.03,
+            footprint_radius_m: 0.2,
         }
     }
 }
@@ -63,6 +68,7 @@ impl HexapodParams {
             ("yaw_noise_rad", self.yaw_noise_rad),
             ("slip_m", self.slip_m),
             ("base_height_m", self.base_height_m),
+            ("footprint_radius_m", self.footprint_radius_m),
         ];
         if !(self.cycle_s.is_finite() && self.cycle_s > 0.0) {
             return Err(format!("cycle_s must be > 0, not {}", self.cycle_s));
@@ -307,8 +313,57 @@ impl Hexapod {
 
     /// True if walking from `a` to `b` with `gait` is within the true
     /// capability: every cell boundary crossed is an allowed move of the
-    /// core's hexapod environment.
+    /// core's hexapod environment, and the footprint fits at `b`.
     pub fn allowed(&self, terrain: &Terrain, a: (f64, f64), b: (f64, f64), gait: u8) -> bool {
+        self.steps_allowed(terrain, a, b, gait) && self.footprint_fits(terrain, b)
+    }
+
+    /// True if no cell within the footprint radius of `p` is a void or
+    /// more than the high step's climb above the ground at `p`.
+    pub fn footprint_fits(&self, terrain: &Terrain, p: (f64, f64)) -> bool {
+        let Some(ground) = terrain.ground_at(p.0, p.1) else {
+            return false;
+        };
+        let r = self.params.footprint_radius_m;
+        if r <= 0.0 {
+            return true;
+        }
+        let high = self
+            .dynamics
+            .actions
+            .actions
+            .iter()
+            .map(|a| a.max_climb_m)
+            .fold(0.0f32, f32::max);
+        let res = terrain.resolution();
+        let n = (r / res).ceil() as i64 + 1;
+        let Some(centre) = terrain.cell_of(p.0, p.1) else {
+            return false;
+        };
+        for dr in -n..=n {
+            for dc in -n..=n {
+                let (row, col) = (centre.row as i64 + dr, centre.col as i64 + dc);
+                // The cell's nearest point to p.
+                let (ox, oy) = terrain.origin();
+                let (x0, y0) = (ox + col as f64 * res, oy + row as f64 * res);
+                let nx = p.0.clamp(x0, x0 + res);
+                let ny = p.1.clamp(y0, y0 + res);
+                if (nx - p.0).hypot(ny - p.1) > r {
+                    continue;
+                }
+                if row < 0 || col < 0 {
+                    return false;
+                }
+                match terrain.ground(Cell::new(row as usize, col as usize)) {
+                    Some(h) if h <= ground + high + crate::core::env::CLIMB_TOLERANCE_M => {}
+                    _ => return false,
+                }
+            }
+        }
+        true
+    }
+
+    fn steps_allowed(&self, terrain: &Terrain, a: (f64, f64), b: (f64, f64), gait: u8) -> bool {
         match crossed_cells(terrain, a, b) {
             Some(cells) => cells.windows(2).all(|w| {
                 let (from, to) = (w[0], w[1]);
@@ -437,7 +492,7 @@ mod tests {
                     y + act.drow as f64 * RESOLUTION_M,
                 );
                 let want = dynamics.succeeds(terrain.heights(), from, a);
-                let got = robot.allowed(&terrain, (x, y), to, act.gait.unwrap() as u8);
+                let got = robot.steps_allowed(&terrain, (x, y), to, act.gait.unwrap() as u8);
                 assert_eq!(got, want, "{from} action {}", act.name);
                 checked += 1;
             }
@@ -463,8 +518,46 @@ mod tests {
             crossed_cells(&t, (0.38, 0.1), (0.62, 0.1)).unwrap(),
             [Cell::new(0, 1), Cell::new(0, 2), Cell::new(0, 3)]
         );
-        assert!(!robot.allowed(&t, (0.38, 0.1), (0.62, 0.1), 0));
-        assert!(robot.allowed(&t, (0.02, 0.1), (0.32, 0.1), 2));
+        assert!(!robot.steps_allowed(&t, (0.38, 0.1), (0.62, 0.1), 0));
+        assert!(robot.steps_allowed(&t, (0.02, 0.1), (0.32, 0.1), 2));
+    }
+
+    #[test]
+    fn the_footprint_keeps_clear_of_walls_voids_and_the_edge() {
+        let mut h = Grid::filled(5, 8, 0.0f32);
+        for r in 0..5 {
+            h[Cell::new(r, 2)] = 1.0; // a wall
+        }
+        h[Cell::new(0, 7)] = f32::NAN;
+        let t = Terrain::new(h, 0.2, (0.0, 0.0));
+        let robot = Hexapod::new(
+            HexapodParams::default(),
+            Pose2 {
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.0,
+            },
+        );
+        assert!(robot.footprint_fits(&t, (1.1, 0.5)));
+        assert!(
+            !robot.footprint_fits(&t, (0.75, 0.5)),
+            "0.15 m from the wall"
+        );
+        assert!(
+            !robot.footprint_fits(&t, (1.5, 0.5)),
+            "0.1 m from the map's edge"
+        );
+        assert!(
+            !robot.footprint_fits(&t, (1.3, 0.3)),
+            "over the void's corner"
+        );
+        // A step the high gait climbs is not a wall.
+        let mut h = Grid::filled(5, 8, 0.0f32);
+        for r in 0..5 {
+            h[Cell::new(r, 2)] = 0.25;
+        }
+        let t = Terrain::new(h, 0.2, (0.0, 0.0));
+        assert!(robot.footprint_fits(&t, (0.75, 0.5)));
     }
 
     #[test]

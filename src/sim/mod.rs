@@ -4,9 +4,9 @@
 //! a seed and returns stamped messages; the `hexnav sim` command records
 //! them and draws the run.
 
-pub mod terrain;
-pub mod world;
+pub mod closed_loop;
 pub mod hexapod;
 pub mod lidar;
-pub mod closed_loop;
 pub mod record;
+pub mod terrain;
+pub mod world;
