@@ -1,8 +1,8 @@
 //! The closed loop on `stairs`: 10 s of simulated time (100 lidar scans of
 //! 28,800 rays, 500 odometry periods, the Navigator replanning at its
-//! default 1 s period, the hexapod walking), nothing written. Target:
-//! >= 10x real time, i.e. <= 1 s per iteration (criterion's "elements" are
-//! simulated seconds).
+//! default 1 s period, the hexapod walking), nothing written. Target: at
+//! least 10x real time, at most 1 s an iteration (criterion's "elements"
+//! are simulated seconds).
 
 use std::path::PathBuf;
 

@@ -116,6 +116,22 @@ pub fn load_params(file: Option<&Path>, overrides: &[String]) -> anyhow::Result<
     Ok(params)
 }
 
+/// The hexapod capability weights the parameters name, checked against
+/// their grid resolution and gait table.
+pub fn load_hexapod_model(
+    params: &Params,
+) -> anyhow::Result<(PathBuf, hexnav::core::capability::CapabilityModel)> {
+    let weights = weights_path(params);
+    let resolution = params.grid.resolution_m as f32;
+    let model = super::load_model(
+        &weights,
+        "hexapod",
+        &ActionSet::hexapod(resolution),
+        Some(resolution),
+    )?;
+    Ok((weights, model))
+}
+
 /// The weight file named by the parameters: as given, or relative to the
 /// crate's directory (so the bundled default works from anywhere).
 pub fn weights_path(params: &Params) -> PathBuf {
@@ -163,14 +179,7 @@ pub(super) fn clear_out(out: &Path, force: bool, is_default: bool) -> anyhow::Re
 pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<()> {
     let wall = Instant::now();
     let params = load_params(args.params.as_deref(), &args.overrides)?;
-    let weights = weights_path(&params);
-    let resolution = params.grid.resolution_m as f32;
-    let model = super::load_model(
-        &weights,
-        "hexapod",
-        &ActionSet::hexapod(resolution),
-        Some(resolution),
-    )?;
+    let (weights, model) = load_hexapod_model(&params)?;
     let clock = Instant::now();
     let mut nav = Navigator::new(params, model)
         .with_context(|| format!("weights {}", weights.display()))?

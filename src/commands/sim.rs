@@ -7,13 +7,12 @@ use anyhow::Context;
 use clap::Args;
 
 use hexnav::bag::{BagWriter, WriteOptions};
-use hexnav::core::actions::ActionSet;
 use hexnav::sim::closed_loop::{Outcome, Sim, SimParams, SimSummary};
 use hexnav::sim::lidar::RaycastMethod;
 use hexnav::sim::record::Recorder;
 use hexnav::sim::world::{World, WorldError, WORLD_NAMES};
 
-use super::replay::{load_params, weights_path};
+use super::replay::{load_hexapod_model, load_params};
 use super::{emit, InputError, OffMapError, UsageError};
 
 /// The real outdoor lidar map `real_map` is built from, beside the crate.
@@ -138,8 +137,6 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     let wall = Instant::now();
     let world = world(&args)?;
     let params = load_params(args.params.as_deref(), &args.overrides)?;
-    let weights = weights_path(&params);
-    let resolution = params.grid.resolution_m as f32;
     if (params.grid.resolution_m - world.terrain.resolution()).abs() > 1e-9 {
         return Err(UsageError(format!(
             "grid.resolution_m must be the worlds' {} m",
@@ -147,12 +144,7 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
         ))
         .into());
     }
-    let model = super::load_model(
-        &weights,
-        "hexapod",
-        &ActionSet::hexapod(resolution),
-        Some(resolution),
-    )?;
+    let (_, model) = load_hexapod_model(&params)?;
     let mut sim_params = SimParams {
         raycast: match args.raycast {
             RaycastName::Dda => RaycastMethod::Dda,

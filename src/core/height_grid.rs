@@ -220,6 +220,13 @@ impl HeightGrid {
     /// Fuses one point into window column `rx`, row `ry` (both < size).
     #[inline]
     fn fuse_local(&mut self, rx: usize, ry: usize, z: f32, stamp_ns: u64) {
+        let slot = self.local_slot(rx, ry);
+        self.fuse_slot(slot, z, stamp_ns);
+    }
+
+    /// The buffer slot of window column `rx`, row `ry` (both < size).
+    #[inline]
+    fn local_slot(&self, rx: usize, ry: usize) -> usize {
         let wrap = |s: usize, r: usize| {
             let v = s + r;
             if v >= self.size {
@@ -228,8 +235,7 @@ impl HeightGrid {
                 v
             }
         };
-        let slot = wrap(self.start.1, ry) * self.size + wrap(self.start.0, rx);
-        self.fuse_slot(slot, z, stamp_ns);
+        wrap(self.start.1, ry) * self.size + wrap(self.start.0, rx)
     }
 
     #[inline]
@@ -254,15 +260,7 @@ impl HeightGrid {
     /// Lowers the ceiling of window column `rx`, row `ry` (both < size) to `z`.
     #[inline]
     fn lower_ceiling_local(&mut self, rx: usize, ry: usize, z: f32) {
-        let wrap = |s: usize, r: usize| {
-            let v = s + r;
-            if v >= self.size {
-                v - self.size
-            } else {
-                v
-            }
-        };
-        let slot = wrap(self.start.1, ry) * self.size + wrap(self.start.0, rx);
+        let slot = self.local_slot(rx, ry);
         let c = &mut self.cells[slot];
         c.ceiling = c.ceiling.min(z);
     }

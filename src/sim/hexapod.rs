@@ -99,6 +99,15 @@ pub struct Pose2 {
     pub yaw: f64,
 }
 
+impl Pose2 {
+    /// At the world's origin, heading +x.
+    pub const ORIGIN: Pose2 = Pose2 {
+        x: 0.0,
+        y: 0.0,
+        yaw: 0.0,
+    };
+}
+
 /// One executed (or stalled) tripod cycle, for the summary and the tests.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct CycleRecord {
@@ -470,14 +479,7 @@ mod tests {
             }
         }
         let terrain = Terrain::new(h, RESOLUTION_M, (0.0, 0.0));
-        let robot = Hexapod::new(
-            HexapodParams::default(),
-            Pose2 {
-                x: 0.0,
-                y: 0.0,
-                yaw: 0.0,
-            },
-        );
+        let robot = Hexapod::new(HexapodParams::default(), Pose2::ORIGIN);
         let dynamics = true_dynamics();
         let mut checked = 0;
         for i in 0..terrain.heights().len() {
@@ -505,14 +507,7 @@ mod tests {
         let mut h = Grid::filled(1, 6, 0.0f32);
         h[Cell::new(0, 2)] = 0.5; // a thin wall
         let t = Terrain::new(h, 0.2, (0.0, 0.0));
-        let robot = Hexapod::new(
-            HexapodParams::default(),
-            Pose2 {
-                x: 0.0,
-                y: 0.0,
-                yaw: 0.0,
-            },
-        );
+        let robot = Hexapod::new(HexapodParams::default(), Pose2::ORIGIN);
         // 0.38 -> 0.62 jumps over nothing: it crosses the wall cell.
         assert_eq!(
             crossed_cells(&t, (0.38, 0.1), (0.62, 0.1)).unwrap(),
@@ -530,14 +525,7 @@ mod tests {
         }
         h[Cell::new(0, 7)] = f32::NAN;
         let t = Terrain::new(h, 0.2, (0.0, 0.0));
-        let robot = Hexapod::new(
-            HexapodParams::default(),
-            Pose2 {
-                x: 0.0,
-                y: 0.0,
-                yaw: 0.0,
-            },
-        );
+        let robot = Hexapod::new(HexapodParams::default(), Pose2::ORIGIN);
         assert!(robot.footprint_fits(&t, (1.1, 0.5)));
         assert!(
             !robot.footprint_fits(&t, (0.75, 0.5)),

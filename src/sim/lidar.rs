@@ -742,6 +742,17 @@ impl Gaussian {
     }
 }
 
+/// The unit direction of a ray worth casting: `None` for a non-finite
+/// origin, a zero or non-finite direction, or a NaN range.
+fn usable_ray(origin: &Point3<f64>, dir: &Vector3<f64>, max_range_m: f64) -> Option<Vector3<f64>> {
+    let norm = dir.norm();
+    let usable = origin.iter().all(|v| v.is_finite())
+        && norm.is_finite()
+        && norm > 0.0
+        && !max_range_m.is_nan();
+    usable.then(|| dir / norm)
+}
+
 /// The first hit of a ray on the terrain within `max_range_m`, by the exact
 /// DDA (see the module docs). `dir` need not be unit; distances are along
 /// the unit direction. `None` if nothing is hit, or for a non-finite origin,
@@ -815,15 +826,7 @@ impl<'a> TerrainView<'a> {
         dir: &Vector3<f64>,
         max_range_m: f64,
     ) -> Option<RayHit> {
-        let norm = dir.norm();
-        let usable = origin.iter().all(|v| v.is_finite())
-            && norm.is_finite()
-            && norm > 0.0
-            && !max_range_m.is_nan();
-        if !usable {
-            return None;
-        }
-        let d = dir / norm;
+        let d = usable_ray(origin, dir, max_range_m)?;
         let horizontal = d.x.hypot(d.y);
         if horizontal < VERTICAL_TOLERANCE {
             return self.cast_vertical(origin, d.z, max_range_m);
@@ -1139,15 +1142,7 @@ impl TerrainMesh {
         dir: &Vector3<f64>,
         max_range_m: f64,
     ) -> Option<RayHit> {
-        let norm = dir.norm();
-        let usable = origin.iter().all(|v| v.is_finite())
-            && norm.is_finite()
-            && norm > 0.0
-            && !max_range_m.is_nan();
-        if !usable {
-            return None;
-        }
-        let d = dir / norm;
+        let d = usable_ray(origin, dir, max_range_m)?;
         let ray = Ray::new(
             ParryVector::new(origin.x as f32, origin.y as f32, origin.z as f32),
             ParryVector::new(d.x as f32, d.y as f32, d.z as f32),

@@ -169,11 +169,13 @@ impl World {
     }
 
     /// Tripod cycles of the best path under the true dynamics, if any.
+    /// (Cells whose centre the body's footprint does not fit count as
+    /// having no ground: see [`body_heights`].)
     pub fn optimal_cycles(&self) -> Option<f64> {
         let t = &self.terrain;
         let goal = t.cell_of(self.goal.0, self.goal.1)?;
         let start = t.cell_of(self.start.0, self.start.1)?;
-        let d = dijkstra::distances(t.heights(), &true_dynamics(), goal)[start];
+        let d = dijkstra::distances(&body_heights(t), &true_dynamics(), goal)[start];
         d.is_finite().then_some(d)
     }
 
@@ -440,6 +442,24 @@ impl World {
     }
 }
 
+/// The terrain's heights with the cells the body cannot stand on (its
+/// footprint, `HexapodParams::default().footprint_radius_m` about the
+/// cell centre, would overlap a wall or a void) set to NaN.
+pub fn body_heights(t: &Terrain) -> HeightMap {
+    let robot = super::hexapod::Hexapod::new(
+        super::hexapod::HexapodParams::default(),
+        super::hexapod::Pose2::ORIGIN,
+    );
+    let mut h = t.heights().clone();
+    for i in 0..h.len() {
+        let c = h.cell(i);
+        if h[c].is_finite() && !robot.footprint_fits(t, t.cell_centre(c)) {
+            h[c] = f32::NAN;
+        }
+    }
+    h
+}
+
 /// Height above the lowest ground within [`OBSTACLE_RADIUS_CELLS`] that
 /// makes a cell an obstacle [m]: two high steps (walls are 1.2 m).
 pub const OBSTACLE_RISE_M: f32 = 0.6;
@@ -522,7 +542,8 @@ fn far_pair(t: &Terrain, rng: &mut impl Rng) -> ((f64, f64), (f64, f64)) {
 }
 
 fn far_pair_within(t: &Terrain, radius_m: f64, rng: &mut impl Rng) -> ((f64, f64), (f64, f64)) {
-    let h = t.heights();
+    let body = body_heights(t);
+    let h = &body;
     let (x0, y0, x1, y1) = t.bounds();
     let centre = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
     let near = |c: Cell| {
@@ -531,7 +552,7 @@ fn far_pair_within(t: &Terrain, radius_m: f64, rng: &mut impl Rng) -> ((f64, f64
     };
     let candidates: Vec<Cell> = (0..h.len())
         .map(|i| h.cell(i))
-        .filter(|&c| h[c].is_finite() && near(c) && enterable(h, c))
+        .filter(|&c| h[c].is_finite() && near(c) && enterable(t.heights(), c))
         .collect();
     if candidates.is_empty() {
         let c = t.cell_centre(Cell::new(h.rows() / 2, h.cols() / 2));
