@@ -155,17 +155,20 @@ fn rasterise(c: &mut Criterion) {
     for cloud in clouds() {
         group.throughput(Throughput::Elements(cloud.points()));
         let mut grid = hexnav::core::height_grid::HeightGrid::new(200, 0.2, 64, (3.0, -2.0));
-        let raster = hexnav::core::height_grid::Rasteriser::new(
+        let with_rays = hexnav::core::height_grid::Rasteriser::new(
             &odom_from_base,
             &base_from_lidar,
             &params.filters,
             1,
             &grid,
         );
-        group.bench_with_input(
-            BenchmarkId::new("decode_filter_fuse", cloud.name),
-            &cloud,
-            |b, cloud| {
+        // With ray ceilings (grid.height_estimate visible_max, the default)
+        // and without (mean).
+        for (name, raster) in [
+            ("decode_filter_fuse_rays", with_rays),
+            ("decode_filter_fuse", with_rays.without_clearing()),
+        ] {
+            group.bench_with_input(BenchmarkId::new(name, cloud.name), &cloud, |b, cloud| {
                 b.iter(|| {
                     let mut stats = hexnav::core::height_grid::RasterStats::default();
                     black_box(cloud.layout())
@@ -173,8 +176,8 @@ fn rasterise(c: &mut Criterion) {
                         .expect("valid layout");
                     black_box(stats)
                 })
-            },
-        );
+            });
+        }
     }
     group.finish();
 }

@@ -166,6 +166,10 @@ pub struct Navigator {
     params: Params,
     model: CapabilityModel,
     kernel_options: KernelOptions,
+    /// `grid.height_estimate`, parsed.
+    height_estimate: HeightEstimate,
+    /// The hexapod actions of the grid resolution (offsets, gaits, limits).
+    actions: ActionSet,
     vi: ViOptions,
     grid: Option<HeightGrid>,
     odom: PoseHistory,
@@ -204,6 +208,17 @@ fn time(ns: u64) -> Time {
     Time::from_nanos(ns)
 }
 
+/// A skip for an input whose stamp went backwards.
+fn backwards(kind: SkipKind, stamp_ns: u64, what: &str) -> Output {
+    Output::Skipped {
+        kind,
+        reason: format!(
+            "stamp {:.3} s is older than the previous {what}",
+            stamp_ns as f64 / 1e9
+        ),
+    }
+}
+
 fn stamp_or(header_stamp: &Time, now_ns: u64) -> u64 {
     match header_stamp.to_nanos() {
         0 => now_ns,
@@ -216,7 +231,8 @@ impl Navigator {
     /// capability `model`, which must match the grid resolution and gait table.
     pub fn new(params: Params, model: CapabilityModel) -> Result<Self, CapabilityError> {
         let resolution = params.grid.resolution_m as f32;
-        model.check_compatible("hexapod", &ActionSet::hexapod(resolution), Some(resolution))?;
+        let actions = ActionSet::hexapod(resolution);
+        model.check_compatible("hexapod", &actions, Some(resolution))?;
         if model.num_actions() != 8 * params.gaits.step_length_m.len() {
             return Err(CapabilityError::Mismatch {
                 what: "gait count",
@@ -241,6 +257,11 @@ impl Navigator {
                 _ => Symmetrise::Off,
             },
         };
+        let height_estimate = if params.grid.height_estimate == "mean" {
+            HeightEstimate::Mean
+        } else {
+            HeightEstimate::VisibleMax
+        };
         let keep = (params.timeouts.odom_s * 4.0).max(2.0);
         Ok(Self {
             base_from_lidar_default: isometry_from_xyz_rpy(
@@ -250,6 +271,8 @@ impl Navigator {
             params,
             model,
             kernel_options,
+            height_estimate,
+            actions,
             vi,
             grid: None,
             odom: PoseHistory::new(keep),
@@ -352,13 +375,11 @@ impl Navigator {
         };
         let stamp = stamp_or(&msg.header.stamp, now_ns);
         if !self.odom.push(stamp, pose) {
-            out.push(Output::Skipped {
-                kind: SkipKind::OdometryStampBackwards,
-                reason: format!(
-                    "stamp {:.3} s is older than the previous odometry",
-                    stamp as f64 / 1e9
-                ),
-            });
+            out.push(backwards(
+                SkipKind::OdometryStampBackwards,
+                stamp,
+                "odometry",
+            ));
             return;
         }
         self.last_odom_ns = Some(now_ns);
@@ -418,13 +439,7 @@ impl Navigator {
     fn on_cloud(&mut self, now_ns: u64, msg: &PointCloud2, out: &mut Vec<Output>) {
         let stamp = stamp_or(&msg.header.stamp, now_ns);
         if self.last_cloud_stamp_ns.is_some_and(|last| stamp < last) {
-            out.push(Output::Skipped {
-                kind: SkipKind::CloudStampBackwards,
-                reason: format!(
-                    "stamp {:.3} s is older than the previous cloud",
-                    stamp as f64 / 1e9
-                ),
-            });
+            out.push(backwards(SkipKind::CloudStampBackwards, stamp, "cloud"));
             return;
         }
         let decoder = match CloudLayout::of(msg).decoder() {
@@ -460,13 +475,16 @@ impl Navigator {
         let Some(grid) = self.grid.as_mut() else {
             return; // unreachable: odometry exists, so the grid does
         };
-        let raster = Rasteriser::new(
+        let mut raster = Rasteriser::new(
             &odom_from_base,
             &base_from_lidar,
             &self.params.filters,
             stamp,
             grid,
         );
+        if self.height_estimate == HeightEstimate::Mean {
+            raster = raster.without_clearing();
+        }
         let mut stats = RasterStats::default();
         decoder.for_each_point(|p| raster.add(grid, p, &mut stats));
         self.last_raster = stats;
@@ -639,7 +657,7 @@ impl Navigator {
             .iter()
             .fold(0.0f64, |m, v| m.max(v.abs()));
         let foot = (reach / grid.resolution()).ceil() as i32;
-        let mut fill = None;
+        let mut any_known = false;
         for radius in 1..=foot + 3 {
             let mut n = 0;
             for dr in -radius..=radius {
@@ -655,14 +673,14 @@ impl Navigator {
                 }
             }
             if n > 0 {
-                fill = Some(());
+                any_known = true;
                 break;
             }
         }
-        if !map[cell].is_finite() {
-            fill?;
+        if !map[cell].is_finite() && !any_known {
+            return None;
         }
-        if fill.is_some() {
+        if any_known {
             // The feet stand on the ground under the base; the cells around
             // may be a corridor's walls.
             let h = self.ground_under(robot);
@@ -772,12 +790,11 @@ impl Navigator {
             return;
         };
         let p = &self.params.planner;
-        let estimate = if self.params.grid.height_estimate == "mean" {
-            HeightEstimate::Mean
-        } else {
-            HeightEstimate::VisibleMax
-        };
-        let mut map = grid.height_map(self.params.grid.min_points, p.height_quantum_m, estimate);
+        let mut map = grid.height_map(
+            self.params.grid.min_points,
+            p.height_quantum_m,
+            self.height_estimate,
+        );
         let origin = grid.origin();
         // The blind ring first, at the robot's feet, so the footprint fill
         // below cannot take a wall's height from a corridor's sides.
@@ -878,7 +895,7 @@ impl Navigator {
         origin: (i64, i64),
         goal: Cell,
     ) {
-        let actions = ActionSet::hexapod(self.params.grid.resolution_m as f32);
+        let actions = &self.actions;
         let (rows, cols) = (map.rows(), map.cols());
         let is_unknown = |c: Cell| unknown[c.row * cols + c.col];
         let failed: std::collections::BTreeSet<(Cell, usize)> = self

@@ -152,6 +152,8 @@ pub struct HexapodStats {
 pub struct Hexapod {
     params: HexapodParams,
     dynamics: Dynamics,
+    /// The highest gait's climb limit: higher cells are walls to the body.
+    high_climb_m: f32,
     pose: Pose2,
     commands: Vec<GaitCommand>,
     /// Index of the command being walked and the distance left on it.
@@ -164,9 +166,17 @@ pub struct Hexapod {
 impl Hexapod {
     /// A hexapod standing at `start`.
     pub fn new(params: HexapodParams, start: Pose2) -> Self {
+        let dynamics = true_dynamics();
+        let high_climb_m = dynamics
+            .actions
+            .actions
+            .iter()
+            .map(|a| a.max_climb_m)
+            .fold(0.0f32, f32::max);
         Self {
             params,
-            dynamics: true_dynamics(),
+            dynamics,
+            high_climb_m,
             pose: start,
             commands: Vec::new(),
             command: 0,
@@ -337,13 +347,7 @@ impl Hexapod {
         if r <= 0.0 {
             return true;
         }
-        let high = self
-            .dynamics
-            .actions
-            .actions
-            .iter()
-            .map(|a| a.max_climb_m)
-            .fold(0.0f32, f32::max);
+        let high = self.high_climb_m;
         let res = terrain.resolution();
         let n = (r / res).ceil() as i64 + 1;
         let Some(centre) = terrain.cell_of(p.0, p.1) else {
