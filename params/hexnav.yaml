@@ -24,6 +24,7 @@ hexnav:
       max_fused_points: 64          # temporal fusion: a cell's mean weighs at most this many points [points]
       recentre_distance_m: 1.0      # recentre the window once the robot is this far from its centre [m]
       height_estimate: visible_max  # cell height: mean of its points (the paper's) | visible_max (highest point below the lowest ray over the cell) [mode]
+      ground_from_odom: true        # cells the base stood in take the ground under it from odometry (base z - planner.base_height_m) over the lidar [bool]
     filters:
       min_range_m: 0.3              # drop points closer to the lidar [m]
       max_range_m: 30.0             # drop points farther from the lidar [m]

@@ -111,6 +111,11 @@ pub struct GridParams {
     /// ray that passed over it (steps and walls do not bleed into the
     /// cells beside them).
     pub height_estimate: String,
+    /// Cells the base has stood in take their ground from odometry (base z
+    /// minus `planner.base_height_m`) instead of the lidar's points: the
+    /// lidar barely sees the ground beside the body, and a riser's face
+    /// points land in the cell before it.
+    pub ground_from_odom: bool,
 }
 
 impl Default for GridParams {
@@ -122,6 +127,7 @@ impl Default for GridParams {
             max_fused_points: 64,
             recentre_distance_m: 1.0,
             height_estimate: "visible_max".into(),
+            ground_from_odom: true,
         }
     }
 }

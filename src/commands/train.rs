@@ -5,11 +5,18 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 
+use hexnav::train::from_bags::{self, FromBagsOptions};
 use hexnav::train::supervised::{self, SupervisedOptions, TrainEnv};
 
 use super::{EnvName, MechanismName};
 
 /// Train the capability module on random-policy transitions (MSE, Adam).
+///
+/// With `--from-bags` (hexapod), recorded walks join the grid model's
+/// transitions: each step of a walk, the map hexnav planned on, the action
+/// it commanded and where the robot really went (recorded by `hexnav sim`
+/// or a robot running hexnav), so the module learns what the perceived
+/// maps really allow.
 #[derive(Debug, Args)]
 pub struct TrainArgs {
     /// Environment whose dynamics to learn.
@@ -52,6 +59,21 @@ pub struct TrainArgs {
     /// Output file (default: params/capability-<env>[-<mechanism>].safetensors).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Recorded walks (bag folders or .mcap files with /odom,
+    /// /hexnav/gait_plan and /hexnav/height_map) to learn from (hexapod only).
+    #[arg(long = "from-bags", num_args = 1.., value_name = "BAG")]
+    from_bags: Vec<PathBuf>,
+    /// Share of each batch drawn from the recorded transitions.
+    #[arg(long, default_value_t = 0.5)]
+    recorded_share: f64,
+    /// Tripod cycle of the recorded robot [s]: a step not made within its
+    /// cycles plus two counts as a stall.
+    #[arg(long, default_value_t = 0.5)]
+    cycle_s: f64,
+    /// Weights to score on the held-out recorded transitions beside the new
+    /// ones (default: the bundled hexapod weights).
+    #[arg(long)]
+    compare: Option<PathBuf>,
 }
 
 /// Loss names on the command line.
@@ -126,23 +148,92 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
     if let Some(m) = args.maps {
         options.maps = m;
     }
+    if !args.from_bags.is_empty() && !matches!(env, TrainEnv::Hexapod { .. }) {
+        return Err(super::UsageError("--from-bags needs --env hexapod".into()).into());
+    }
+    if !(0.0..=1.0).contains(&args.recorded_share) {
+        return Err(super::UsageError(format!(
+            "--recorded-share must be in [0, 1], got {}",
+            args.recorded_share
+        ))
+        .into());
+    }
+    if !(args.cycle_s.is_finite() && args.cycle_s > 0.0) {
+        return Err(
+            super::UsageError(format!("--cycle-s must be positive, got {}", args.cycle_s)).into(),
+        );
+    }
+    let (recorded, heldout, bag_stats) = if args.from_bags.is_empty() {
+        (Vec::new(), Vec::new(), None)
+    } else {
+        let (dynamics, encoding, _) = supervised::setup(env);
+        let opts = FromBagsOptions {
+            cycle_s: args.cycle_s,
+            ..FromBagsOptions::default()
+        };
+        let (mut samples, stats) = from_bags::collect(&args.from_bags, &encoding, &dynamics, &opts)
+            .context("reading the recorded walks")?;
+        if samples.is_empty() {
+            anyhow::bail!(
+                "the recordings hold no usable steps (need /odom, /hexnav/gait_plan and /hexnav/height_map; {stats:?})"
+            );
+        }
+        // A fixed tenth, spread over the walks, is held out.
+        let heldout: Vec<_> = (0..samples.len())
+            .filter(|i| i % 10 == 9)
+            .rev()
+            .map(|i| samples.remove(i))
+            .collect();
+        tracing::info!(?stats, "recorded transitions");
+        (samples, heldout, Some(stats))
+    };
     let out = args
         .out
         .unwrap_or_else(|| super::params_dir().join(env.file_name()));
     let bar = super::progress_bar(options.steps as u64, quiet, "train");
     let started = std::time::Instant::now();
-    let (model, report) = supervised::train(&options, |p| {
-        bar.set_position(p.step as u64);
-        bar.set_message(format!("loss {:.2e} stage {}", p.loss, p.stage));
-        tracing::info!(step = p.step, loss = p.loss, stage = p.stage, "training");
-    })?;
+    let n_recorded = recorded.len();
+    let (model, report) =
+        supervised::train_with_recorded(&options, recorded, args.recorded_share, |p| {
+            bar.set_position(p.step as u64);
+            bar.set_message(format!("loss {:.2e} stage {}", p.loss, p.stage));
+            tracing::info!(step = p.step, loss = p.loss, stage = p.stage, "training");
+        })?;
     bar.finish_and_clear();
     let bytes = model.to_safetensors()?;
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     std::fs::write(&out, bytes).with_context(|| format!("writing {}", out.display()))?;
+    let recorded_report = match bag_stats {
+        None => serde_json::Value::Null,
+        Some(stats) => {
+            let compare = args
+                .compare
+                .clone()
+                .unwrap_or_else(|| super::replay::weights_path(&hexnav::params::Params::default()));
+            let baseline = super::replay::load_hexapod_model(&hexnav::params::Params {
+                planner: hexnav::params::PlannerParams {
+                    weights: compare.display().to_string(),
+                    ..Default::default()
+                },
+                ..Default::default()
+            })
+            .map(|(_, m)| supervised::recorded_accuracy(&m, &heldout))
+            .ok();
+            serde_json::json!({
+                "bags": args.from_bags.len(),
+                "transitions": stats,
+                "train": n_recorded,
+                "heldout": heldout.len(),
+                "heldout_accuracy": supervised::recorded_accuracy(&model, &heldout),
+                "compare": compare.display().to_string(),
+                "compare_heldout_accuracy": baseline,
+            })
+        }
+    };
     let summary = serde_json::json!({
+        "recorded": recorded_report,
         "env": env.name(),
         "mechanism": model.meta.mechanism,
         "out": out.display().to_string(),

@@ -45,6 +45,9 @@ pub struct CellStats {
     /// Lowest height at which a lidar ray passed over the cell without
     /// hitting it [m]: its ground is below that (+inf until a ray has).
     pub ceiling: f32,
+    /// Ground under the robot's base while it stood here, from odometry
+    /// [m] (NaN if it never did); overrides the points.
+    pub stood: f32,
 }
 
 impl CellStats {
@@ -55,6 +58,7 @@ impl CellStats {
         count: 0,
         last_ns: 0,
         ceiling: f32::INFINITY,
+        stood: f32::NAN,
     };
 
     /// True once any point landed here.
@@ -257,6 +261,29 @@ impl HeightGrid {
         c.last_ns = stamp_ns;
     }
 
+    /// Records that the robot's base stands at odom `(x, y)` over ground at
+    /// `ground` [m]: the cell it is in takes that height, unless the base is
+    /// within `margin_m` of the cell's edge (odometry noise could put it in
+    /// the neighbour). Returns true if a cell was set.
+    pub fn stand(&mut self, x: f64, y: f64, ground: f32, margin_m: f64) -> bool {
+        if !ground.is_finite() {
+            return false;
+        }
+        let inner = |v: f64| {
+            let f = v * self.inv_resolution - (v * self.inv_resolution).floor();
+            let m = margin_m * self.inv_resolution;
+            f >= m && f <= 1.0 - m
+        };
+        if !(inner(x) && inner(y)) {
+            return false;
+        }
+        let Some(s) = self.slot(x, y) else {
+            return false;
+        };
+        self.cells[s].stood = ground;
+        true
+    }
+
     /// Lowers the ceiling of window column `rx`, row `ry` (both < size) to `z`.
     #[inline]
     fn lower_ceiling_local(&mut self, rx: usize, ry: usize, z: f32) {
@@ -300,7 +327,8 @@ impl HeightGrid {
         )
     }
 
-    /// The window as a planning map (row 0 = lowest y): the height of cells
+    /// The window as a planning map (row 0 = lowest y): the ground of cells
+    /// the robot stood in, else the height of cells
     /// with at least `min_points` points by `estimate`, rounded to
     /// `quantum_m` (0 = not rounded); NaN elsewhere.
     pub fn height_map(
@@ -314,7 +342,13 @@ impl HeightGrid {
         for row in 0..self.size {
             for col in 0..self.size {
                 let c = self.at(Cell::new(row, col));
-                if c.count >= min_points.max(1) {
+                if c.stood.is_finite() {
+                    map[Cell::new(row, col)] = if q > 0.0 {
+                        (c.stood / q).round() * q
+                    } else {
+                        c.stood
+                    };
+                } else if c.count >= min_points.max(1) {
                     let h = match estimate {
                         HeightEstimate::Mean => c.mean,
                         HeightEstimate::VisibleMax => c.ceiling.clamp(c.min, c.max),

@@ -34,6 +34,11 @@ use crate::msgs::std_msgs::{Float32MultiArray, Header, MultiArrayDimension, Mult
 use crate::msgs::tf2_msgs::TFMessage;
 use crate::params::Params;
 
+/// With `grid.ground_from_odom`, the base must be this far inside a cell
+/// for the cell to take the ground under it [m] (odometry noise at a
+/// riser's edge would otherwise give the cell the other side's height).
+const STAND_MARGIN_M: f64 = 0.03;
+
 /// One input, borrowed from the caller.
 #[derive(Debug, Clone, Copy)]
 pub enum Input<'a> {
@@ -126,8 +131,11 @@ pub struct CurrentPlan {
     pub kernels: Kernels,
     /// Values and policy over the window.
     pub value_map: ValueMap,
-    /// The planning map (heights, NaN unknown).
+    /// The planning map (heights; with `planner.allow_unknown`, unknown
+    /// cells hold the ground under the robot).
     pub map: HeightMap,
+    /// Cells the planner did not know (published as NaN).
+    pub unknown: Vec<bool>,
     /// Goal cell planned to.
     pub goal_cell: Cell,
     /// Window origin when planned (global cell index).
@@ -396,6 +404,12 @@ impl Navigator {
             }
             Some(grid) => {
                 grid.recentre(xy, g.recentre_distance_m);
+            }
+        }
+        if g.ground_from_odom {
+            let ground = self.ground_under(&pose);
+            if let Some(grid) = self.grid.as_mut() {
+                grid.stand(xy.0, xy.1, ground, STAND_MARGIN_M);
             }
         }
     }
@@ -850,6 +864,7 @@ impl Navigator {
                     kernels,
                     value_map: result.value_map,
                     map,
+                    unknown,
                     goal_cell,
                     origin,
                     path_cells: result.path.cells,
@@ -876,7 +891,9 @@ impl Navigator {
                 let ms = ((self.timer)().saturating_sub(t0)) as f32 / 1e6;
                 self.plan = None;
                 // The map still shows what the planner saw.
-                out.push(Output::HeightMap(self.grid_map(now_ns, &map, None)));
+                out.push(Output::HeightMap(
+                    self.grid_map(now_ns, &map, &unknown, None),
+                ));
                 self.stop(now_ns, StatusMsg::NO_PATH, reason, out);
                 if let Some(Output::Status(s)) = out.last_mut() {
                     s.planning_time_ms = ms;
@@ -980,7 +997,8 @@ impl Navigator {
 
     /// While the robot walks a plan: if it has stayed in its cell with the
     /// same first step for `planner.stall_timeout_s`, that step (cell and
-    /// action) is marked failing and the next step replans.
+    /// action, and the same direction with every gait that clears no more)
+    /// is marked failing and the next step replans.
     fn check_stall(&mut self, now_ns: u64) {
         let timeout = self.params.planner.stall_timeout_s;
         if timeout <= 0.0
@@ -1012,6 +1030,18 @@ impl Navigator {
         match self.walking {
             Some((g, a, since)) if g == global && a == action => {
                 if now_ns.saturating_sub(since) as f64 / 1e9 >= timeout {
+                    // A gait that clears no more than the one that stalled
+                    // cannot make that step either.
+                    if let Some(stalled) = self.actions.actions.get(action) {
+                        for (a, other) in self.actions.actions.iter().enumerate() {
+                            if other.drow == stalled.drow
+                                && other.dcol == stalled.dcol
+                                && other.max_climb_m <= stalled.max_climb_m
+                            {
+                                self.failed.insert((global, a));
+                            }
+                        }
+                    }
                     self.failed.insert((global, action));
                     self.counters.stalls += 1;
                     self.walking = None;
@@ -1118,6 +1148,7 @@ impl Navigator {
             out.push(Output::HeightMap(self.grid_map(
                 now_ns,
                 &plan.map,
+                &plan.unknown,
                 Some((&plan.value_map, plan.goal_cell)),
             )));
         }
@@ -1132,11 +1163,17 @@ impl Navigator {
         out.push(Output::Status(status));
     }
 
-    /// The window as a grid_map message: layers `elevation` (mean height,
-    /// NaN unknown), `count` (points) and `value` (V, NaN where no way to
+    /// The window as a grid_map message: layers `elevation` (the planning
+    /// map's height, NaN where `unknown`), `count` (points) and `value` (V, NaN where no way to
     /// the goal), in grid_map's storage order (column-major, index (0, 0) at
     /// the +x +y corner).
-    fn grid_map(&self, now_ns: u64, map: &HeightMap, values: Option<(&ValueMap, Cell)>) -> GridMap {
+    fn grid_map(
+        &self,
+        now_ns: u64,
+        map: &HeightMap,
+        unknown: &[bool],
+        values: Option<(&ValueMap, Cell)>,
+    ) -> GridMap {
         let Some(grid) = self.grid.as_ref() else {
             return GridMap::default();
         };
@@ -1170,7 +1207,13 @@ impl Navigator {
                 data,
             }
         };
-        let elevation = layer(&|c| map[c]);
+        let elevation = layer(&|c| {
+            if unknown[c.row * map.cols() + c.col] {
+                f32::NAN
+            } else {
+                map[c]
+            }
+        });
         let count = layer(&|c| counts[c] as f32);
         let value = layer(&|c| match values {
             Some((v, goal)) if v.reaches_goal(c) || c == goal => v.values[c],

@@ -119,6 +119,8 @@ pub struct CycleRecord {
     pub from: (f64, f64),
     /// Where it ended.
     pub to: (f64, f64),
+    /// Where the command would have taken it.
+    pub target: (f64, f64),
     /// False if the capability did not allow it (the body stayed).
     pub moved: bool,
     /// True if a stall slipped.
@@ -294,6 +296,7 @@ impl Hexapod {
             gait: cmd.gait,
             from: (from.x, from.y),
             to: (target.x, target.y),
+            target: (target.x, target.y),
             moved,
             slipped: false,
         };

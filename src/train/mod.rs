@@ -1,4 +1,5 @@
 //! Training the capability module. The core never depends on this module: it
 //! reads the weights that training writes.
 
+pub mod from_bags;
 pub mod supervised;

@@ -161,12 +161,18 @@ pub enum TrainError {
     Options(String),
 }
 
-struct Sample {
-    input: Vec<f32>,
-    action: usize,
-    label: usize,
+/// One observed transition: the encoded patch, the action, and the patch
+/// index of where the agent went.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// The encoded patch around the state.
+    pub input: Vec<f32>,
+    /// The action taken.
+    pub action: usize,
+    /// Patch index of the next state.
+    pub label: usize,
     /// Distance of the move's height difference from its climb limit, relative.
-    margin: f32,
+    pub margin: f32,
 }
 
 /// The dynamics, encoding and metadata skeleton of an environment.
@@ -342,6 +348,18 @@ impl Net {
 /// Trains the capability module for `options.env`, calling `progress` as it goes.
 pub fn train(
     options: &SupervisedOptions,
+    progress: impl FnMut(Progress),
+) -> Result<(CapabilityModel, TrainReport), TrainError> {
+    train_with_recorded(options, Vec::new(), 0.0, progress)
+}
+
+/// [`train`], with `recorded` transitions (from walks, see
+/// [`super::from_bags`]) making up `share` of every batch beside the
+/// random-policy ones of the grid model.
+pub fn train_with_recorded(
+    options: &SupervisedOptions,
+    recorded: Vec<Sample>,
+    share: f64,
     mut progress: impl FnMut(Progress),
 ) -> Result<(CapabilityModel, TrainReport), TrainError> {
     if options.steps == 0 || options.batch == 0 || options.maps == 0 {
@@ -349,29 +367,46 @@ pub fn train(
             "steps, batch and maps must be positive".into(),
         ));
     }
+    if !(0.0..=1.0).contains(&share) {
+        return Err(TrainError::Options(format!(
+            "recorded share must be in [0, 1], got {share}"
+        )));
+    }
     let (dynamics, encoding, mut meta) = setup(options.env);
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
-    let samples = collect(options.env, &dynamics, &encoding, options, &mut rng);
+    let mut samples = collect(options.env, &dynamics, &encoding, options, &mut rng);
     if samples.is_empty() {
         return Err(TrainError::Options(
             "no training samples (maps without ground?)".into(),
         ));
     }
+    let generated = samples.len();
+    let n_recorded = recorded.len();
+    if recorded
+        .iter()
+        .any(|s| s.input.len() != encoding.input_len() || s.action >= dynamics.actions.len())
+    {
+        return Err(TrainError::Options(
+            "recorded transitions do not match the environment's encoding".into(),
+        ));
+    }
+    samples.extend(recorded);
+    let recorded_pool: Vec<usize> = (generated..samples.len()).collect();
     let a_count = dynamics.actions.len();
     let f2 = encoding.size * encoding.size;
     let in_len = encoding.input_len();
 
     // Curriculum pools: far from the limit, not near it, and near it.
-    let far: Vec<usize> = (0..samples.len())
+    let far: Vec<usize> = (0..generated)
         .filter(|&i| samples[i].margin > 0.5)
         .collect();
-    let mid: Vec<usize> = (0..samples.len())
+    let mid: Vec<usize> = (0..generated)
         .filter(|&i| samples[i].margin > 0.15)
         .collect();
-    let near: Vec<usize> = (0..samples.len())
+    let near: Vec<usize> = (0..generated)
         .filter(|&i| samples[i].margin <= 0.2)
         .collect();
-    let all: Vec<usize> = (0..samples.len()).collect();
+    let all: Vec<usize> = (0..generated).collect();
     let curriculum =
         !matches!(options.env, TrainEnv::Maze(_)) && !near.is_empty() && !far.is_empty();
 
@@ -435,6 +470,7 @@ pub fn train(
         target.iter_mut().for_each(|v| *v = 0.0);
         for b in 0..options.batch {
             let pool = match stage {
+                _ if !recorded_pool.is_empty() && rng.random_bool(share) => &recorded_pool,
                 1 => &far,
                 2 => &mid,
                 _ if !hard.is_empty() && rng.random_bool(0.25) => &hard,
@@ -498,7 +534,8 @@ pub fn train(
         (
             "method".into(),
             format!(
-                "supervised random-policy transitions, {} on the softmax, Adam, symmetry augmentation{}",
+                "supervised random-policy transitions{}, {} on the softmax, Adam, symmetry augmentation{}",
+                if n_recorded > 0 { " and recorded walks" } else { "" },
                 match options.loss {
                     Loss::Mse => "MSE",
                     Loss::CrossEntropy => "cross-entropy",
@@ -514,6 +551,8 @@ pub fn train(
         ("batch".into(), options.batch.to_string()),
         ("seed".into(), options.seed.to_string()),
         ("samples".into(), report.samples.to_string()),
+        ("recorded_samples".into(), n_recorded.to_string()),
+        ("recorded_share".into(), share.to_string()),
         ("final_loss".into(), format!("{:.3e}", report.final_loss)),
         ("heldout_pairs".into(), report.heldout_pairs.to_string()),
         ("heldout_accuracy".into(), format!("{:.6}", report.heldout_accuracy)),
@@ -524,6 +563,30 @@ pub fn train(
     }
     model.meta = meta;
     Ok((model, report))
+}
+
+/// Share of `samples` whose observed next state the model ranks first.
+pub fn recorded_accuracy(model: &CapabilityModel, samples: &[Sample]) -> f64 {
+    if samples.is_empty() {
+        return f64::NAN;
+    }
+    let in_len = samples[0].input.len();
+    let f2 = in_len / 2;
+    let a_count = model.num_actions();
+    let mut batch = Vec::with_capacity(samples.len() * in_len);
+    for s in samples {
+        batch.extend_from_slice(&s.input);
+    }
+    let probs = model.probabilities(&batch, samples.len());
+    let correct = samples
+        .iter()
+        .enumerate()
+        .filter(|(n, s)| {
+            let row = &probs[(n * a_count + s.action) * f2..(n * a_count + s.action + 1) * f2];
+            most_likely(row.iter().copied().enumerate()) == Some(s.label)
+        })
+        .count();
+    correct as f64 / samples.len() as f64
 }
 
 /// Indices of up to 300,000 random training samples whose observed next state
