@@ -46,6 +46,7 @@ hexnav:
       base_height_m: 0.15           # base frame height above the ground under the feet [m]
       inpaint_m: 0.0                # then plan over unknown cells this close to known ground at the lowest known height beside them (gaps between lidar rings); 0 = off [m]
       allow_unknown: true           # then plan over the remaining unknown cells as rough ground only the high step crosses (as Nav2 plans through unknown space) [bool]
+      enforce_climb_limits: true    # a move the map shows beyond its gait's climb limit never succeeds, whatever the module predicts (a safety net at the limits) [bool]
       inflation_m: 0.28             # cells with their centre this close to a wall (a cell higher than the highest step) cannot be entered [m]
       stall_timeout_s: 3.0          # a planned step not made after this long while walking is marked failing there and replanned around; 0 = never [s]
     timeouts:

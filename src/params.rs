@@ -207,6 +207,10 @@ pub struct PlannerParams {
     /// and nothing of a step down until past it; the plan corrects itself
     /// as the cells are seen.
     pub allow_unknown: bool,
+    /// A move the planning map shows beyond its gait's climb limit never
+    /// succeeds, whatever the capability module predicts: a safety net for
+    /// the module's errors within a few centimetres of a limit.
+    pub enforce_climb_limits: bool,
     /// A planned step the robot has not made after this long while walking
     /// its plan (it stalled: the step was beyond its gait) is marked as
     /// failing at that cell, and the Navigator replans without it.
@@ -236,6 +240,7 @@ impl Default for PlannerParams {
             base_height_m: 0.15,
             inpaint_m: 0.0,
             allow_unknown: true,
+            enforce_climb_limits: true,
             stall_timeout_s: 3.0,
             inflation_m: 0.28,
         }

@@ -13,6 +13,7 @@ use nalgebra::Isometry3;
 
 use super::actions::ActionSet;
 use super::capability::{CapabilityError, CapabilityModel};
+use super::env::CLIMB_TOLERANCE_M;
 use super::gait;
 use super::grid::{Cell, HeightMap};
 use super::height_grid::{HeightEstimate, HeightGrid, RasterStats, Rasteriser};
@@ -903,7 +904,8 @@ impl Navigator {
     }
 
     /// Unknown cells (and steps into them) only the high step crosses; steps
-    /// that stalled do not happen.
+    /// that stalled do not happen; with `planner.enforce_climb_limits`, nor
+    /// do moves the map shows beyond their gait's climb limit.
     fn override_kernels(
         &self,
         kernels: &mut Kernels,
@@ -925,6 +927,12 @@ impl Navigator {
             })
             .collect();
         let high = 0;
+        let enforce = self.params.planner.enforce_climb_limits;
+        let lowest = actions
+            .actions
+            .iter()
+            .map(|a| a.max_climb_m)
+            .fold(f32::INFINITY, f32::min);
         let climb = actions
             .actions
             .iter()
@@ -967,7 +975,9 @@ impl Navigator {
             };
             let near_unknown = self.params.planner.allow_unknown && near(&is_unknown);
             let has_failed = failed.range((c, 0)..=(c, usize::MAX)).next().is_some();
-            if near_unknown || has_failed || near(&is_inflated) {
+            let near_step =
+                enforce && near(&|o: Cell| (map[o] - map[c]).abs() > lowest + CLIMB_TOLERANCE_M);
+            if near_unknown || has_failed || near_step || near(&is_inflated) {
                 cells.push(c);
             }
         }
@@ -983,12 +993,17 @@ impl Navigator {
             if is_inflated(to) {
                 return Some(None);
             }
+            // Unknown cells hold the ground under the robot: a known cell
+            // beyond the high step's reach of that is no way in or out.
+            let within = (map[to] - map[c]).abs() <= act.max_climb_m + CLIMB_TOLERANCE_M;
             if self.params.planner.allow_unknown && (is_unknown(c) || is_unknown(to)) {
-                if act.gait == Some(high) {
+                if act.gait == Some(high) && within {
                     Some(Some((act.drow, act.dcol)))
                 } else {
                     Some(None)
                 }
+            } else if enforce && !within {
+                Some(None)
             } else {
                 None
             }

@@ -1,0 +1,230 @@
+rosbag2_bagfile_information:
+  version: 5
+  storage_identifier: mcap
+  duration:
+    nanoseconds: 8000004000
+  starting_time:
+    nanoseconds_since_epoch: 1700000000000000000
+  message_count: 1319
+  topics_with_message_count:
+  - topic_metadata:
+      name: /points
+      type: sensor_msgs/msg/PointCloud2
+      serialization_format: cdr
+      offered_qos_profiles: |-
+        - history: 1
+          depth: 5
+          reliability: 2
+          durability: 2
+          deadline:
+            sec: 9223372036
+            nsec: 854775807
+          lifespan:
+            sec: 9223372036
+            nsec: 854775807
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 9223372036
+            nsec: 854775807
+          avoid_ros_namespace_conventions: false
+    message_count: 40
+  - topic_metadata:
+      name: /odom
+      type: nav_msgs/msg/Odometry
+      serialization_format: cdr
+      offered_qos_profiles: |-
+        - history: 1
+          depth: 10
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 9223372036
+            nsec: 854775807
+          lifespan:
+            sec: 9223372036
+            nsec: 854775807
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 9223372036
+            nsec: 854775807
+          avoid_ros_namespace_conventions: false
+    message_count: 401
+  - topic_metadata:
+      name: /tf
+      type: tf2_msgs/msg/TFMessage
+      serialization_format: cdr
+      offered_qos_profiles: |-
+        - history: 1
+          depth: 100
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 9223372036
+            nsec: 854775807
+          lifespan:
+            sec: 9223372036
+            nsec: 854775807
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 9223372036
+            nsec: 854775807
+          avoid_ros_namespace_conventions: false
+    message_count: 401
+  - topic_metadata:
+      name: /tf_static
+      type: tf2_msgs/msg/TFMessage
+      serialization_format: cdr
+      offered_qos_profiles: |-
+        - history: 1
+          depth: 1
+          reliability: 1
+          durability: 1
+          deadline:
+            sec: 9223372036
+            nsec: 854775807
+          lifespan:
+            sec: 9223372036
+            nsec: 854775807
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 9223372036
+            nsec: 854775807
+          avoid_ros_namespace_conventions: false
+    message_count: 1
+  - topic_metadata:
+      name: /goal_pose
+      type: geometry_msgs/msg/PoseStamped
+      serialization_format: cdr
+      offered_qos_profiles: |-
+        - history: 1
+          depth: 1
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 9223372036
+            nsec: 854775807
+          lifespan:
+            sec: 9223372036
+            nsec: 854775807
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 9223372036
+            nsec: 854775807
+          avoid_ros_namespace_conventions: false
+    message_count: 1
+  - topic_metadata:
+      name: /sim/ground_truth
+      type: nav_msgs/msg/Odometry
+      serialization_format: cdr
+      offered_qos_profiles: |-
+        - history: 1
+          depth: 10
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 9223372036
+            nsec: 854775807
+          lifespan:
+            sec: 9223372036
+            nsec: 854775807
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 9223372036
+            nsec: 854775807
+          avoid_ros_namespace_conventions: false
+    message_count: 401
+  - topic_metadata:
+      name: /hexnav/path
+      type: nav_msgs/msg/Path
+      serialization_format: cdr
+      offered_qos_profiles: |-
+        - history: 1
+          depth: 10
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 9223372036
+            nsec: 854775807
+          lifespan:
+            sec: 9223372036
+            nsec: 854775807
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 9223372036
+            nsec: 854775807
+          avoid_ros_namespace_conventions: false
+    message_count: 22
+  - topic_metadata:
+      name: /hexnav/gait_plan
+      type: hexnav_msgs/msg/GaitPlan
+      serialization_format: cdr
+      offered_qos_profiles: |-
+        - history: 1
+          depth: 1
+          reliability: 1
+          durability: 1
+          deadline:
+            sec: 9223372036
+            nsec: 854775807
+          lifespan:
+            sec: 9223372036
+            nsec: 854775807
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 9223372036
+            nsec: 854775807
+          avoid_ros_namespace_conventions: false
+    message_count: 22
+  - topic_metadata:
+      name: /hexnav/height_map
+      type: grid_map_msgs/msg/GridMap
+      serialization_format: cdr
+      offered_qos_profiles: |-
+        - history: 1
+          depth: 1
+          reliability: 1
+          durability: 1
+          deadline:
+            sec: 9223372036
+            nsec: 854775807
+          lifespan:
+            sec: 9223372036
+            nsec: 854775807
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 9223372036
+            nsec: 854775807
+          avoid_ros_namespace_conventions: false
+    message_count: 8
+  - topic_metadata:
+      name: /hexnav/status
+      type: hexnav_msgs/msg/NavigatorStatus
+      serialization_format: cdr
+      offered_qos_profiles: |-
+        - history: 1
+          depth: 10
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 9223372036
+            nsec: 854775807
+          lifespan:
+            sec: 9223372036
+            nsec: 854775807
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 9223372036
+            nsec: 854775807
+          avoid_ros_namespace_conventions: false
+    message_count: 22
+  compression_format: ''
+  compression_mode: ''
+  relative_file_paths:
+  - sim_stairs_0.mcap
+  files:
+  - path: sim_stairs_0.mcap
+    starting_time:
+      nanoseconds_since_epoch: 1700000000000000000
+    duration:
+      nanoseconds: 8000004000
+    message_count: 1319
