@@ -25,6 +25,7 @@ hexnav:
       recentre_distance_m: 1.0      # recentre the window once the robot is this far from its centre [m]
       height_estimate: visible_max  # cell height: mean of its points (the paper's) | visible_max (highest point below the lowest ray over the cell) [mode]
       ground_from_odom: true        # cells the base stood in take the ground under it from odometry (base z - planner.base_height_m) over the lidar [bool]
+      edge_strip_m: 0.05            # a cell whose points all lie this close to one of its edges counts as unknown (a step's face blurred in by range noise); 0 = off [m]
     filters:
       min_range_m: 0.3              # drop points closer to the lidar [m]
       max_range_m: 30.0             # drop points farther from the lidar [m]

@@ -116,6 +116,10 @@ pub struct GridParams {
     /// lidar barely sees the ground beside the body, and a riser's face
     /// points land in the cell before it.
     pub ground_from_odom: bool,
+    /// A cell whose points all lie within this of one of its edges counts
+    /// as unknown: they are the face of the step or wall beside it, blurred
+    /// in by range noise, and its own ground was not seen; 0 = off [m].
+    pub edge_strip_m: f64,
 }
 
 impl Default for GridParams {
@@ -128,6 +132,7 @@ impl Default for GridParams {
             recentre_distance_m: 1.0,
             height_estimate: "visible_max".into(),
             ground_from_odom: true,
+            edge_strip_m: 0.05,
         }
     }
 }
@@ -456,6 +461,16 @@ impl Params {
             return Err(invalid("grid.max_fused_points", "must be at least 1"));
         }
         non_negative("grid.recentre_distance_m", g.recentre_distance_m)?;
+        if !(g.edge_strip_m >= 0.0 && g.edge_strip_m < g.resolution_m / 2.0) {
+            return Err(invalid(
+                "grid.edge_strip_m",
+                format!(
+                    "must be in [0, half a cell = {} m), got {}",
+                    g.resolution_m / 2.0,
+                    g.edge_strip_m
+                ),
+            ));
+        }
         let f = &self.filters;
         non_negative("filters.min_range_m", f.min_range_m)?;
         positive("filters.max_range_m", f.max_range_m)?;

@@ -48,6 +48,9 @@ pub struct CellStats {
     /// Ground under the robot's base while it stood here, from odometry
     /// [m] (NaN if it never did); overrides the points.
     pub stood: f32,
+    /// Where in the cell the points fell: lowest and highest x, lowest and
+    /// highest y, in 1/255ths of the cell edge.
+    pub spread: [u8; 4],
 }
 
 impl CellStats {
@@ -59,11 +62,24 @@ impl CellStats {
         last_ns: 0,
         ceiling: f32::INFINITY,
         stood: f32::NAN,
+        spread: [u8::MAX, 0, u8::MAX, 0],
     };
 
     /// True once any point landed here.
     pub fn is_known(&self) -> bool {
         self.count > 0
+    }
+
+    /// True if every point lies within `strip` (a fraction of the cell edge)
+    /// of one edge of the cell: the face of a step or wall beside it,
+    /// blurred into it by range noise, not its own ground.
+    pub fn edge_only(&self, strip: f32) -> bool {
+        if self.count == 0 || strip <= 0.0 {
+            return false;
+        }
+        let s = strip * 255.0;
+        let [x0, x1, y0, y1] = self.spread.map(f32::from);
+        (x1 - x0 <= s && (x0 >= 255.0 - s || x1 <= s)) || (y1 - y0 <= s && (y0 >= 255.0 - s || y1 <= s))
     }
 }
 
@@ -217,15 +233,16 @@ impl HeightGrid {
         let Some(s) = self.slot(x, y) else {
             return false;
         };
-        self.fuse_slot(s, z, stamp_ns);
+        let (fx, fy) = (x * self.inv_resolution, y * self.inv_resolution);
+        self.fuse_slot(s, z, stamp_ns, (fx - fx.floor()) as f32, (fy - fy.floor()) as f32);
         true
     }
 
     /// Fuses one point into window column `rx`, row `ry` (both < size).
     #[inline]
-    fn fuse_local(&mut self, rx: usize, ry: usize, z: f32, stamp_ns: u64) {
-        let slot = self.local_slot(rx, ry);
-        self.fuse_slot(slot, z, stamp_ns);
+    fn fuse_local(&mut self, cx: f32, cy: f32, z: f32, stamp_ns: u64) {
+        let slot = self.local_slot(cx as usize, cy as usize);
+        self.fuse_slot(slot, z, stamp_ns, cx.fract(), cy.fract());
     }
 
     /// The buffer slot of window column `rx`, row `ry` (both < size).
@@ -243,8 +260,15 @@ impl HeightGrid {
     }
 
     #[inline]
-    fn fuse_slot(&mut self, s: usize, z: f32, stamp_ns: u64) {
+    fn fuse_slot(&mut self, s: usize, z: f32, stamp_ns: u64, fx: f32, fy: f32) {
         let c = &mut self.cells[s];
+        let (qx, qy) = ((fx * 255.0) as u8, (fy * 255.0) as u8);
+        c.spread = [
+            c.spread[0].min(qx),
+            c.spread[1].max(qx),
+            c.spread[2].min(qy),
+            c.spread[3].max(qy),
+        ];
         // A running mean; past the cap, new points keep their weight, so the
         // mean follows a changed surface. (1 / count from a table: no divide.)
         if c.count < self.max_fused {
@@ -330,12 +354,15 @@ impl HeightGrid {
     /// The window as a planning map (row 0 = lowest y): the ground of cells
     /// the robot stood in, else the height of cells
     /// with at least `min_points` points by `estimate`, rounded to
-    /// `quantum_m` (0 = not rounded); NaN elsewhere.
+    /// `quantum_m` (0 = not rounded); NaN elsewhere, and where every point
+    /// lies within `edge_strip` (a fraction of the cell edge; 0 = off) of one
+    /// edge ([`CellStats::edge_only`]).
     pub fn height_map(
         &self,
         min_points: u32,
         quantum_m: f64,
         estimate: HeightEstimate,
+        edge_strip: f32,
     ) -> HeightMap {
         let mut map = Grid::filled(self.size, self.size, f32::NAN);
         let q = quantum_m as f32;
@@ -348,7 +375,7 @@ impl HeightGrid {
                     } else {
                         c.stood
                     };
-                } else if c.count >= min_points.max(1) {
+                } else if c.count >= min_points.max(1) && !c.edge_only(edge_strip) {
                     let h = match estimate {
                         HeightEstimate::Mean => c.mean,
                         HeightEstimate::VisibleMax => c.ceiling.clamp(c.min, c.max),
@@ -396,10 +423,10 @@ mod tests {
             (1.5, 1.0, 2.0, 2, 2)
         );
         assert_eq!(g.cell_centre(cell), (0.25, 0.25));
-        let map = g.height_map(1, 0.0, HeightEstimate::Mean);
+        let map = g.height_map(1, 0.0, HeightEstimate::Mean, 0.0);
         assert_eq!(map[cell], 1.5);
         assert!(map[Cell::new(0, 0)].is_nan(), "unknown stays unknown");
-        assert!(g.height_map(3, 0.0, HeightEstimate::Mean)[cell].is_nan());
+        assert!(g.height_map(3, 0.0, HeightEstimate::Mean, 0.0)[cell].is_nan());
     }
 
     #[test]
@@ -745,7 +772,7 @@ impl Rasteriser {
         // Also false for NaN; cx, cy >= 0 so `as` truncation is floor.
         if cx >= 0.0 && cy >= 0.0 && cx < self.size && cy < self.size && grid.origin == self.origin
         {
-            grid.fuse_local(cx as usize, cy as usize, z, self.stamp_ns);
+            grid.fuse_local(cx, cy, z, self.stamp_ns);
             stats.kept += 1;
             if self.clear {
                 self.lower_ceilings(grid, [cx, cy, z]);

@@ -660,9 +660,10 @@ impl Navigator {
     }
 
     /// The robot's cell. The body filter leaves the cells under the robot
-    /// empty (the lidar never sees there), so unknown cells of the body's
-    /// footprint get the height of the ground under the base (once any
-    /// cell around the robot is known).
+    /// empty (the lidar never sees there), so its cell, and without
+    /// `planner.allow_unknown` the unknown cells of the body's footprint,
+    /// get the height of the ground under the base (once any cell around
+    /// the robot is known).
     fn start_cell(&self, map: &mut HeightMap, robot: &Isometry3<f64>) -> Option<Cell> {
         let grid = self.grid.as_ref()?;
         let v = robot.translation.vector;
@@ -708,7 +709,11 @@ impl Navigator {
                             && local.x <= b[1]
                             && local.y >= b[2]
                             && local.y <= b[3];
-                        if (inside || c == cell) && !map[c].is_finite() {
+                        // With `allow_unknown` only the robot's own cell:
+                        // its neighbours stay unknown (the robot may stand
+                        // on a bump), crossed on the high step.
+                        let fill = c == cell || (inside && !self.params.planner.allow_unknown);
+                        if fill && !map[c].is_finite() {
                             map[c] = h;
                         }
                     }
@@ -809,6 +814,7 @@ impl Navigator {
             self.params.grid.min_points,
             p.height_quantum_m,
             self.height_estimate,
+            (self.params.grid.edge_strip_m / self.params.grid.resolution_m) as f32,
         );
         let origin = grid.origin();
         // The blind ring first, at the robot's feet, so the footprint fill
@@ -993,11 +999,9 @@ impl Navigator {
             if is_inflated(to) {
                 return Some(None);
             }
-            // Unknown cells hold the ground under the robot: a known cell
-            // beyond the high step's reach of that is no way in or out.
             let within = (map[to] - map[c]).abs() <= act.max_climb_m + CLIMB_TOLERANCE_M;
             if self.params.planner.allow_unknown && (is_unknown(c) || is_unknown(to)) {
-                if act.gait == Some(high) && within {
+                if act.gait == Some(high) {
                     Some(Some((act.drow, act.dcol)))
                 } else {
                     Some(None)
@@ -1143,7 +1147,31 @@ impl Navigator {
                 pose_from_isometry(&iso)
             })
             .collect();
-        let commands = gait::commands(&plan.path_actions, &self.params.gaits, res, yaw(robot));
+        let mut commands =
+            gait::commands(&plan.path_actions, &self.params.gaits, res, yaw(robot));
+        // The first command walks from where the base is to the centre of
+        // its last cell, so the robot does not drift off the cell centres
+        // the plan assumes (as a path tracker would).
+        if let Some(first) = commands.first_mut() {
+            let run = plan
+                .path_actions
+                .iter()
+                .take_while(|&&a| Some(a) == plan.path_actions.first().copied())
+                .count();
+            if let Some(&end) = plan.path_cells.get(run) {
+                let (x, y) = grid.cell_centre(end);
+                let v = robot.translation.vector;
+                let (dx, dy) = (x - v.x, y - v.y);
+                let distance = dx.hypot(dy);
+                let step = first.step_length_m as f64;
+                if distance > 1e-3 && step > 0.0 {
+                    first.direction_in_body_rad =
+                        gait::wrap_angle(dy.atan2(dx) - yaw(robot)) as f32;
+                    first.distance_m = distance as f32;
+                    first.cycles = (distance / step - 1e-9).ceil().max(1.0) as u32;
+                }
+            }
+        }
         out.push(Output::Path(Path {
             header: header.clone(),
             poses: poses
