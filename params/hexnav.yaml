@@ -25,7 +25,6 @@ hexnav:
       recentre_distance_m: 1.0      # recentre the window once the robot is this far from its centre [m]
       height_estimate: visible_max  # cell height: mean of its points (the paper's) | visible_max (highest point below the lowest ray over the cell) [mode]
       ground_from_odom: true        # cells the base stood in take the ground under it from odometry (base z - planner.base_height_m) over the lidar [bool]
-      edge_strip_m: 0.05            # a cell whose points all lie this close to one of its edges counts as unknown (a step's face blurred in by range noise); 0 = off [m]
     filters:
       min_range_m: 0.3              # drop points closer to the lidar [m]
       max_range_m: 30.0             # drop points farther from the lidar [m]
@@ -49,7 +48,7 @@ hexnav:
       allow_unknown: true           # then plan over the remaining unknown cells as rough ground only the high step crosses (as Nav2 plans through unknown space) [bool]
       enforce_climb_limits: true    # a move the map shows beyond its gait's climb limit never succeeds, whatever the module predicts (a safety net at the limits) [bool]
       inflation_m: 0.28             # cells with their centre this close to a wall (a cell higher than the highest step) cannot be entered [m]
-      stall_timeout_s: 3.0          # a planned step not made after this long while walking is marked failing there and replanned around; 0 = never [s]
+      stall_timeout_s: 1.5          # a planned step the robot has not come 5 cm closer to in this long is marked failing there (with the weaker gaits) and replanned around; 0 = never [s]
     timeouts:
       odom_s: 0.5                   # odometry older than this behind the newest input: stop [s]
       cloud_s: 1.0                  # no cloud for this long: stop [s]

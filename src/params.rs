@@ -116,10 +116,6 @@ pub struct GridParams {
     /// lidar barely sees the ground beside the body, and a riser's face
     /// points land in the cell before it.
     pub ground_from_odom: bool,
-    /// A cell whose points all lie within this of one of its edges counts
-    /// as unknown: they are the face of the step or wall beside it, blurred
-    /// in by range noise, and its own ground was not seen; 0 = off [m].
-    pub edge_strip_m: f64,
 }
 
 impl Default for GridParams {
@@ -132,7 +128,6 @@ impl Default for GridParams {
             recentre_distance_m: 1.0,
             height_estimate: "visible_max".into(),
             ground_from_odom: true,
-            edge_strip_m: 0.05,
         }
     }
 }
@@ -216,10 +211,11 @@ pub struct PlannerParams {
     /// succeeds, whatever the capability module predicts: a safety net for
     /// the module's errors within a few centimetres of a limit.
     pub enforce_climb_limits: bool,
-    /// A planned step the robot has not made after this long while walking
-    /// its plan (it stalled: the step was beyond its gait) is marked as
-    /// failing at that cell, and the Navigator replans without it.
-    /// 0 = never [s].
+    /// A planned step the robot has not come 5 cm closer to in this long
+    /// while walking its plan (it stalled: the step was beyond its gait, or
+    /// the body did not fit) is marked as failing at that cell, with the
+    /// same direction's weaker gaits, and the Navigator replans without it
+    /// (like Nav2's progress checker). 0 = never [s].
     pub stall_timeout_s: f64,
     /// Cells whose centre is within this of a wall (a cell more than the
     /// highest step above them) cannot be entered: the body needs room, as
@@ -246,7 +242,7 @@ impl Default for PlannerParams {
             inpaint_m: 0.0,
             allow_unknown: true,
             enforce_climb_limits: true,
-            stall_timeout_s: 3.0,
+            stall_timeout_s: 1.5,
             inflation_m: 0.28,
         }
     }
@@ -461,16 +457,6 @@ impl Params {
             return Err(invalid("grid.max_fused_points", "must be at least 1"));
         }
         non_negative("grid.recentre_distance_m", g.recentre_distance_m)?;
-        if !(g.edge_strip_m >= 0.0 && g.edge_strip_m < g.resolution_m / 2.0) {
-            return Err(invalid(
-                "grid.edge_strip_m",
-                format!(
-                    "must be in [0, half a cell = {} m), got {}",
-                    g.resolution_m / 2.0,
-                    g.edge_strip_m
-                ),
-            ));
-        }
         let f = &self.filters;
         non_negative("filters.min_range_m", f.min_range_m)?;
         positive("filters.max_range_m", f.max_range_m)?;

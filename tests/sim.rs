@@ -13,6 +13,9 @@ use hexnav::params::Params;
 use hexnav::sim::closed_loop::{Outcome, Sim, SimParams};
 use hexnav::sim::world::{true_dynamics, World};
 
+/// Worlds finished for every seed measured (README, simulator results).
+const CLOSED_LOOP_WORLDS: &[&str] = &["stairs", "left_turn"];
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -60,6 +63,14 @@ fn stairs_are_climbed_with_only_feasible_steps() {
     assert_eq!(summary.outcome, Some(Outcome::Reached), "{summary:?}");
     assert!(summary.sim_time_s < limit);
     assert!(summary.distance_to_goal_m < 0.5, "{summary:?}");
+    let (moves, high_risers) = executed_cycles_are_feasible(&sim);
+    assert!(moves > 20);
+    assert_eq!(high_risers, 2, "up and down the 0.25 m riser");
+}
+
+/// Checks every cycle the robot made against the true capability; returns
+/// the cycles made and how many crossed a 0.25 m riser (all on gait 0).
+fn executed_cycles_are_feasible(sim: &Sim) -> (usize, usize) {
     let terrain = &sim.world().terrain;
     let dynamics = true_dynamics();
     let (mut moves, mut high_risers) = (0, 0);
@@ -89,8 +100,29 @@ fn stairs_are_climbed_with_only_feasible_steps() {
         }
         moves += 1;
     }
-    assert!(moves > 20);
-    assert_eq!(high_risers, 2, "up and down the 0.25 m riser");
+    (moves, high_risers)
+}
+
+#[test]
+fn worlds_are_finished_within_their_time_limits() {
+    // The worlds every seed of the README's table finishes; two seeds each.
+    for name in CLOSED_LOOP_WORLDS {
+        for seed in [0, 1] {
+            let world = World::named(name, seed, None).unwrap();
+            let limit = world.time_limit_s;
+            let mut sim =
+                Sim::new(world, SimParams::default(), Params::default(), model(), seed).unwrap();
+            let summary = sim.run(|_, _| {});
+            assert_eq!(
+                summary.outcome,
+                Some(Outcome::Reached),
+                "{name} seed {seed}: {summary:?}"
+            );
+            assert!(summary.sim_time_s < limit, "{name} seed {seed}: {summary:?}");
+            let (moves, _) = executed_cycles_are_feasible(&sim);
+            assert!(moves > 10, "{name} seed {seed}: {moves} cycles");
+        }
+    }
 }
 
 fn sim_bag(world: &str, seed: &str, out: &Path, limit: &str) -> Output {

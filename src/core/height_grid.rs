@@ -48,9 +48,6 @@ pub struct CellStats {
     /// Ground under the robot's base while it stood here, from odometry
     /// [m] (NaN if it never did); overrides the points.
     pub stood: f32,
-    /// Where in the cell the points fell: lowest and highest x, lowest and
-    /// highest y, in 1/255ths of the cell edge.
-    pub spread: [u8; 4],
 }
 
 impl CellStats {
@@ -62,24 +59,11 @@ impl CellStats {
         last_ns: 0,
         ceiling: f32::INFINITY,
         stood: f32::NAN,
-        spread: [u8::MAX, 0, u8::MAX, 0],
     };
 
     /// True once any point landed here.
     pub fn is_known(&self) -> bool {
         self.count > 0
-    }
-
-    /// True if every point lies within `strip` (a fraction of the cell edge)
-    /// of one edge of the cell: the face of a step or wall beside it,
-    /// blurred into it by range noise, not its own ground.
-    pub fn edge_only(&self, strip: f32) -> bool {
-        if self.count == 0 || strip <= 0.0 {
-            return false;
-        }
-        let s = strip * 255.0;
-        let [x0, x1, y0, y1] = self.spread.map(f32::from);
-        (x1 - x0 <= s && (x0 >= 255.0 - s || x1 <= s)) || (y1 - y0 <= s && (y0 >= 255.0 - s || y1 <= s))
     }
 }
 
@@ -233,16 +217,15 @@ impl HeightGrid {
         let Some(s) = self.slot(x, y) else {
             return false;
         };
-        let (fx, fy) = (x * self.inv_resolution, y * self.inv_resolution);
-        self.fuse_slot(s, z, stamp_ns, (fx - fx.floor()) as f32, (fy - fy.floor()) as f32);
+        self.fuse_slot(s, z, stamp_ns);
         true
     }
 
     /// Fuses one point into window column `rx`, row `ry` (both < size).
     #[inline]
-    fn fuse_local(&mut self, cx: f32, cy: f32, z: f32, stamp_ns: u64) {
-        let slot = self.local_slot(cx as usize, cy as usize);
-        self.fuse_slot(slot, z, stamp_ns, cx.fract(), cy.fract());
+    fn fuse_local(&mut self, rx: usize, ry: usize, z: f32, stamp_ns: u64) {
+        let slot = self.local_slot(rx, ry);
+        self.fuse_slot(slot, z, stamp_ns);
     }
 
     /// The buffer slot of window column `rx`, row `ry` (both < size).
@@ -260,15 +243,8 @@ impl HeightGrid {
     }
 
     #[inline]
-    fn fuse_slot(&mut self, s: usize, z: f32, stamp_ns: u64, fx: f32, fy: f32) {
+    fn fuse_slot(&mut self, s: usize, z: f32, stamp_ns: u64) {
         let c = &mut self.cells[s];
-        let (qx, qy) = ((fx * 255.0) as u8, (fy * 255.0) as u8);
-        c.spread = [
-            c.spread[0].min(qx),
-            c.spread[1].max(qx),
-            c.spread[2].min(qy),
-            c.spread[3].max(qy),
-        ];
         // A running mean; past the cap, new points keep their weight, so the
         // mean follows a changed surface. (1 / count from a table: no divide.)
         if c.count < self.max_fused {
@@ -354,15 +330,12 @@ impl HeightGrid {
     /// The window as a planning map (row 0 = lowest y): the ground of cells
     /// the robot stood in, else the height of cells
     /// with at least `min_points` points by `estimate`, rounded to
-    /// `quantum_m` (0 = not rounded); NaN elsewhere, and where every point
-    /// lies within `edge_strip` (a fraction of the cell edge; 0 = off) of one
-    /// edge ([`CellStats::edge_only`]).
+    /// `quantum_m` (0 = not rounded); NaN elsewhere.
     pub fn height_map(
         &self,
         min_points: u32,
         quantum_m: f64,
         estimate: HeightEstimate,
-        edge_strip: f32,
     ) -> HeightMap {
         let mut map = Grid::filled(self.size, self.size, f32::NAN);
         let q = quantum_m as f32;
@@ -375,7 +348,7 @@ impl HeightGrid {
                     } else {
                         c.stood
                     };
-                } else if c.count >= min_points.max(1) && !c.edge_only(edge_strip) {
+                } else if c.count >= min_points.max(1) {
                     let h = match estimate {
                         HeightEstimate::Mean => c.mean,
                         HeightEstimate::VisibleMax => c.ceiling.clamp(c.min, c.max),
@@ -423,10 +396,10 @@ mod tests {
             (1.5, 1.0, 2.0, 2, 2)
         );
         assert_eq!(g.cell_centre(cell), (0.25, 0.25));
-        let map = g.height_map(1, 0.0, HeightEstimate::Mean, 0.0);
+        let map = g.height_map(1, 0.0, HeightEstimate::Mean);
         assert_eq!(map[cell], 1.5);
         assert!(map[Cell::new(0, 0)].is_nan(), "unknown stays unknown");
-        assert!(g.height_map(3, 0.0, HeightEstimate::Mean, 0.0)[cell].is_nan());
+        assert!(g.height_map(3, 0.0, HeightEstimate::Mean)[cell].is_nan());
     }
 
     #[test]
@@ -593,6 +566,12 @@ pub const CLEAR_MARGIN_M: f32 = 0.1;
 /// cells are seen again, closer, before the robot gets there.
 pub const CLEAR_RANGE_M: f32 = 12.0;
 
+/// A ray lowers a cell's ceiling only if the middle of its stretch over the
+/// cell is at least this far inside the cell [m]: a ray grazing a wall's
+/// face runs a hair inside the wall's cells under the smallest odometry
+/// error, and would take the wall down.
+pub const CLEAR_INNER_M: f32 = 0.03;
+
 /// Rays lower no ceilings within this of the lidar [m]: the robot's own
 /// cells, where odometry error can put the lidar inside a wall beside it.
 pub const CLEAR_START_M: f32 = 0.5;
@@ -723,7 +702,12 @@ impl Rasteriser {
             // The ray's lowest height over this cell.
             let z = z0 + dz * if dz < 0.0 { t_out } else { t_in };
             if t_out > t_start && ix >= 0 && iy >= 0 && ix < n && iy < n {
-                grid.lower_ceiling_local(ix as usize, iy as usize, z);
+                let t_mid = 0.5 * (t_in + t_out);
+                let (fx, fy) = (x0 + dx * t_mid - ix as f32, y0 + dy * t_mid - iy as f32);
+                let inner = CLEAR_INNER_M / res;
+                if fx.min(1.0 - fx) >= inner && fy.min(1.0 - fy) >= inner {
+                    grid.lower_ceiling_local(ix as usize, iy as usize, z);
+                }
             }
             if tx < ty {
                 ix += step_x;
@@ -772,7 +756,7 @@ impl Rasteriser {
         // Also false for NaN; cx, cy >= 0 so `as` truncation is floor.
         if cx >= 0.0 && cy >= 0.0 && cx < self.size && cy < self.size && grid.origin == self.origin
         {
-            grid.fuse_local(cx, cy, z, self.stamp_ns);
+            grid.fuse_local(cx as usize, cy as usize, z, self.stamp_ns);
             stats.kept += 1;
             if self.clear {
                 self.lower_ceilings(grid, [cx, cy, z]);

@@ -40,6 +40,11 @@ use crate::params::Params;
 /// riser's edge would otherwise give the cell the other side's height).
 const STAND_MARGIN_M: f64 = 0.03;
 
+/// A planned step counts as progressing while the base gets this much
+/// closer to its cell's centre within `planner.stall_timeout_s` [m] (more
+/// than a slipping foot moves it).
+const STALL_PROGRESS_M: f64 = 0.05;
+
 /// One input, borrowed from the caller.
 #[derive(Debug, Clone, Copy)]
 pub enum Input<'a> {
@@ -197,8 +202,9 @@ pub struct Navigator {
     stale_key: String,
     timer: Box<dyn Fn() -> u64 + Send>,
     counters: Counters,
-    /// The step being walked: global cell, action, since when [ns].
-    walking: Option<((i64, i64), usize, u64)>,
+    /// The step being walked: global cell, action, since when it last made
+    /// progress [ns], and its best distance to the step's cell centre [m].
+    walking: Option<((i64, i64), usize, u64, f64)>,
     /// Steps that stalled: (global cell, action).
     failed: std::collections::BTreeSet<((i64, i64), usize)>,
     last_raster: RasterStats,
@@ -814,7 +820,6 @@ impl Navigator {
             self.params.grid.min_points,
             p.height_quantum_m,
             self.height_estimate,
-            (self.params.grid.edge_strip_m / self.params.grid.resolution_m) as f32,
         );
         let origin = grid.origin();
         // The blind ring first, at the robot's feet, so the footprint fill
@@ -1046,8 +1051,20 @@ impl Navigator {
             plan.origin.0 + cell.col as i64,
             plan.origin.1 + cell.row as i64,
         );
+        // Progress: the distance to the step's cell centre, which must
+        // shrink by STALL_PROGRESS_M within the timeout.
+        let target = self.actions.actions.get(action).and_then(|act| {
+            cell.offset(act.drow, act.dcol, grid.size(), grid.size())
+        });
+        let left = target.map_or(0.0, |t| {
+            let (x, y) = grid.cell_centre(t);
+            (x - v.x).hypot(y - v.y)
+        });
         match self.walking {
-            Some((g, a, since)) if g == global && a == action => {
+            Some((g, a, _, best)) if g == global && a == action && left < best - STALL_PROGRESS_M => {
+                self.walking = Some((global, action, now_ns, left));
+            }
+            Some((g, a, since, _)) if g == global && a == action => {
                 if now_ns.saturating_sub(since) as f64 / 1e9 >= timeout {
                     // A gait that clears no more than the one that stalled
                     // cannot make that step either.
@@ -1071,7 +1088,7 @@ impl Navigator {
                     }
                 }
             }
-            _ => self.walking = Some((global, action, now_ns)),
+            _ => self.walking = Some((global, action, now_ns, left)),
         }
     }
 
