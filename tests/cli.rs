@@ -2,19 +2,15 @@
 //! distinct exit codes on bad input.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
 use hexnav::core::dijkstra;
 use hexnav::core::env::Dynamics;
 use hexnav::core::grid::Cell;
 use hexnav::formats;
 
-fn hexnav(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hexnav"))
-        .args(args)
-        .output()
-        .expect("run hexnav")
-}
+mod common;
+use common::hexnav;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

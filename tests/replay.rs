@@ -3,7 +3,7 @@
 //! skipped with exit status 3.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 use hexnav::bag::{BagReader, BagWriter, OfferedQos, WriteOptions};
 use hexnav::demo;
@@ -13,12 +13,8 @@ use hexnav::msgs::nav_msgs::{Odometry, Path as PathMsg};
 use hexnav::msgs::sensor_msgs::PointCloud2;
 use hexnav::msgs::{decode, encode, RosMessage};
 
-fn hexnav(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hexnav"))
-        .args(args)
-        .output()
-        .expect("run hexnav")
-}
+mod common;
+use common::{hexnav, text};
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("hexnav-replay-{}", std::process::id()));
@@ -27,14 +23,6 @@ fn scratch(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&p);
     let _ = std::fs::remove_file(&p);
     p
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "stdout:\n{}\nstderr:\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 fn demo_bag(name: &str) -> PathBuf {

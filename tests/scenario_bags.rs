@@ -10,7 +10,7 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::sync::OnceLock;
 
 use hexnav::bag::BagReader;
@@ -22,6 +22,9 @@ use hexnav::msgs::hexnav_msgs::GaitPlan;
 use hexnav::msgs::nav_msgs::Path as PathMsg;
 use hexnav::msgs::{decode, RosMessage};
 use hexnav::sim::world::World;
+
+mod common;
+use common::text;
 
 /// Worlds that must have a bag (random and real_map are optional).
 const REQUIRED_WORLDS: [&str; 5] = ["stairs", "uneven", "u_turn", "narrow", "left_turn"];
@@ -55,15 +58,6 @@ fn scratch() -> PathBuf {
     let dir = std::env::temp_dir().join(format!("hexnav-scenario-bags-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "status {:?}\nstdout:\n{}\nstderr:\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 /// All messages of `topic` in `bag`, decoded, with their log times.

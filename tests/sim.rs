@@ -3,7 +3,7 @@
 //! clear errors for bad worlds, goals and maps.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use hexnav::bag::BagReader;
 use hexnav::core::capability::CapabilityModel;
@@ -13,8 +13,12 @@ use hexnav::params::Params;
 use hexnav::sim::closed_loop::{Outcome, Sim, SimParams};
 use hexnav::sim::world::{true_dynamics, World};
 
-/// Worlds finished for every seed measured (README, simulator results).
-const CLOSED_LOOP_WORLDS: &[&str] = &["stairs", "left_turn"];
+mod common;
+use common::{hexnav, text};
+
+/// Worlds finished for every seed measured (README, simulator results);
+/// uneven and random are not yet.
+const CLOSED_LOOP_WORLDS: &[&str] = &["stairs", "u_turn", "narrow", "left_turn", "real_map"];
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -23,22 +27,6 @@ fn root() -> PathBuf {
 fn model() -> CapabilityModel {
     let bytes = std::fs::read(root().join("params/capability-hexapod.safetensors")).unwrap();
     CapabilityModel::from_safetensors(&bytes).unwrap()
-}
-
-fn hexnav(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hexnav"))
-        .args(args)
-        .output()
-        .expect("run hexnav")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "status {:?}\nstdout:\n{}\nstderr:\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -105,24 +93,48 @@ fn executed_cycles_are_feasible(sim: &Sim) -> (usize, usize) {
 
 #[test]
 fn worlds_are_finished_within_their_time_limits() {
-    // The worlds every seed of the README's table finishes; two seeds each.
-    for name in CLOSED_LOOP_WORLDS {
-        for seed in [0, 1] {
-            let world = World::named(name, seed, None).unwrap();
-            let limit = world.time_limit_s;
-            let mut sim =
-                Sim::new(world, SimParams::default(), Params::default(), model(), seed).unwrap();
-            let summary = sim.run(|_, _| {});
-            assert_eq!(
-                summary.outcome,
-                Some(Outcome::Reached),
-                "{name} seed {seed}: {summary:?}"
-            );
-            assert!(summary.sim_time_s < limit, "{name} seed {seed}: {summary:?}");
-            let (moves, _) = executed_cycles_are_feasible(&sim);
-            assert!(moves > 10, "{name} seed {seed}: {moves} cycles");
-        }
-    }
+    let pcd = std::fs::read(root().join("../shared/data/hdl_localization_map2.pcd")).unwrap();
+    let model = model();
+    // Two at a time (the machine's cores); every world, seeds 0 and 1.
+    let runs: Vec<(&str, u64)> = CLOSED_LOOP_WORLDS
+        .iter()
+        .flat_map(|&w| [(w, 0), (w, 1)])
+        .collect();
+    let failures: Vec<String> = std::thread::scope(|scope| {
+        runs.chunks(runs.len().div_ceil(2))
+            .map(|chunk| {
+                let (pcd, model) = (&pcd, &model);
+                scope.spawn(move || {
+                    let mut failures = Vec::new();
+                    for &(name, seed) in chunk {
+                        let world = World::named(name, seed, Some(pcd)).unwrap();
+                        let limit = world.time_limit_s;
+                        let mut sim = Sim::new(
+                            world,
+                            SimParams::default(),
+                            Params::default(),
+                            model.clone(),
+                            seed,
+                        )
+                        .unwrap();
+                        let summary = sim.run(|_, _| {});
+                        let (moves, _) = executed_cycles_are_feasible(&sim);
+                        if summary.outcome != Some(Outcome::Reached)
+                            || summary.sim_time_s >= limit
+                            || moves <= 10
+                        {
+                            failures.push(format!("{name} seed {seed}: {summary:?}"));
+                        }
+                    }
+                    failures
+                })
+            })
+            .collect::<Vec<_>>()
+            .into_iter()
+            .flat_map(|h| h.join().unwrap())
+            .collect()
+    });
+    assert!(failures.is_empty(), "{failures:#?}");
 }
 
 fn sim_bag(world: &str, seed: &str, out: &Path, limit: &str) -> Output {

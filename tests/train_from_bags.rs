@@ -3,25 +3,11 @@
 //! model's; bad uses are refused clearly.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use hexnav::core::capability::CapabilityModel;
 
-fn hexnav(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_hexnav"))
-        .args(args)
-        .output()
-        .expect("run hexnav")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "status {:?}\nstdout:\n{}\nstderr:\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+mod common;
+use common::{hexnav, text};
 
 fn record(dir: &Path, world: &str, seconds: &str) -> PathBuf {
     let out = dir.join(world);

@@ -1,0 +1,23 @@
+//! What the integration tests share: running the binary and showing what
+//! it said when an assertion fails.
+#![allow(dead_code)]
+
+use std::process::{Command, Output};
+
+/// Runs `hexnav ARGS...` to completion.
+pub fn hexnav(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hexnav"))
+        .args(args)
+        .output()
+        .expect("run hexnav")
+}
+
+/// Exit status, stdout and stderr of a run, for assertion messages.
+pub fn text(o: &Output) -> String {
+    format!(
+        "status {:?}\nstdout:\n{}\nstderr:\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
