@@ -19,6 +19,9 @@ cd "$repo"
 # The recording settings (bags/README.md lists them too).
 seed=0
 time_limit_s=8
+# The stairs run is longer: the replay test needs it on the stairs with the
+# flat before them seen.
+stairs_time_limit_s=14
 lidar_azimuth_step_deg=2.0
 lidar_rate_hz=5
 # The lidar map real_map is built from (HEXNAV_REAL_MAP_PCD overrides it).
@@ -50,7 +53,7 @@ for world in "${worlds[@]}"; do
     cargo run --locked --quiet -- sim \
         --world "$world" \
         --seed "$seed" \
-        --time-limit "$time_limit_s" \
+        --time-limit "$([ "$world" = stairs ] && echo "$stairs_time_limit_s" || echo "$time_limit_s")" \
         --lidar-azimuth-step-deg "$lidar_azimuth_step_deg" \
         --lidar-rate-hz "$lidar_rate_hz" \
         --out "$out" \

@@ -48,16 +48,26 @@ fn read_all<T: RosMessage>(bag: &Path, topic: &str) -> Vec<T> {
 }
 
 /// Expands gait commands to one gait index per cell-to-cell move.
+/// The gait of every move of a plan: later commands cover whole cells; the
+/// first walks from wherever the base is, so it has the moves left over.
 fn gait_per_move(plan: &GaitPlan, resolution: f64) -> Vec<u8> {
-    let mut out = Vec::new();
-    for c in &plan.commands {
+    let mut counts = Vec::new();
+    for c in plan.commands.iter().skip(1) {
         let cell = if c.direction % 2 == 1 {
             resolution * 2f64.sqrt()
         } else {
             resolution
         };
-        let moves = (c.distance_m as f64 / cell).round() as usize;
-        out.extend(std::iter::repeat_n(c.gait, moves));
+        counts.push((c.distance_m as f64 / cell).round() as usize);
+    }
+    let first = (plan.poses.len() - 1).saturating_sub(counts.iter().sum());
+    let mut out = Vec::new();
+    for (c, n) in plan
+        .commands
+        .iter()
+        .zip(std::iter::once(first).chain(counts))
+    {
+        out.extend(std::iter::repeat_n(c.gait, n));
     }
     out
 }

@@ -354,12 +354,24 @@ fn replay(world: &str, bag: &Path, out: &Path) -> Replayed {
         }
         // Commands, expanded to one gait per cell-to-cell move, in the
         // directions the poses step in.
+        // Later commands cover whole cells; the first walks from wherever
+        // the base is, so it has the moves left over.
+        let counts: Vec<usize> = gp
+            .commands
+            .iter()
+            .map(|c| {
+                let (dx, dy) = HEXAPOD_DIRECTIONS[c.direction as usize];
+                let step = m.resolution * ((dx * dx + dy * dy) as f64).sqrt();
+                (c.distance_m as f64 / step).round() as usize
+            })
+            .collect();
+        let later: usize = counts.iter().skip(1).sum();
+        let first = (cells.len() - 1).saturating_sub(later);
         let mut moves = Vec::new();
         let mut i = 0;
-        for c in &gp.commands {
+        for (k, c) in gp.commands.iter().enumerate() {
             let (dx, dy) = HEXAPOD_DIRECTIONS[c.direction as usize];
-            let step = m.resolution * ((dx * dx + dy * dy) as f64).sqrt();
-            let n = (c.distance_m as f64 / step).round() as usize;
+            let n = if k == 0 { first } else { counts[k] };
             for _ in 0..n {
                 if i + 1 >= cells.len() {
                     break;
@@ -655,13 +667,13 @@ fn stairs_take_risers_on_a_high_step_and_the_flat_on_the_long_gait() {
                 }
                 continue;
             }
+            // Flat: every known cell around is level with it (and most are
+            // known; the blind ring beside the robot is not).
             let level = |c: (usize, usize)| {
-                (-1..=1).all(|dr| {
-                    (-1..=1).all(|dc| {
-                        m.at_offset(c, dr, dc)
-                            .is_some_and(|h| (h - h0).abs() < 0.02)
-                    })
-                })
+                let around: Vec<f32> = (-1..=1)
+                    .flat_map(|dr| (-1..=1).filter_map(move |dc| m.at_offset(c, dr, dc)))
+                    .collect();
+                around.len() >= 6 && around.iter().all(|h| (h - h0).abs() < 0.02)
             };
             if dh < 0.02 && level(mv.from) && level(mv.to) {
                 flat[g] += 1;

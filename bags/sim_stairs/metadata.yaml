@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 5
   storage_identifier: mcap
   duration:
-    nanoseconds: 8000004000
+    nanoseconds: 14000004000
   starting_time:
     nanoseconds_since_epoch: 1700000000000000000
-  message_count: 1304
+  message_count: 2291
   topics_with_message_count:
   - topic_metadata:
       name: /points
@@ -27,7 +27,7 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 40
+    message_count: 70
   - topic_metadata:
       name: /odom
       type: nav_msgs/msg/Odometry
@@ -48,7 +48,7 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 401
+    message_count: 701
   - topic_metadata:
       name: /tf
       type: tf2_msgs/msg/TFMessage
@@ -69,7 +69,7 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 401
+    message_count: 701
   - topic_metadata:
       name: /tf_static
       type: tf2_msgs/msg/TFMessage
@@ -132,7 +132,7 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 401
+    message_count: 701
   - topic_metadata:
       name: /hexnav/path
       type: nav_msgs/msg/Path
@@ -153,7 +153,7 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 17
+    message_count: 34
   - topic_metadata:
       name: /hexnav/gait_plan
       type: hexnav_msgs/msg/GaitPlan
@@ -174,7 +174,7 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 17
+    message_count: 34
   - topic_metadata:
       name: /hexnav/height_map
       type: grid_map_msgs/msg/GridMap
@@ -195,7 +195,7 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 8
+    message_count: 14
   - topic_metadata:
       name: /hexnav/status
       type: hexnav_msgs/msg/NavigatorStatus
@@ -216,7 +216,7 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 17
+    message_count: 34
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -226,5 +226,5 @@ rosbag2_bagfile_information:
     starting_time:
       nanoseconds_since_epoch: 1700000000000000000
     duration:
-      nanoseconds: 8000004000
-    message_count: 1304
+      nanoseconds: 14000004000
+    message_count: 2291

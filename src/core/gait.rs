@@ -4,7 +4,7 @@
 
 use std::f64::consts::{PI, SQRT_2};
 
-use crate::msgs::hexnav_msgs::GaitCommand;
+use crate::msgs::hexnav_msgs::{GaitCommand, GaitPlan};
 use crate::params::GaitTable;
 
 /// Wraps an angle to `(-pi, pi]`.
@@ -59,6 +59,37 @@ pub fn commands(
         i = j;
     }
     out
+}
+
+/// A plan's path actions (`gait * 8 + direction`, one per move between its
+/// poses) back from its commands. The first command walks from wherever the
+/// base is, so its moves are the ones the later commands leave; `None` if
+/// the commands do not fit the poses.
+pub fn plan_actions(plan: &GaitPlan, resolution_m: f64) -> Option<Vec<usize>> {
+    let moves = plan.poses.len().checked_sub(1)?;
+    let (first, rest) = plan.commands.split_first()?;
+    let mut counts = Vec::with_capacity(plan.commands.len());
+    for c in rest {
+        let cell = resolution_m * if c.direction % 2 == 1 { SQRT_2 } else { 1.0 };
+        let n = (c.distance_m as f64 / cell).round();
+        if !(1.0..=1e6).contains(&n) {
+            return None;
+        }
+        counts.push(n as usize);
+    }
+    let later: usize = counts.iter().sum();
+    let n_first = moves.checked_sub(later).filter(|&n| n >= 1)?;
+    let mut actions = Vec::with_capacity(moves);
+    for (c, n) in std::iter::once((first, n_first)).chain(rest.iter().zip(counts)) {
+        if c.direction >= 8 {
+            return None;
+        }
+        actions.extend(std::iter::repeat_n(
+            c.gait as usize * 8 + c.direction as usize,
+            n,
+        ));
+    }
+    Some(actions)
 }
 
 #[cfg(test)]

@@ -1053,15 +1053,19 @@ impl Navigator {
         );
         // Progress: the distance to the step's cell centre, which must
         // shrink by STALL_PROGRESS_M within the timeout.
-        let target = self.actions.actions.get(action).and_then(|act| {
-            cell.offset(act.drow, act.dcol, grid.size(), grid.size())
-        });
+        let target = self
+            .actions
+            .actions
+            .get(action)
+            .and_then(|act| cell.offset(act.drow, act.dcol, grid.size(), grid.size()));
         let left = target.map_or(0.0, |t| {
             let (x, y) = grid.cell_centre(t);
             (x - v.x).hypot(y - v.y)
         });
         match self.walking {
-            Some((g, a, _, best)) if g == global && a == action && left < best - STALL_PROGRESS_M => {
+            Some((g, a, _, best))
+                if g == global && a == action && left < best - STALL_PROGRESS_M =>
+            {
                 self.walking = Some((global, action, now_ns, left));
             }
             Some((g, a, since, _)) if g == global && a == action => {
@@ -1164,8 +1168,7 @@ impl Navigator {
                 pose_from_isometry(&iso)
             })
             .collect();
-        let mut commands =
-            gait::commands(&plan.path_actions, &self.params.gaits, res, yaw(robot));
+        let mut commands = gait::commands(&plan.path_actions, &self.params.gaits, res, yaw(robot));
         // The first command walks from where the base is to the centre of
         // its last cell, so the robot does not drift off the cell centres
         // the plan assumes (as a path tracker would).

@@ -18,6 +18,7 @@ use crate::bag::BagError;
 use crate::bag::BagReader;
 use crate::core::capability::PatchEncoding;
 use crate::core::env::Dynamics;
+use crate::core::gait;
 use crate::core::grid::{Cell, Grid, HeightMap};
 use crate::msgs::decode;
 use crate::msgs::grid_map_msgs::GridMap;
@@ -302,24 +303,14 @@ pub fn collect_bag(
     Ok(stats)
 }
 
-/// A plan as (global cell, action) per path cell: its commands expanded
-/// back into one action per cell (as `gait::commands` merged them).
+/// A plan as (global cell, action) per path cell, its commands expanded
+/// back into one action per move.
 fn expand(plan: &GaitPlan, res: f64, num_actions: usize) -> Vec<((i64, i64), usize)> {
-    let mut actions = Vec::new();
-    for c in &plan.commands {
-        let a = c.gait as usize * 8 + c.direction as usize;
-        let diagonal = c.direction % 2 == 1;
-        let cell = res
-            * if diagonal {
-                std::f64::consts::SQRT_2
-            } else {
-                1.0
-            };
-        let n = (c.distance_m as f64 / cell).round();
-        if a >= num_actions || !(0.0..=10_000.0).contains(&n) {
-            return Vec::new();
-        }
-        actions.extend(std::iter::repeat_n(a, n as usize));
+    let Some(actions) = gait::plan_actions(plan, res) else {
+        return Vec::new();
+    };
+    if actions.iter().any(|&a| a >= num_actions) {
+        return Vec::new();
     }
     plan.poses
         .iter()
