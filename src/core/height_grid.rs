@@ -284,12 +284,15 @@ impl HeightGrid {
         true
     }
 
-    /// Lowers the ceiling of window column `rx`, row `ry` (both < size) to `z`.
+    /// Lowers the ceiling of window column `rx`, row `ry` (both < size) to
+    /// `z`, if that is lower and `inside()` says the ray counts there.
     #[inline]
-    fn lower_ceiling_local(&mut self, rx: usize, ry: usize, z: f32) {
+    fn lower_ceiling_local(&mut self, rx: usize, ry: usize, z: f32, inside: impl FnOnce() -> bool) {
         let slot = self.local_slot(rx, ry);
         let c = &mut self.cells[slot];
-        c.ceiling = c.ceiling.min(z);
+        if z < c.ceiling && inside() {
+            c.ceiling = z;
+        }
     }
 
     /// The cell at window row `row` (along +y) and column `col` (along +x).
@@ -692,6 +695,8 @@ impl Rasteriser {
         let mut ty = frac(y0, iy, step_y) * dty;
         let mut t_in = 0.0f32;
         let n = self.size as i64;
+        let inner = CLEAR_INNER_M / res;
+        let outer = 1.0 - inner;
         // At most one step per cell boundary between the two ends.
         let steps = (ex - ix).abs() + (ey - iy).abs();
         for _ in 0..steps {
@@ -702,12 +707,13 @@ impl Rasteriser {
             // The ray's lowest height over this cell.
             let z = z0 + dz * if dz < 0.0 { t_out } else { t_in };
             if t_out > t_start && ix >= 0 && iy >= 0 && ix < n && iy < n {
-                let t_mid = 0.5 * (t_in + t_out);
-                let (fx, fy) = (x0 + dx * t_mid - ix as f32, y0 + dy * t_mid - iy as f32);
-                let inner = CLEAR_INNER_M / res;
-                if fx.min(1.0 - fx) >= inner && fy.min(1.0 - fy) >= inner {
-                    grid.lower_ceiling_local(ix as usize, iy as usize, z);
-                }
+                // Most rays pass above a ceiling already lowered: only a
+                // lower one pays for the inside check.
+                grid.lower_ceiling_local(ix as usize, iy as usize, z, || {
+                    let t_mid = 0.5 * (t_in + t_out);
+                    let (fx, fy) = (x0 + dx * t_mid - ix as f32, y0 + dy * t_mid - iy as f32);
+                    fx >= inner && fx <= outer && fy >= inner && fy <= outer
+                });
             }
             if tx < ty {
                 ix += step_x;
