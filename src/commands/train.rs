@@ -76,6 +76,9 @@ pub struct TrainArgs {
     compare: Option<PathBuf>,
 }
 
+/// The hexapod's grid cell (the planner's `grid.resolution_m` default) [m].
+const HEXAPOD_RESOLUTION_M: f32 = 0.2;
+
 /// Loss names on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum LossName {
@@ -90,7 +93,7 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
         EnvName::Maze => TrainEnv::Maze(args.mechanism.into()),
         EnvName::Terrain => TrainEnv::Terrain,
         EnvName::Hexapod => TrainEnv::Hexapod {
-            resolution_m: 0.2,
+            resolution_m: HEXAPOD_RESOLUTION_M,
             slip: args.slip,
         },
     };
@@ -171,7 +174,7 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
             cycle_s: args.cycle_s,
             ..FromBagsOptions::default()
         };
-        let (mut samples, stats) = from_bags::collect(&args.from_bags, &encoding, &dynamics, &opts)
+        let (samples, stats) = from_bags::collect(&args.from_bags, &encoding, &dynamics, &opts)
             .context("reading the recorded walks")?;
         if samples.is_empty() {
             anyhow::bail!(
@@ -179,13 +182,13 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
             );
         }
         // A fixed tenth, spread over the walks, is held out.
-        let heldout: Vec<_> = (0..samples.len())
-            .filter(|i| i % 10 == 9)
-            .rev()
-            .map(|i| samples.remove(i))
-            .collect();
+        let (heldout, train): (Vec<_>, Vec<_>) = samples
+            .into_iter()
+            .enumerate()
+            .partition(|(i, _)| i % 10 == 9);
         tracing::info!(?stats, "recorded transitions");
-        (samples, heldout, Some(stats))
+        let strip = |v: Vec<(usize, _)>| v.into_iter().map(|(_, s)| s).collect::<Vec<_>>();
+        (strip(train), strip(heldout), Some(stats))
     };
     let out = args
         .out
@@ -212,15 +215,15 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
                 .compare
                 .clone()
                 .unwrap_or_else(|| super::replay::weights_path(&hexnav::params::Params::default()));
-            let baseline = super::replay::load_hexapod_model(&hexnav::params::Params {
-                planner: hexnav::params::PlannerParams {
-                    weights: compare.display().to_string(),
-                    ..Default::default()
-                },
-                ..Default::default()
-            })
-            .map(|(_, m)| supervised::recorded_accuracy(&m, &heldout))
-            .ok();
+            let actions = hexnav::core::actions::ActionSet::hexapod(HEXAPOD_RESOLUTION_M);
+            let resolution = Some(HEXAPOD_RESOLUTION_M);
+            let baseline = match super::load_model(&compare, "hexapod", &actions, resolution) {
+                Ok(m) => Some(supervised::recorded_accuracy(&m, &heldout)),
+                Err(e) => {
+                    tracing::warn!("--compare {}: {e:#}", compare.display());
+                    None
+                }
+            };
             serde_json::json!({
                 "bags": args.from_bags.len(),
                 "transitions": stats,

@@ -67,6 +67,17 @@ impl CellStats {
     }
 }
 
+/// True if odom point `(x, y)` is at least `margin_m` inside the edges of
+/// its `resolution_m` cell (odometry noise at an edge cannot move it over).
+pub fn well_inside(x: f64, y: f64, resolution_m: f64, margin_m: f64) -> bool {
+    let m = margin_m / resolution_m;
+    let inner = |v: f64| {
+        let f = v / resolution_m - (v / resolution_m).floor();
+        f >= m && f <= 1.0 - m
+    };
+    inner(x) && inner(y)
+}
+
 /// The rolling window.
 #[derive(Debug, Clone)]
 pub struct HeightGrid {
@@ -269,12 +280,7 @@ impl HeightGrid {
         if !ground.is_finite() {
             return false;
         }
-        let inner = |v: f64| {
-            let f = v * self.inv_resolution - (v * self.inv_resolution).floor();
-            let m = margin_m * self.inv_resolution;
-            f >= m && f <= 1.0 - m
-        };
-        if !(inner(x) && inner(y)) {
+        if !well_inside(x, y, self.resolution, margin_m) {
             return false;
         }
         let Some(s) = self.slot(x, y) else {

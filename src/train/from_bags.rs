@@ -20,6 +20,7 @@ use crate::core::capability::PatchEncoding;
 use crate::core::env::Dynamics;
 use crate::core::gait;
 use crate::core::grid::{Cell, Grid, HeightMap};
+use crate::core::height_grid::well_inside;
 use crate::msgs::decode;
 use crate::msgs::grid_map_msgs::GridMap;
 use crate::msgs::hexnav_msgs::GaitPlan;
@@ -261,14 +262,9 @@ pub fn collect_bag(
             }
             let cell = ((x / res).floor() as i64, (y / res).floor() as i64);
             raw = Some(cell);
-            let inside = |v: f64| {
-                let f = v / res - (v / res).floor();
-                let m = options.enter_margin_m / res;
-                f >= m && f <= 1.0 - m
-            };
             let entered = match robot {
                 None => true,
-                Some(r) => r != cell && inside(x) && inside(y),
+                Some(r) => r != cell && well_inside(x, y, res, options.enter_margin_m),
             };
             let now = msg.log_time_ns;
             if entered {
