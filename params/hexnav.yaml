@@ -5,15 +5,18 @@
 hexnav:
   ros__parameters:
     topics:
-      points: /points               # input: lidar cloud, sensor_msgs/PointCloud2
-      odom: /odom                   # input: nav_msgs/Odometry (odom -> base)
-      goal: /goal_pose              # input: geometry_msgs/PoseStamped (RViz "2D Goal Pose")
+      # Relative names go under the node's namespace (-r __ns:=/robot1),
+      # ~/ under the node's own name: /hexnav/path for node hexnav in /.
+      points: points                # input: lidar cloud, sensor_msgs/PointCloud2
+      odom: odom                    # input: nav_msgs/Odometry (odom -> base)
+      goal: goal_pose               # input: geometry_msgs/PoseStamped (RViz "2D Goal Pose")
       tf: /tf                       # input: tf2_msgs/TFMessage
       tf_static: /tf_static         # input: tf2_msgs/TFMessage (base -> lidar)
-      path: /hexnav/path            # output: nav_msgs/Path
-      gait_plan: /hexnav/gait_plan  # output: hexnav_msgs/GaitPlan
-      height_map: /hexnav/height_map  # output: grid_map_msgs/GridMap (elevation, count, value)
-      status: /hexnav/status        # output: hexnav_msgs/NavigatorStatus
+      path: ~/path                  # output: nav_msgs/Path
+      gait_plan: ~/gait_plan        # output: hexnav_msgs/GaitPlan
+      height_map: ~/height_map      # output: grid_map_msgs/GridMap (elevation, count, value)
+      status: ~/status              # output: hexnav_msgs/NavigatorStatus
+      cmd_vel: ""                   # output: geometry_msgs/Twist from the first gait command (e.g. cmd_vel); "" = off
     frames:
       odom: odom                    # world-fixed frame of the grid and the plans
       base: base_link               # robot body frame
@@ -56,6 +59,7 @@ hexnav:
       step_length_m: [0.1, 0.2, 0.3]  # horizontal distance per tripod cycle [m]
       step_height_m: [0.3, 0.2, 0.1]  # foot lift [m]
       rise_m: [0.3, 0.2, 0.1]         # body rise per cycle [m]
+      cycle_s: 0.5                    # one tripod cycle's duration, for topics.cmd_vel [s]
     lidar:                          # base_from_lidar when /tf_static has none
       xyz_m: [0.0, 0.0, 0.3]        # lidar origin in the base frame [m]
       rpy_rad: [0.0, 0.0, 0.0]      # lidar roll, pitch, yaw in the base frame [rad]

@@ -9,5 +9,6 @@ pub mod msgs;
 pub mod params;
 pub mod render;
 pub mod replay;
+pub mod ros;
 pub mod sim;
 pub mod train;

@@ -54,20 +54,56 @@ pub struct Topics {
     pub height_map: String,
     /// Navigator status (hexnav_msgs/NavigatorStatus).
     pub status: String,
+    /// Velocity commands from the first gait command (geometry_msgs/Twist),
+    /// for gait controllers that take velocities; empty = not published.
+    pub cmd_vel: String,
+}
+
+impl Topics {
+    /// The names as node `hexnav` in namespace `/` resolves them (`points`
+    /// -> `/points`, `~/path` -> `/hexnav/path`): the topics of a bag that
+    /// replay reads and the simulator records. The names are valid after
+    /// [`Params::validate`].
+    pub fn in_root_namespace(&self) -> Topics {
+        self.map_names(|n| crate::ros::names::resolve(n, "/", "hexnav"))
+            .unwrap_or_else(|_| self.clone())
+    }
+
+    /// Every topic name mapped through `f` (a name resolution), the empty
+    /// `cmd_vel` (off) kept empty.
+    pub fn map_names<E>(&self, f: impl Fn(&str) -> Result<String, E>) -> Result<Topics, E> {
+        Ok(Topics {
+            points: f(&self.points)?,
+            odom: f(&self.odom)?,
+            goal: f(&self.goal)?,
+            tf: f(&self.tf)?,
+            tf_static: f(&self.tf_static)?,
+            path: f(&self.path)?,
+            gait_plan: f(&self.gait_plan)?,
+            height_map: f(&self.height_map)?,
+            status: f(&self.status)?,
+            cmd_vel: if self.cmd_vel.is_empty() {
+                String::new()
+            } else {
+                f(&self.cmd_vel)?
+            },
+        })
+    }
 }
 
 impl Default for Topics {
     fn default() -> Self {
         Self {
-            points: "/points".into(),
-            odom: "/odom".into(),
-            goal: "/goal_pose".into(),
+            points: "points".into(),
+            odom: "odom".into(),
+            goal: "goal_pose".into(),
             tf: "/tf".into(),
             tf_static: "/tf_static".into(),
-            path: "/hexnav/path".into(),
-            gait_plan: "/hexnav/gait_plan".into(),
-            height_map: "/hexnav/height_map".into(),
-            status: "/hexnav/status".into(),
+            path: "~/path".into(),
+            gait_plan: "~/gait_plan".into(),
+            height_map: "~/height_map".into(),
+            status: "~/status".into(),
+            cmd_vel: String::new(),
         }
     }
 }
@@ -278,6 +314,9 @@ pub struct GaitTable {
     pub step_height_m: Vec<f64>,
     /// Body rise per cycle [m].
     pub rise_m: Vec<f64>,
+    /// Duration of one tripod cycle [s] (turns a command into a velocity
+    /// on `topics.cmd_vel`).
+    pub cycle_s: f64,
 }
 
 impl Default for GaitTable {
@@ -287,6 +326,7 @@ impl Default for GaitTable {
             step_length_m: vec![0.1, 0.2, 0.3],
             step_height_m: vec![0.3, 0.2, 0.1],
             rise_m: vec![0.3, 0.2, 0.1],
+            cycle_s: 0.5,
         }
     }
 }
@@ -371,29 +411,43 @@ impl Params {
         node: &str,
         overrides: &[(String, String)],
     ) -> Result<Self, ParamsError> {
-        let doc: serde_yaml_ng::Value =
-            serde_yaml_ng::from_str(text).map_err(|e| ParamsError::Yaml(e.to_string()))?;
-        let top = doc
-            .as_mapping()
-            .ok_or_else(|| ParamsError::Yaml("the top level must be a mapping".into()))?;
+        Self::from_ros_files(&[text], node, overrides).map(|(p, _)| p)
+    }
+
+    /// [`from_ros_yaml_with`](Self::from_ros_yaml_with) over several
+    /// parameter files (`--params-file` may be given more than once; a
+    /// later file wins). ROS 2's own `use_sim_time` may be in them or in
+    /// the overrides: it is returned beside the parameters.
+    pub fn from_ros_files(
+        texts: &[&str],
+        node: &str,
+        overrides: &[(String, String)],
+    ) -> Result<(Self, Option<bool>), ParamsError> {
         let node = node.trim_start_matches('/');
         let mut merged = serde_yaml_ng::Value::Mapping(Default::default());
         let mut found = false;
-        // The wildcard first, then the node's own block on top of it.
-        for wanted in ["**", node] {
-            for (key, value) in top {
-                let Some(key) = key.as_str() else { continue };
-                let key = key.trim_start_matches('/');
-                let matches =
-                    key == wanted || (wanted != "**" && key.ends_with(&format!("/{wanted}")));
-                if !matches {
-                    continue;
+        for text in texts {
+            let doc: serde_yaml_ng::Value =
+                serde_yaml_ng::from_str(text).map_err(|e| ParamsError::Yaml(e.to_string()))?;
+            let top = doc
+                .as_mapping()
+                .ok_or_else(|| ParamsError::Yaml("the top level must be a mapping".into()))?;
+            // The wildcard first, then the node's own block on top of it.
+            for wanted in ["**", node] {
+                for (key, value) in top {
+                    let Some(key) = key.as_str() else { continue };
+                    let key = key.trim_start_matches('/');
+                    let matches =
+                        key == wanted || (wanted != "**" && key.ends_with(&format!("/{wanted}")));
+                    if !matches {
+                        continue;
+                    }
+                    let Some(block) = value.get("ros__parameters") else {
+                        continue;
+                    };
+                    merge(&mut merged, block);
+                    found = true;
                 }
-                let Some(block) = value.get("ros__parameters") else {
-                    continue;
-                };
-                merge(&mut merged, block);
-                found = true;
             }
         }
         if !found {
@@ -413,10 +467,23 @@ impl Params {
             }
             merge(&mut merged, &nested);
         }
+        let use_sim_time = match merged
+            .as_mapping_mut()
+            .and_then(|m| m.remove("use_sim_time"))
+        {
+            None => None,
+            Some(serde_yaml_ng::Value::Bool(b)) => Some(b),
+            Some(other) => {
+                return Err(invalid(
+                    "use_sim_time",
+                    format!("must be true or false, got {other:?}"),
+                ))
+            }
+        };
         let params: Params =
             serde_yaml_ng::from_value(merged).map_err(|e| ParamsError::Yaml(e.to_string()))?;
         params.validate()?;
-        Ok(params)
+        Ok((params, use_sim_time))
     }
 
     /// Checks every value; the error names the parameter and the problem.
@@ -433,6 +500,9 @@ impl Params {
             ("topics.status", &self.topics.status),
         ] {
             check_topic(name, topic)?;
+        }
+        if !self.topics.cmd_vel.is_empty() {
+            check_topic("topics.cmd_vel", &self.topics.cmd_vel)?;
         }
         for (name, frame) in [
             ("frames.odom", &self.frames.odom),
@@ -548,6 +618,7 @@ impl Params {
         for (i, v) in t.step_height_m.iter().chain(&t.rise_m).enumerate() {
             non_negative(&format!("gaits[{i}] height"), *v)?;
         }
+        positive("gaits.cycle_s", t.cycle_s)?;
         if self
             .lidar
             .xyz_m
@@ -564,21 +635,14 @@ impl Params {
 /// ROS 2 topic name rules (the subset that matters: non-empty, no spaces,
 /// `[A-Za-z0-9_/~{}]`, no `//`, not ending in `/`).
 fn check_topic(name: &str, topic: &str) -> Result<(), ParamsError> {
-    let ok_chars = topic
-        .chars()
-        .all(|c| c.is_ascii_alphanumeric() || "_/~{}".contains(c));
-    if topic.is_empty()
-        || !ok_chars
-        || topic.contains("//")
-        || (topic.len() > 1 && topic.ends_with('/'))
-        || topic.starts_with(|c: char| c.is_ascii_digit())
-    {
-        return Err(invalid(
-            name,
-            format!("{topic:?} is not a valid ROS topic name"),
-        ));
-    }
-    Ok(())
+    crate::ros::names::resolve(topic, "/", "hexnav")
+        .map(|_| ())
+        .map_err(|e| {
+            invalid(
+                name,
+                format!("{topic:?} is not a valid ROS topic name: {}", e.problem),
+            )
+        })
 }
 
 /// Deep-merges mapping `over` into `base`.

@@ -4,6 +4,7 @@ mod demo_bag;
 mod eval;
 mod plan;
 mod replay;
+mod run;
 mod sim;
 mod train;
 
@@ -52,6 +53,8 @@ enum Command {
     Replay(replay::ReplayArgs),
     /// Run a world in closed loop (lidar, odometry, Navigator, hexapod) and record it.
     Sim(sim::SimArgs),
+    /// Run as a ROS 2 node over DDS (beside a robot stack; --ros-args as ros2 run).
+    Run(run::RunArgs),
 }
 
 /// Benchmark environment names on the command line.
@@ -92,6 +95,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Replay(args) => replay::run(args, cli.quiet),
         Command::DemoBag(args) => demo_bag::run(args),
         Command::Sim(args) => sim::run(args, cli.quiet),
+        Command::Run(args) => run::run(args),
     }
 }
 
@@ -103,8 +107,12 @@ pub fn init_logging(verbose: u8, quiet: bool) {
         (_, 1) => "info",
         _ => "debug",
     };
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
+    // The DDS stack reports every unanswered discovery packet as a warning:
+    // its own messages only from -vvv (or RUST_LOG) on.
+    let dds = if verbose >= 3 { level } else { "off" };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
+        tracing_subscriber::EnvFilter::new(format!("{level},rustdds={dds},ros2_client={dds}"))
+    });
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)

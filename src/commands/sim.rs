@@ -161,7 +161,7 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     if let Some(v) = args.lidar_max_range_m {
         sim_params.lidar.max_range_m = v;
     }
-    let topics = params.topics.clone();
+    let topics = params.topics.in_root_namespace();
     let limit = world.time_limit_s;
     let name = world.name.clone();
     let mut sim = match Sim::new(world, sim_params, params, model, args.seed) {

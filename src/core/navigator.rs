@@ -241,6 +241,34 @@ fn stamp_or(header_stamp: &Time, now_ns: u64) -> u64 {
     }
 }
 
+/// What the Navigator derives from its parameters: value-iteration and
+/// kernel options, the height estimate.
+fn derived(params: &Params) -> (ViOptions, KernelOptions, HeightEstimate) {
+    let p = &params.planner;
+    let vi = ViOptions {
+        goal_reward: p.goal_reward as f32,
+        living_cost: p.living_cost as f32,
+        gamma: p.gamma as f32,
+        max_sweeps: p.max_sweeps,
+        eps: p.epsilon as f32,
+        ..ViOptions::default()
+    };
+    let kernel_options = KernelOptions {
+        prune_below: p.prune_below as f32,
+        symmetrise: match p.symmetrise.as_str() {
+            "all" => Symmetrise::All,
+            "uncertain" => Symmetrise::Uncertain,
+            _ => Symmetrise::Off,
+        },
+    };
+    let height_estimate = if params.grid.height_estimate == "mean" {
+        HeightEstimate::Mean
+    } else {
+        HeightEstimate::VisibleMax
+    };
+    (vi, kernel_options, height_estimate)
+}
+
 impl Navigator {
     /// A Navigator with `params` (validated) planning with the hexapod
     /// capability `model`, which must match the grid resolution and gait table.
@@ -255,28 +283,7 @@ impl Navigator {
                 expected: params.gaits.step_length_m.len().to_string(),
             });
         }
-        let p = &params.planner;
-        let vi = ViOptions {
-            goal_reward: p.goal_reward as f32,
-            living_cost: p.living_cost as f32,
-            gamma: p.gamma as f32,
-            max_sweeps: p.max_sweeps,
-            eps: p.epsilon as f32,
-            ..ViOptions::default()
-        };
-        let kernel_options = KernelOptions {
-            prune_below: p.prune_below as f32,
-            symmetrise: match p.symmetrise.as_str() {
-                "all" => Symmetrise::All,
-                "uncertain" => Symmetrise::Uncertain,
-                _ => Symmetrise::Off,
-            },
-        };
-        let height_estimate = if params.grid.height_estimate == "mean" {
-            HeightEstimate::Mean
-        } else {
-            HeightEstimate::VisibleMax
-        };
+        let (vi, kernel_options, height_estimate) = derived(&params);
         let keep = (params.timeouts.odom_s * 4.0).max(2.0);
         Ok(Self {
             base_from_lidar_default: isometry_from_xyz_rpy(
@@ -322,6 +329,49 @@ impl Navigator {
     /// The parameters in use.
     pub fn params(&self) -> &Params {
         &self.params
+    }
+
+    /// Changes the parameters of a running Navigator (a `ros2 param set`).
+    /// The grid's size and resolution, the gait table, the weights and the
+    /// topics and frames shape state built at start: a change to any of
+    /// them is refused with the reason. Otherwise the next input replans
+    /// with the new values (kernels cached under the old ones are dropped).
+    pub fn set_params(&mut self, params: Params) -> Result<(), String> {
+        params.validate().map_err(|e| e.to_string())?;
+        let old = &self.params;
+        for (what, same) in [
+            (
+                "grid.size_cells",
+                old.grid.size_cells == params.grid.size_cells,
+            ),
+            (
+                "grid.resolution_m",
+                old.grid.resolution_m == params.grid.resolution_m,
+            ),
+            ("gaits", old.gaits == params.gaits),
+            (
+                "planner.weights",
+                old.planner.weights == params.planner.weights,
+            ),
+            ("topics", old.topics == params.topics),
+            ("frames", old.frames == params.frames),
+        ] {
+            if !same {
+                return Err(format!("{what} cannot change while the Navigator runs"));
+            }
+        }
+        let (vi, kernel_options, height_estimate) = derived(&params);
+        if kernel_options != self.kernel_options {
+            self.cache = PatchCache::new();
+        }
+        self.vi = vi;
+        self.kernel_options = kernel_options;
+        self.height_estimate = height_estimate;
+        self.base_from_lidar_default =
+            isometry_from_xyz_rpy(params.lidar.xyz_m, params.lidar.rpy_rad);
+        self.params = params;
+        self.goal_changed = self.goal.is_some();
+        Ok(())
     }
 
     /// The height grid (after the first odometry).
@@ -604,6 +654,16 @@ impl Navigator {
     }
 
     /// Publishes an empty plan (stop) and a status.
+    /// The node is going away: a stop (empty gait plan and path) and an
+    /// idle status saying why, for the robot and the visualiser.
+    pub fn shutdown(&mut self, now_ns: u64, reason: &str) -> Vec<Output> {
+        let mut out = Vec::new();
+        self.goal = None;
+        self.plan = None;
+        self.stop(now_ns, StatusMsg::IDLE, reason.to_string(), &mut out);
+        out
+    }
+
     fn stop(&mut self, now_ns: u64, state: u8, reason: String, out: &mut Vec<Output>) {
         let header = self.header(now_ns);
         out.push(Output::GaitPlan(GaitPlan {

@@ -39,6 +39,7 @@ pub mod geometry_msgs;
 pub mod grid_map_msgs;
 pub mod hexnav_msgs;
 pub mod nav_msgs;
+pub mod rosgraph_msgs;
 pub mod sensor_msgs;
 pub mod std_msgs;
 pub mod tf2_msgs;

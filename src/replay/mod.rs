@@ -203,7 +203,7 @@ pub fn replay(
     mut progress: impl FnMut(),
 ) -> Result<Summary, ReplayError> {
     let params = nav.params().clone();
-    let t = &params.topics;
+    let t = &params.topics.in_root_namespace();
     let topics = OutTopics {
         path: writer.add_topic(
             &t.path,

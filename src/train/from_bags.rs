@@ -178,7 +178,7 @@ pub fn collect_bag(
     // The cell odometry last put the base in, without the entry margin.
     let mut raw: Option<(i64, i64)> = None;
     let mut step: Option<Step> = None;
-    let t = &options.topics;
+    let t = &options.topics.in_root_namespace();
     let finish = |step: Step, to: (i64, i64), stats: &mut FromBagsStats, out: &mut Vec<Sample>| {
         let (dc, dr) = (to.0 - step.cell.0, to.1 - step.cell.1);
         if dc.abs() > 1 || dr.abs() > 1 {

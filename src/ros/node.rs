@@ -1,0 +1,555 @@
+//! `hexnav run`: the Navigator as a ROS 2 node.
+//!
+//! ```text
+//!  DDS readers ──> one tokio::select! loop ──> Inbox (odometry, goal, tf in
+//!  (points, odom,   (intake only: stamps,       order; only the newest
+//!   goal, tf,        counts, never plans)       cloud; ticks; new params)
+//!   tf_static)                                      │
+//!  timer (ticks) ─┘                                 v
+//!  Ctrl-C/SIGTERM ┘          navigator thread: Navigator::handle -> publishers
+//! ```
+//!
+//! The loop never waits on planning: a cloud that arrives while the
+//! Navigator is busy replaces the one waiting (newest cloud wins, counted as
+//! superseded), so there is no backlog. The Navigator thread publishes what
+//! the Navigator returns; a stop goes out on shutdown, then the node is
+//! dropped before its context, so peers are told it left.
+
+use std::collections::BTreeMap;
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::{Duration, Instant};
+
+use futures::StreamExt;
+use ros2_client::{NodeOptions, ParameterValue, Publisher};
+use serde::Serialize;
+
+use super::args::Remap;
+use super::dds::{self, Domain};
+use super::names::{resolve_and_remap, NameError};
+use super::parameters::{check_set, flatten};
+use crate::core::capability::CapabilityModel;
+use crate::core::navigator::{Input, Navigator, Output};
+use crate::msgs::geometry_msgs::{PoseStamped, Twist, Vector3};
+use crate::msgs::grid_map_msgs::GridMap;
+use crate::msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
+use crate::msgs::nav_msgs::{Odometry, Path};
+use crate::msgs::sensor_msgs::PointCloud2;
+use crate::msgs::tf2_msgs::TFMessage;
+use crate::params::{Params, Topics};
+use crate::replay::SkipEntry;
+
+/// How the node is started.
+pub struct NodeConfig {
+    /// Node name (`-r __node:=`), default `hexnav`.
+    pub name: String,
+    /// Namespace (`-r __ns:=`), normalised, default `/`.
+    pub namespace: String,
+    /// `-r from:=to` rules.
+    pub remaps: Vec<Remap>,
+    /// The parameters (file and `-p` overrides, validated).
+    pub params: Params,
+    /// The capability weights.
+    pub model: CapabilityModel,
+    /// DDS domain and loopback-only mode.
+    pub domain: Domain,
+    /// `use_sim_time`: stamps from `/clock`.
+    pub use_sim_time: bool,
+    /// Period of the timer that lets the Navigator notice stale inputs.
+    pub tick: Duration,
+}
+
+/// What a node run did (printed on exit by `hexnav run`).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct NodeSummary {
+    /// The resolved topic names.
+    pub topics: Option<Topics>,
+    /// Messages taken, per input topic.
+    pub received: BTreeMap<String, u64>,
+    /// Messages that did not decode (bad CDR), per topic: counted, skipped.
+    pub malformed: BTreeMap<String, SkipEntry>,
+    /// Clouds replaced by a newer one before the Navigator took them.
+    pub clouds_superseded: u64,
+    /// Inputs the Navigator skipped, by kind.
+    pub skipped: BTreeMap<String, SkipEntry>,
+    /// Messages published, per output topic.
+    pub published: BTreeMap<String, u64>,
+    /// Publishes that failed, per output topic.
+    pub publish_errors: BTreeMap<String, SkipEntry>,
+    /// Plans computed.
+    pub plans: usize,
+    /// From a cloud's arrival to the publication of the plan it led to [ms]:
+    /// median, 99th percentile, max, and how many.
+    pub latency_ms_p50: Option<f64>,
+    /// 99th percentile [ms].
+    pub latency_ms_p99: Option<f64>,
+    /// Longest [ms].
+    pub latency_ms_max: Option<f64>,
+    /// Clouds that led to a plan publication.
+    pub latency_samples: usize,
+    /// The Navigator's final state.
+    pub final_state: String,
+}
+
+fn note(map: &mut BTreeMap<String, SkipEntry>, key: &str, reason: impl FnOnce() -> String) -> bool {
+    let e = map.entry(key.to_string()).or_default();
+    e.count += 1;
+    if e.count == 1 {
+        e.first_reason = reason();
+        true
+    } else {
+        false
+    }
+}
+
+/// One input for the Navigator thread, stamped on arrival.
+enum Queued {
+    Odometry(Odometry),
+    Goal(PoseStamped),
+    Transforms(TFMessage, bool),
+}
+
+#[derive(Default)]
+struct InboxState {
+    queue: Vec<(u64, Queued)>,
+    cloud: Option<(u64, Instant, PointCloud2)>,
+    tick: Option<u64>,
+    params: Option<Params>,
+    superseded: u64,
+    stop: Option<u64>,
+}
+
+impl InboxState {
+    fn is_empty(&self) -> bool {
+        self.queue.is_empty()
+            && self.cloud.is_none()
+            && self.tick.is_none()
+            && self.params.is_none()
+            && self.stop.is_none()
+    }
+}
+
+/// The mailbox between the intake loop and the Navigator thread.
+#[derive(Default)]
+struct Inbox {
+    state: Mutex<InboxState>,
+    ready: Condvar,
+}
+
+impl Inbox {
+    fn with(&self, f: impl FnOnce(&mut InboxState)) {
+        if let Ok(mut s) = self.state.lock() {
+            f(&mut s);
+        }
+        self.ready.notify_one();
+    }
+
+    fn push(&self, now: u64, q: Queued) {
+        self.with(|s| s.queue.push((now, q)));
+    }
+
+    fn cloud(&self, now: u64, cloud: PointCloud2) {
+        self.with(|s| {
+            if s.cloud.replace((now, Instant::now(), cloud)).is_some() {
+                s.superseded += 1;
+            }
+        });
+    }
+
+    /// Waits for work; `None` once stopped and drained.
+    fn take(&self) -> Option<InboxState> {
+        let mut s = self.state.lock().ok()?;
+        while s.is_empty() {
+            s = self.ready.wait(s).ok()?;
+        }
+        let superseded = s.superseded;
+        let taken = std::mem::take(&mut *s);
+        s.superseded = superseded;
+        Some(taken)
+    }
+}
+
+/// The output side, owned by the Navigator thread.
+struct Outputs {
+    topics: Topics,
+    path: Publisher<Path>,
+    gait: Publisher<GaitPlan>,
+    map: Publisher<GridMap>,
+    status: Publisher<NavigatorStatus>,
+    cmd_vel: Option<Publisher<Twist>>,
+    cycle_s: f64,
+}
+
+/// The Twist a gait plan asks for: its first command's walking velocity in
+/// the body frame (zero for a stop).
+pub fn twist_of(plan: &GaitPlan, cycle_s: f64) -> Twist {
+    let mut t = Twist::default();
+    if let Some(c) = plan.commands.first() {
+        let speed = c.step_length_m as f64 / cycle_s;
+        let a = c.direction_in_body_rad as f64;
+        t.linear = Vector3 {
+            x: speed * a.cos(),
+            y: speed * a.sin(),
+            z: 0.0,
+        };
+    }
+    t
+}
+
+struct Worker {
+    nav: Navigator,
+    out: Outputs,
+    summary: NodeSummary,
+    latencies: Vec<f32>,
+}
+
+const MAX_LATENCY_SAMPLES: usize = 1 << 20;
+
+impl Worker {
+    fn publish<M: ros2_client::Message>(
+        summary: &mut NodeSummary,
+        publisher: &Publisher<M>,
+        topic: &str,
+        msg: M,
+    ) {
+        match publisher.publish(msg) {
+            Ok(()) => *summary.published.entry(topic.to_string()).or_default() += 1,
+            Err(e) => {
+                if note(&mut summary.publish_errors, topic, || e.to_string()) {
+                    tracing::warn!("publishing on {topic}: {e}");
+                }
+            }
+        }
+    }
+
+    /// Publishes the Navigator's outputs; true if a plan (path or gait
+    /// plan) went out.
+    fn emit(&mut self, outputs: Vec<Output>) -> bool {
+        let mut planned = false;
+        let s = &mut self.summary;
+        let o = &self.out;
+        for output in outputs {
+            match output {
+                Output::Path(m) => {
+                    planned = true;
+                    Self::publish(s, &o.path, &o.topics.path, m);
+                }
+                Output::GaitPlan(m) => {
+                    planned = true;
+                    if let Some(p) = &o.cmd_vel {
+                        Self::publish(s, p, &o.topics.cmd_vel, twist_of(&m, o.cycle_s));
+                    }
+                    Self::publish(s, &o.gait, &o.topics.gait_plan, m);
+                }
+                Output::HeightMap(m) => Self::publish(s, &o.map, &o.topics.height_map, m),
+                Output::Status(m) => {
+                    s.final_state = crate::replay::state_name(m.state).to_string();
+                    if !m.reason.is_empty() {
+                        tracing::info!("status {}: {}", s.final_state, m.reason);
+                    }
+                    Self::publish(s, &o.status, &o.topics.status, m);
+                }
+                Output::Skipped { kind, reason } => {
+                    if note(&mut s.skipped, kind.name(), || reason.clone()) {
+                        tracing::warn!("skipped input ({}): {reason}", kind.name());
+                    } else {
+                        tracing::debug!("skipped input ({}): {reason}", kind.name());
+                    }
+                }
+            }
+        }
+        planned
+    }
+
+    fn run(mut self, inbox: Arc<Inbox>) -> NodeSummary {
+        while let Some(work) = inbox.take() {
+            if let Some(p) = work.params {
+                if let Err(e) = self.nav.set_params(p) {
+                    tracing::warn!("parameters not applied: {e}");
+                }
+            }
+            for (now, q) in work.queue {
+                let outputs = match &q {
+                    Queued::Odometry(m) => self.nav.handle(now, Input::Odometry(m)),
+                    Queued::Goal(m) => self.nav.handle(now, Input::Goal(m)),
+                    Queued::Transforms(m, is_static) => self.nav.handle(
+                        now,
+                        Input::Transforms {
+                            msg: m,
+                            is_static: *is_static,
+                        },
+                    ),
+                };
+                self.emit(outputs);
+            }
+            if let Some((now, arrived, cloud)) = work.cloud {
+                let outputs = self.nav.handle(now, Input::Cloud(&cloud));
+                if self.emit(outputs) && self.latencies.len() < MAX_LATENCY_SAMPLES {
+                    self.latencies.push(arrived.elapsed().as_secs_f32() * 1e3);
+                }
+            }
+            if let Some(now) = work.tick {
+                let outputs = self.nav.handle(now, Input::Tick);
+                self.emit(outputs);
+            }
+            if let Some(now) = work.stop {
+                let outputs = self.nav.shutdown(now, "hexnav is shutting down");
+                self.emit(outputs);
+                break;
+            }
+        }
+        let mut s = self.summary;
+        s.plans = self.nav.counters().plans;
+        s.clouds_superseded = inbox.state.lock().map(|st| st.superseded).unwrap_or(0);
+        let mut l = self.latencies;
+        l.sort_by(f32::total_cmp);
+        let q = |f: f64| -> Option<f64> {
+            (!l.is_empty()).then(|| l[((l.len() - 1) as f64 * f).round() as usize] as f64)
+        };
+        s.latency_ms_p50 = q(0.5);
+        s.latency_ms_p99 = q(0.99);
+        s.latency_ms_max = l.last().map(|&x| x as f64);
+        s.latency_samples = l.len();
+        s
+    }
+}
+
+/// The topics of node `name` in `ns` after resolution and remapping.
+pub fn resolve_topics(
+    topics: &Topics,
+    ns: &str,
+    name: &str,
+    remaps: &[Remap],
+) -> Result<Topics, NameError> {
+    topics.map_names(|n| resolve_and_remap(n, ns, name, remaps))
+}
+
+fn ros_now(node: &ros2_client::Node) -> u64 {
+    node.time_now().to_nanos().max(0) as u64
+}
+
+/// Runs the node until `shutdown` completes; then publishes a stop and
+/// leaves the graph cleanly.
+pub async fn run(
+    config: NodeConfig,
+    shutdown: impl std::future::Future<Output = ()>,
+) -> anyhow::Result<NodeSummary> {
+    let NodeConfig {
+        name,
+        namespace,
+        remaps,
+        params,
+        model,
+        domain,
+        use_sim_time,
+        tick,
+    } = config;
+    let topics = resolve_topics(&params.topics, &namespace, &name, &remaps)?;
+    let clock = Instant::now();
+    let nav = Navigator::new(params.clone(), model)?
+        .with_timer(move || clock.elapsed().as_nanos() as u64);
+    let inbox = Arc::new(Inbox::default());
+
+    // Every parameter, checked on set by the same rules as a file.
+    let current = Arc::new(Mutex::new(params.clone()));
+    let mut options = NodeOptions::new().enable_rosout(true);
+    for (pname, value) in flatten(&params) {
+        options = options.declare_parameter(&pname, value);
+    }
+    let validate_with = Arc::clone(&current);
+    let apply_with = Arc::clone(&current);
+    let apply_inbox = Arc::clone(&inbox);
+    options = options
+        .parameter_validator(Box::new(move |pname, value| {
+            let cur = validate_with
+                .lock()
+                .map_err(|_| "parameters poisoned".to_string())?;
+            check_set(&cur, pname, value).map(|_| ())
+        }))
+        .parameter_set_action(Box::new(move |pname, value| {
+            let mut cur = apply_with
+                .lock()
+                .map_err(|_| "parameters poisoned".to_string())?;
+            let next = check_set(&cur, pname, value)?;
+            if next == *cur {
+                return Ok(());
+            }
+            *cur = next.clone();
+            apply_inbox.with(|s| s.params = Some(next));
+            tracing::info!("parameter {pname} set to {value:?}");
+            Ok(())
+        }));
+    let mut node = dds::node(domain, &namespace, &name, options)?;
+    if use_sim_time {
+        node.set_parameter("use_sim_time", ParameterValue::Boolean(true))
+            .map_err(|e| anyhow::anyhow!("use_sim_time: {e}"))?;
+    }
+    let spinner = node
+        .spinner()
+        .map_err(|e| anyhow::anyhow!("node spinner: {e:?}"))?;
+    let spin_task = tokio::spawn(spinner.spin());
+
+    let sub_err =
+        |what: &str, e: ros2_client::CreateError| anyhow::anyhow!("subscribing to {what}: {e:?}");
+    let pub_err =
+        |what: &str, e: ros2_client::CreateError| anyhow::anyhow!("publishing {what}: {e:?}");
+    let t = &topics;
+    let points_topic = dds::topic::<PointCloud2>(&node, &t.points, &dds::sensor_data())?;
+    let odom_topic = dds::topic::<Odometry>(&node, &t.odom, &dds::best_effort(50))?;
+    let goal_topic = dds::topic::<PoseStamped>(&node, &t.goal, &dds::reliable(10))?;
+    let tf_topic = dds::topic::<TFMessage>(&node, &t.tf, &dds::best_effort(100))?;
+    let tf_static_topic = dds::topic::<TFMessage>(&node, &t.tf_static, &dds::latched(100))?;
+    let points_sub = node
+        .create_subscription::<PointCloud2>(&points_topic, None)
+        .map_err(|e| sub_err(&t.points, e))?;
+    let odom_sub = node
+        .create_subscription::<Odometry>(&odom_topic, None)
+        .map_err(|e| sub_err(&t.odom, e))?;
+    let goal_sub = node
+        .create_subscription::<PoseStamped>(&goal_topic, None)
+        .map_err(|e| sub_err(&t.goal, e))?;
+    let tf_sub = node
+        .create_subscription::<TFMessage>(&tf_topic, None)
+        .map_err(|e| sub_err(&t.tf, e))?;
+    let tf_static_sub = node
+        .create_subscription::<TFMessage>(&tf_static_topic, None)
+        .map_err(|e| sub_err(&t.tf_static, e))?;
+
+    let path_topic = dds::topic::<Path>(&node, &t.path, &dds::latched(1))?;
+    let gait_topic = dds::topic::<GaitPlan>(&node, &t.gait_plan, &dds::latched(1))?;
+    let map_topic = dds::topic::<GridMap>(&node, &t.height_map, &dds::latched(1))?;
+    let status_topic = dds::topic::<NavigatorStatus>(&node, &t.status, &dds::reliable(10))?;
+    let outputs = Outputs {
+        path: node
+            .create_publisher(&path_topic, None)
+            .map_err(|e| pub_err(&t.path, e))?,
+        gait: node
+            .create_publisher(&gait_topic, None)
+            .map_err(|e| pub_err(&t.gait_plan, e))?,
+        map: node
+            .create_publisher(&map_topic, None)
+            .map_err(|e| pub_err(&t.height_map, e))?,
+        status: node
+            .create_publisher(&status_topic, None)
+            .map_err(|e| pub_err(&t.status, e))?,
+        cmd_vel: if t.cmd_vel.is_empty() {
+            None
+        } else {
+            let topic = dds::topic::<Twist>(&node, &t.cmd_vel, &dds::reliable(10))?;
+            Some(
+                node.create_publisher(&topic, None)
+                    .map_err(|e| pub_err(&t.cmd_vel, e))?,
+            )
+        },
+        topics: topics.clone(),
+        cycle_s: params.gaits.cycle_s,
+    };
+    tracing::info!(
+        "node {} on domain {}{}: {} -> {}, {}",
+        node.fully_qualified_name(),
+        domain.id,
+        if domain.localhost_only {
+            " (127.0.0.1 only)"
+        } else {
+            ""
+        },
+        t.points,
+        t.path,
+        t.gait_plan
+    );
+
+    let worker = Worker {
+        nav,
+        out: outputs,
+        summary: NodeSummary {
+            topics: Some(topics.clone()),
+            final_state: "idle".into(),
+            ..NodeSummary::default()
+        },
+        latencies: Vec::new(),
+    };
+    let worker_inbox = Arc::clone(&inbox);
+    let worker = std::thread::Builder::new()
+        .name("hexnav-navigator".into())
+        .spawn(move || worker.run(worker_inbox))?;
+
+    let mut received: BTreeMap<String, u64> = BTreeMap::new();
+    let mut malformed: BTreeMap<String, SkipEntry> = BTreeMap::new();
+    {
+        let points = points_sub.async_stream();
+        futures::pin_mut!(points);
+        let odom = odom_sub.async_stream();
+        futures::pin_mut!(odom);
+        let goal = goal_sub.async_stream();
+        futures::pin_mut!(goal);
+        let tf = tf_sub.async_stream();
+        futures::pin_mut!(tf);
+        let tf_static = tf_static_sub.async_stream();
+        futures::pin_mut!(tf_static);
+        let mut ticks = tokio::time::interval(tick);
+        ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+        tokio::pin!(shutdown);
+        loop {
+            // One event per turn; the intake never plans.
+            let (topic, result) = tokio::select! {
+                m = points.next() => (&t.points, m.map(|r| r.map(|(m, _)| Queued2::Cloud(m)))),
+                m = odom.next() => (&t.odom, m.map(|r| r.map(|(m, _)| Queued2::Q(Queued::Odometry(m))))),
+                m = goal.next() => (&t.goal, m.map(|r| r.map(|(m, _)| Queued2::Q(Queued::Goal(m))))),
+                m = tf.next() => (&t.tf, m.map(|r| r.map(|(m, _)| Queued2::Q(Queued::Transforms(m, false))))),
+                m = tf_static.next() => (&t.tf_static, m.map(|r| r.map(|(m, _)| Queued2::Q(Queued::Transforms(m, true))))),
+                _ = ticks.tick() => {
+                    let now = ros_now(&node);
+                    if now > 0 {
+                        inbox.with(|s| s.tick = Some(now));
+                    }
+                    continue;
+                }
+                _ = &mut shutdown => break,
+            };
+            let now = ros_now(&node);
+            match result {
+                None => {
+                    tracing::error!("the {topic} subscription ended");
+                    break;
+                }
+                Some(Err(e)) => {
+                    if note(&mut malformed, topic, || format!("{e:?}")) {
+                        tracing::warn!("{topic}: a message that does not decode, skipped: {e:?}");
+                    }
+                }
+                Some(Ok(msg)) => {
+                    *received.entry(topic.clone()).or_default() += 1;
+                    match msg {
+                        Queued2::Cloud(c) => inbox.cloud(now, c),
+                        Queued2::Q(q) => inbox.push(now, q),
+                    }
+                }
+            }
+        }
+    }
+    // Shutdown: the Navigator thread publishes a stop and ends.
+    let now = ros_now(&node);
+    inbox.with(|s| s.stop = Some(now.max(1)));
+    let mut summary = worker
+        .join()
+        .map_err(|_| anyhow::anyhow!("the navigator thread panicked"))?;
+    summary.received = received;
+    summary.malformed = malformed;
+    // Let the stop reach reliable readers before the writers go.
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    node.stop_spinner();
+    match tokio::time::timeout(Duration::from_secs(2), spin_task).await {
+        Ok(Ok(Ok(()))) => {}
+        Ok(Ok(Err(e))) => tracing::warn!("node spinner: {e:?}"),
+        Ok(Err(e)) => tracing::warn!("node spinner task: {e}"),
+        Err(_) => tracing::warn!("node spinner did not stop within 2 s"),
+    }
+    drop((points_sub, odom_sub, goal_sub, tf_sub, tf_static_sub));
+    drop(node);
+    Ok(summary)
+}
+
+/// An intake event's payload.
+enum Queued2 {
+    Cloud(PointCloud2),
+    Q(Queued),
+}
