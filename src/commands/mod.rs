@@ -3,6 +3,7 @@
 mod demo_bag;
 mod eval;
 mod plan;
+mod play;
 mod replay;
 mod run;
 mod sim;
@@ -55,6 +56,8 @@ enum Command {
     Sim(sim::SimArgs),
     /// Run as a ROS 2 node over DDS (beside a robot stack; --ros-args as ros2 run).
     Run(run::RunArgs),
+    /// Publish a bag's messages over DDS in real time, like `ros2 bag play`.
+    Play(play::PlayArgs),
 }
 
 /// Benchmark environment names on the command line.
@@ -96,6 +99,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::DemoBag(args) => demo_bag::run(args),
         Command::Sim(args) => sim::run(args, cli.quiet),
         Command::Run(args) => run::run(args),
+        Command::Play(args) => play::run(args),
     }
 }
 

@@ -54,3 +54,19 @@ pub fn system_now_ns() -> u64 {
 pub fn stamp(ns: u64) -> Time {
     Time::from_nanos(ns)
 }
+
+/// Counts one skip of kind `key`; true (and the reason kept) for the first.
+pub(crate) fn note_skip(
+    map: &mut std::collections::BTreeMap<String, crate::replay::SkipEntry>,
+    key: &str,
+    reason: impl FnOnce() -> String,
+) -> bool {
+    let e = map.entry(key.to_string()).or_default();
+    e.count += 1;
+    if e.count == 1 {
+        e.first_reason = reason();
+        true
+    } else {
+        false
+    }
+}

@@ -90,17 +90,6 @@ pub struct NodeSummary {
     pub final_state: String,
 }
 
-fn note(map: &mut BTreeMap<String, SkipEntry>, key: &str, reason: impl FnOnce() -> String) -> bool {
-    let e = map.entry(key.to_string()).or_default();
-    e.count += 1;
-    if e.count == 1 {
-        e.first_reason = reason();
-        true
-    } else {
-        false
-    }
-}
-
 /// One input for the Navigator thread, stamped on arrival.
 enum Queued {
     Odometry(Odometry),
@@ -200,6 +189,8 @@ struct Worker {
     out: Outputs,
     summary: NodeSummary,
     latencies: Vec<f32>,
+    /// Arrival of the newest fused cloud no plan has used yet.
+    unplanned_cloud: Option<Instant>,
 }
 
 const MAX_LATENCY_SAMPLES: usize = 1 << 20;
@@ -214,7 +205,7 @@ impl Worker {
         match publisher.publish(msg) {
             Ok(()) => *summary.published.entry(topic.to_string()).or_default() += 1,
             Err(e) => {
-                if note(&mut summary.publish_errors, topic, || e.to_string()) {
+                if super::note_skip(&mut summary.publish_errors, topic, || e.to_string()) {
                     tracing::warn!("publishing on {topic}: {e}");
                 }
             }
@@ -249,7 +240,7 @@ impl Worker {
                     Self::publish(s, &o.status, &o.topics.status, m);
                 }
                 Output::Skipped { kind, reason } => {
-                    if note(&mut s.skipped, kind.name(), || reason.clone()) {
+                    if super::note_skip(&mut s.skipped, kind.name(), || reason.clone()) {
                         tracing::warn!("skipped input ({}): {reason}", kind.name());
                     } else {
                         tracing::debug!("skipped input ({}): {reason}", kind.name());
@@ -260,6 +251,19 @@ impl Worker {
         planned
     }
 
+    /// Publishes `outputs`; when they hold a new plan, the latency from the
+    /// arrival of the newest cloud it was planned on.
+    fn emit_timed(&mut self, outputs: Vec<Output>, plans_before: usize) {
+        let planned = self.emit(outputs);
+        if planned && self.nav.counters().plans > plans_before {
+            if let Some(arrived) = self.unplanned_cloud.take() {
+                if self.latencies.len() < MAX_LATENCY_SAMPLES {
+                    self.latencies.push(arrived.elapsed().as_secs_f32() * 1e3);
+                }
+            }
+        }
+    }
+
     fn run(mut self, inbox: Arc<Inbox>) -> NodeSummary {
         while let Some(work) = inbox.take() {
             if let Some(p) = work.params {
@@ -268,6 +272,7 @@ impl Worker {
                 }
             }
             for (now, q) in work.queue {
+                let before = self.nav.counters().plans;
                 let outputs = match &q {
                     Queued::Odometry(m) => self.nav.handle(now, Input::Odometry(m)),
                     Queued::Goal(m) => self.nav.handle(now, Input::Goal(m)),
@@ -279,17 +284,21 @@ impl Worker {
                         },
                     ),
                 };
-                self.emit(outputs);
+                self.emit_timed(outputs, before);
             }
             if let Some((now, arrived, cloud)) = work.cloud {
+                let before = self.nav.counters().plans;
+                let fused = self.nav.counters().clouds;
                 let outputs = self.nav.handle(now, Input::Cloud(&cloud));
-                if self.emit(outputs) && self.latencies.len() < MAX_LATENCY_SAMPLES {
-                    self.latencies.push(arrived.elapsed().as_secs_f32() * 1e3);
+                if self.nav.counters().clouds > fused {
+                    self.unplanned_cloud = Some(arrived);
                 }
+                self.emit_timed(outputs, before);
             }
             if let Some(now) = work.tick {
+                let before = self.nav.counters().plans;
                 let outputs = self.nav.handle(now, Input::Tick);
-                self.emit(outputs);
+                self.emit_timed(outputs, before);
             }
             if let Some(now) = work.stop {
                 let outputs = self.nav.shutdown(now, "hexnav is shutting down");
@@ -466,6 +475,7 @@ pub async fn run(
             ..NodeSummary::default()
         },
         latencies: Vec::new(),
+        unplanned_cloud: None,
     };
     let worker_inbox = Arc::clone(&inbox);
     let worker = std::thread::Builder::new()
@@ -512,7 +522,7 @@ pub async fn run(
                     break;
                 }
                 Some(Err(e)) => {
-                    if note(&mut malformed, topic, || format!("{e:?}")) {
+                    if super::note_skip(&mut malformed, topic, || format!("{e:?}")) {
                         tracing::warn!("{topic}: a message that does not decode, skipped: {e:?}");
                     }
                 }
