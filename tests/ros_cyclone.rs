@@ -1,0 +1,271 @@
+//! `hexnav run` beside an independent DDS implementation: the robot stack is
+//! `tests/python/cyclone_peer.py` on Eclipse Cyclone DDS (Python
+//! `cyclonedds`), which publishes `/tf_static`, odometry, a flat-ground cloud
+//! and a goal 2 m east, and reads back `/hexnav/path` and
+//! `/hexnav/gait_plan`.
+//!
+//! Everything stays on 127.0.0.1: the node runs with `--localhost-only` (and
+//! ROS_LOCALHOST_ONLY=1), Cyclone with the shared loopback configuration
+//! `../shared/dds/cyclone-loopback.xml`, both on their own domain.
+//!
+//! Needs a Python with `cyclonedds==11.0.1` in HEXNAV_PYTHON; without one
+//! the test is skipped, unless HEXNAV_REQUIRE_PYTHON=1 (then it fails).
+#![cfg(unix)]
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// This test's DDS domain (no other test uses it).
+const DOMAIN: &str = "61";
+/// The goal the peer sends, in `odom`.
+const GOAL: (f64, f64) = (2.0, 0.0);
+/// How long the peer waits for a plan [s].
+const PEER_TIMEOUT_S: &str = "20";
+
+fn required() -> bool {
+    std::env::var("HEXNAV_REQUIRE_PYTHON").is_ok_and(|v| v == "1")
+}
+
+/// Skips (returns `None` with a note) or, under HEXNAV_REQUIRE_PYTHON=1, fails.
+fn unavailable<T>(why: &str) -> Option<T> {
+    if required() {
+        panic!("HEXNAV_REQUIRE_PYTHON=1 but {why}");
+    }
+    eprintln!("skipped: {why}");
+    None
+}
+
+/// The interpreter named by HEXNAV_PYTHON, if it has `cyclonedds`.
+fn python_with_cyclonedds() -> Option<PathBuf> {
+    let python = match std::env::var_os("HEXNAV_PYTHON") {
+        Some(p) if !p.is_empty() => PathBuf::from(p),
+        _ => return unavailable(
+            "HEXNAV_PYTHON is not set (a Python with cyclonedds==11.0.1 runs the Cyclone DDS peer)",
+        ),
+    };
+    let probe = Command::new(&python)
+        .args(["-c", "import cyclonedds.domain"])
+        .output();
+    match probe {
+        Ok(o) if o.status.success() => Some(python),
+        Ok(o) => unavailable(&format!(
+            "{} has no cyclonedds (pip install cyclonedds==11.0.1): {}",
+            python.display(),
+            String::from_utf8_lossy(&o.stderr)
+                .lines()
+                .last()
+                .unwrap_or_default()
+        )),
+        Err(e) => unavailable(&format!("cannot run {}: {e}", python.display())),
+    }
+}
+
+/// The loopback-only Cyclone configuration, as a `file://` URI.
+fn cyclone_uri() -> Option<String> {
+    let xml = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/dds/cyclone-loopback.xml");
+    match xml.canonicalize() {
+        Ok(abs) => Some(format!("file://{}", abs.display())),
+        Err(e) => unavailable(&format!(
+            "no loopback Cyclone configuration at {} ({e}); Cyclone must not run without it",
+            xml.display()
+        )),
+    }
+}
+
+/// A child's stdout and stderr, collected on threads so pipes never fill.
+struct Captured {
+    out: JoinHandle<String>,
+    err: JoinHandle<String>,
+}
+
+fn capture(child: &mut Child) -> Captured {
+    fn drain(mut r: impl Read + Send + 'static) -> JoinHandle<String> {
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            let _ = r.read_to_end(&mut bytes);
+            String::from_utf8_lossy(&bytes).into_owned()
+        })
+    }
+    Captured {
+        out: drain(child.stdout.take().expect("piped stdout")),
+        err: drain(child.stderr.take().expect("piped stderr")),
+    }
+}
+
+impl Captured {
+    fn join(self) -> (String, String) {
+        (
+            self.out.join().unwrap_or_default(),
+            self.err.join().unwrap_or_default(),
+        )
+    }
+}
+
+/// Kills the child (by its handle) if the test ends before it does.
+struct Reaper(Option<Child>);
+
+impl Reaper {
+    fn child(&mut self) -> &mut Child {
+        self.0.as_mut().expect("child")
+    }
+
+    /// Waits up to `limit` for the child to exit.
+    fn wait_for(&mut self, limit: Duration) -> Option<ExitStatus> {
+        let until = Instant::now() + limit;
+        loop {
+            if let Some(status) = self.child().try_wait().expect("try_wait") {
+                self.0 = None;
+                return Some(status);
+            }
+            if Instant::now() > until {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+}
+
+impl Drop for Reaper {
+    fn drop(&mut self) {
+        if let Some(mut child) = self.0.take() {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
+
+fn xy(v: &serde_json::Value) -> (f64, f64) {
+    let a = v.as_array().unwrap_or_else(|| panic!("not [x, y]: {v}"));
+    (a[0].as_f64().unwrap(), a[1].as_f64().unwrap())
+}
+
+#[test]
+fn hexnav_plans_for_a_cyclone_dds_robot_stack() {
+    let Some(python) = python_with_cyclonedds() else {
+        return;
+    };
+    let Some(uri) = cyclone_uri() else { return };
+    let started = Instant::now();
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+
+    let mut node = Reaper(Some(
+        Command::new(env!("CARGO_BIN_EXE_hexnav"))
+            .args([
+                "-v",
+                "run",
+                "--localhost-only",
+                "--duration",
+                "25",
+                "--json",
+            ])
+            .current_dir(repo)
+            .env("ROS_DOMAIN_ID", DOMAIN)
+            .env("ROS_LOCALHOST_ONLY", "1")
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start hexnav run"),
+    ));
+    let node_io = capture(node.child());
+    let node_pid = node.child().id();
+
+    let mut peer = Reaper(Some(
+        Command::new(&python)
+            .arg(repo.join("tests/python/cyclone_peer.py"))
+            .args(["--domain", DOMAIN, "--timeout", PEER_TIMEOUT_S])
+            .args(["--goal", &GOAL.0.to_string(), &GOAL.1.to_string()])
+            .env("CYCLONEDDS_URI", &uri)
+            .env("ROS_DOMAIN_ID", DOMAIN)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start cyclone_peer.py"),
+    ));
+    let peer_io = capture(peer.child());
+    let peer_status = peer.wait_for(Duration::from_secs(24));
+    let peer_took = started.elapsed();
+    drop(peer); // kills it if it overran
+    let (peer_out, peer_err) = peer_io.join();
+
+    // Stop the node as a launch system would: SIGTERM, then it must exit.
+    let term = Command::new("kill")
+        .args(["-TERM", &node_pid.to_string()])
+        .status();
+    let node_status = node.wait_for(Duration::from_secs(5));
+    drop(node);
+    let (node_out, node_err) = node_io.join();
+    let context = format!(
+        "peer: {peer_status:?} after {peer_took:.1?}\npeer stdout:\n{peer_out}\npeer stderr:\n{peer_err}\n\
+         node: {node_status:?}\nnode stdout:\n{node_out}\nnode stderr:\n{node_err}"
+    );
+    eprintln!("{context}");
+
+    assert!(
+        peer_status.is_some_and(|s| s.success()),
+        "the Cyclone peer got no plan\n{context}"
+    );
+    assert!(
+        term.is_ok_and(|s| s.success()),
+        "kill -TERM failed\n{context}"
+    );
+    assert!(
+        node_status.is_some_and(|s| s.success()),
+        "hexnav run did not exit cleanly within 5 s of SIGTERM\n{context}"
+    );
+
+    // What came back over Cyclone.
+    let line = peer_out.lines().last().unwrap_or_default();
+    let got: serde_json::Value =
+        serde_json::from_str(line).unwrap_or_else(|e| panic!("peer JSON: {e}\n{context}"));
+    let path = &got["path"];
+    let gait = &got["gait_plan"];
+    assert_eq!(path["frame_id"], "odom", "{context}");
+    assert_eq!(gait["frame_id"], "odom", "{context}");
+    assert!(path["poses"].as_u64().unwrap() >= 2, "{context}");
+    let near = |(x, y): (f64, f64), (gx, gy): (f64, f64), tol: f64| (x - gx).hypot(y - gy) <= tol;
+    assert!(
+        near(xy(&path["first"]), (0.0, 0.0), 0.3),
+        "the path starts away from the robot\n{context}"
+    );
+    assert!(
+        near(xy(&path["last"]), GOAL, 0.3),
+        "the path ends farther than 0.3 m from the goal\n{context}"
+    );
+    assert!(
+        near(xy(&gait["last"]), GOAL, 0.3),
+        "the gait plan's poses end farther than 0.3 m from the goal\n{context}"
+    );
+    let commands = gait["commands"].as_array().expect("commands");
+    assert!(!commands.is_empty(), "{context}");
+    let direction = |c: &serde_json::Value| c["direction"].as_u64().unwrap();
+    assert!(
+        commands.iter().any(|c| direction(c) == 0),
+        "no command walks east (DIRECTION_E) on a straight walk east\n{context}"
+    );
+    assert!(
+        commands.iter().all(|c| matches!(direction(c), 7 | 0 | 1)),
+        "a command heads away from the goal over flat ground\n{context}"
+    );
+    assert!(
+        commands.iter().all(|c| c["cycles"].as_u64().unwrap() >= 1),
+        "{context}"
+    );
+
+    // What the node says it took in: everything decoded.
+    let summary: serde_json::Value = serde_json::from_str(&node_out)
+        .unwrap_or_else(|e| panic!("node summary JSON: {e}\n{context}"));
+    assert_eq!(summary["malformed"], serde_json::json!({}), "{context}");
+    for topic in ["/points", "/odom", "/goal_pose", "/tf_static"] {
+        assert!(
+            summary["received"][topic].as_u64().unwrap_or(0) >= 1,
+            "hexnav run took nothing from {topic}\n{context}"
+        );
+    }
+    assert!(summary["plans"].as_u64().unwrap() >= 1, "{context}");
+    eprintln!("passed in {:.1?}", started.elapsed());
+}
