@@ -1,0 +1,28 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>hexnav_msgs</name>
+  <version>0.1.0</version>
+  <description>
+    Messages of hexnav, ROS 2 navigation for hexapod robots: GaitCommand (one
+    triangle-gait walking command), GaitPlan (the planned walk: gait commands
+    and poses) and NavigatorStatus (what the navigator is doing and how its
+    last plan went). The definitions are the hexnav repository's msg/ files.
+  </description>
+  <maintainer email="hexnav-maintainers@example.com">hexnav maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <buildtool_depend>ament_cmake</buildtool_depend>
+  <buildtool_depend>rosidl_default_generators</buildtool_depend>
+
+  <depend>std_msgs</depend>
+  <depend>geometry_msgs</depend>
+
+  <exec_depend>rosidl_default_runtime</exec_depend>
+
+  <member_of_group>rosidl_interface_packages</member_of_group>
+
+  <export>
+    <build_type>ament_cmake</build_type>
+  </export>
+</package>
