@@ -100,7 +100,9 @@ fn listen(domain: u16, limit: Duration, until: impl Fn(&Seen) -> bool) -> Seen {
             dds::topic::<NavigatorStatus>(&node, "/hexnav/status", &dds::reliable(100)).unwrap();
         let gait = node.create_subscription::<GaitPlan>(&gait_t, None).unwrap();
         let path = node.create_subscription::<PathMsg>(&path_t, None).unwrap();
-        let status = node.create_subscription::<NavigatorStatus>(&status_t, None).unwrap();
+        let status = node
+            .create_subscription::<NavigatorStatus>(&status_t, None)
+            .unwrap();
         let mut seen = Seen {
             plans: Vec::new(),
             paths: Vec::new(),
@@ -172,12 +174,19 @@ fn a_played_bag_is_planned_as_replay_plans_it() {
     );
     let player = spawn(
         domain,
-        &["play", bag.to_str().unwrap(), "--localhost-only", "--clock", "--delay", "2.5"],
+        &[
+            "play",
+            bag.to_str().unwrap(),
+            "--localhost-only",
+            "--clock",
+            "--delay",
+            "2.5",
+        ],
     );
     let seen = listen(domain, Duration::from_secs(12), |_| false);
     let (ok, text, _) = finish(player);
     assert!(ok, "player: {text}");
-    let (ok, node_text, node_stdout) = finish(node);
+    let (ok, node_text, _) = finish(node);
     assert!(ok, "node: {node_text}");
 
     let got: Vec<&GaitPlan> = seen
@@ -212,7 +221,10 @@ fn a_played_bag_is_planned_as_replay_plans_it() {
     let want_end = &want.poses.last().unwrap().position;
     assert!((end.x - want_end.x).abs() < 1e-6 && (end.y - want_end.y).abs() < 1e-6);
     // The node left a stop behind when it shut down.
-    assert!(seen.plans.last().is_some_and(|(_, p)| p.commands.is_empty()));
+    assert!(seen
+        .plans
+        .last()
+        .is_some_and(|(_, p)| p.commands.is_empty()));
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -243,7 +255,10 @@ impl<'de> serde::Deserialize<'de> for Truncated {
 #[test]
 fn malformed_cdr_is_counted_and_skipped_and_planning_goes_on() {
     let domain = 72;
-    let node = spawn(domain, &["run", "--localhost-only", "--duration", "12", "--json"]);
+    let node = spawn(
+        domain,
+        &["run", "--localhost-only", "--duration", "12", "--json"],
+    );
     // Garbage on every input topic first, from a participant of our own.
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -251,19 +266,33 @@ fn malformed_cdr_is_counted_and_skipped_and_planning_goes_on() {
         .build()
         .unwrap();
     runtime.block_on(async {
-        let mut n = dds::node(Domain::loopback(domain), "/", "hexnav_test_garbage", NodeOptions::new())
-            .unwrap();
+        let mut n = dds::node(
+            Domain::loopback(domain),
+            "/",
+            "hexnav_test_garbage",
+            NodeOptions::new(),
+        )
+        .unwrap();
         let spin = tokio::spawn(n.spinner().unwrap().spin());
         let mut publishers = Vec::new();
         for (topic, pkg, ty, qos) in [
             ("/points", "sensor_msgs", "PointCloud2", dds::best_effort(5)),
             ("/odom", "nav_msgs", "Odometry", dds::reliable(10)),
-            ("/goal_pose", "geometry_msgs", "PoseStamped", dds::reliable(10)),
+            (
+                "/goal_pose",
+                "geometry_msgs",
+                "PoseStamped",
+                dds::reliable(10),
+            ),
             ("/tf", "tf2_msgs", "TFMessage", dds::reliable(10)),
             ("/tf_static", "tf2_msgs", "TFMessage", dds::latched(10)),
         ] {
             let t = n
-                .create_topic(&Name::parse(topic).unwrap(), MessageTypeName::new(pkg, ty), &qos)
+                .create_topic(
+                    &Name::parse(topic).unwrap(),
+                    MessageTypeName::new(pkg, ty),
+                    &qos,
+                )
                 .unwrap();
             let g = n.create_publisher::<Garbage>(&t, None).unwrap();
             let tr = n.create_publisher::<Truncated>(&t, None).unwrap();
@@ -278,7 +307,9 @@ fn malformed_cdr_is_counted_and_skipped_and_planning_goes_on() {
                     data: vec![0xff; 3 + round as usize],
                 });
                 let _ = g.publish(Garbage {
-                    data: (0..40u8).map(|i| i.wrapping_mul(37).wrapping_add(round)).collect(),
+                    data: (0..40u8)
+                        .map(|i| i.wrapping_mul(37).wrapping_add(round))
+                        .collect(),
                 });
                 let _ = tr.publish(Truncated { sec: 7 });
             }
@@ -292,7 +323,16 @@ fn malformed_cdr_is_counted_and_skipped_and_planning_goes_on() {
     });
     // Then a good recording: the node must still plan from it.
     let bag = root().join("bags/wall_step");
-    let player = spawn(domain, &["play", bag.to_str().unwrap(), "--localhost-only", "--delay", "1.0"]);
+    let player = spawn(
+        domain,
+        &[
+            "play",
+            bag.to_str().unwrap(),
+            "--localhost-only",
+            "--delay",
+            "1.0",
+        ],
+    );
     let seen = listen(domain, Duration::from_secs(8), |s| {
         s.plans.iter().any(|(_, p)| !p.commands.is_empty())
     });
@@ -307,17 +347,35 @@ fn malformed_cdr_is_counted_and_skipped_and_planning_goes_on() {
     let summary: serde_json::Value = serde_json::from_str(&node_stdout).unwrap();
     let malformed = summary["malformed"].as_object().unwrap();
     for topic in ["/points", "/odom", "/goal_pose", "/tf", "/tf_static"] {
-        let count = malformed.get(topic).and_then(|e| e["count"].as_u64()).unwrap_or(0);
-        assert!(count > 0, "no malformed message counted on {topic}: {summary}");
+        let count = malformed
+            .get(topic)
+            .and_then(|e| e["count"].as_u64())
+            .unwrap_or(0);
+        assert!(
+            count > 0,
+            "no malformed message counted on {topic}: {summary}"
+        );
     }
 }
 
 #[test]
 fn stopped_odometry_gives_a_stop_and_stale_input() {
     let domain = 73;
-    let node = spawn(domain, &["run", "--localhost-only", "--duration", "10", "--json"]);
+    let node = spawn(
+        domain,
+        &["run", "--localhost-only", "--duration", "10", "--json"],
+    );
     let bag = root().join("bags/wall_step");
-    let player = spawn(domain, &["play", bag.to_str().unwrap(), "--localhost-only", "--delay", "2.0"]);
+    let player = spawn(
+        domain,
+        &[
+            "play",
+            bag.to_str().unwrap(),
+            "--localhost-only",
+            "--delay",
+            "2.0",
+        ],
+    );
     // The 2 s bag ends: odometry and clouds stop; wait for the stale status.
     let seen = listen(domain, Duration::from_secs(9), |s| {
         s.statuses
@@ -326,7 +384,7 @@ fn stopped_odometry_gives_a_stop_and_stale_input() {
     });
     let (ok, text, _) = finish(player);
     assert!(ok, "player: {text}");
-    let (ok, node_text, node_stdout) = finish(node);
+    let (ok, node_text, _) = finish(node);
     assert!(ok, "node: {node_text}");
     let planned = seen
         .plans
@@ -342,6 +400,7 @@ fn stopped_odometry_gives_a_stop_and_stale_input() {
     // A stop (empty gait plan) went out with it, after the plan.
     assert!(seen.plans[planned..]
         .iter()
-        .any(|(t, p)| p.commands.is_empty() && t.duration_since(*stale_at) < Duration::from_secs(1)
+        .any(|(t, p)| p.commands.is_empty()
+            && t.duration_since(*stale_at) < Duration::from_secs(1)
             || p.commands.is_empty() && stale_at.duration_since(*t) < Duration::from_secs(1)));
 }

@@ -183,8 +183,9 @@ impl PatchCache {
     }
 }
 
-/// Upper bound on cached patches before the cache is cleared.
-const CACHE_LIMIT: usize = 1 << 20;
+/// Upper bound on cached patches before the cache is cleared (131,072:
+/// about three 200 x 200 windows of distinct patches, some 60 MB).
+const CACHE_LIMIT: usize = 1 << 17;
 
 fn patch_hash(input: &[f32]) -> u64 {
     let mut h = FxHasher::default();

@@ -92,7 +92,7 @@ pub struct NodeSummary {
 
 /// One input for the Navigator thread, stamped on arrival.
 enum Queued {
-    Odometry(Odometry),
+    Odometry(Box<Odometry>),
     Goal(PoseStamped),
     Transforms(TFMessage, bool),
 }
@@ -502,7 +502,7 @@ pub async fn run(
             // One event per turn; the intake never plans.
             let (topic, result) = tokio::select! {
                 m = points.next() => (&t.points, m.map(|r| r.map(|(m, _)| Queued2::Cloud(m)))),
-                m = odom.next() => (&t.odom, m.map(|r| r.map(|(m, _)| Queued2::Q(Queued::Odometry(m))))),
+                m = odom.next() => (&t.odom, m.map(|r| r.map(|(m, _)| Queued2::Q(Queued::Odometry(Box::new(m)))))),
                 m = goal.next() => (&t.goal, m.map(|r| r.map(|(m, _)| Queued2::Q(Queued::Goal(m))))),
                 m = tf.next() => (&t.tf, m.map(|r| r.map(|(m, _)| Queued2::Q(Queued::Transforms(m, false))))),
                 m = tf_static.next() => (&t.tf_static, m.map(|r| r.map(|(m, _)| Queued2::Q(Queued::Transforms(m, true))))),
