@@ -404,3 +404,63 @@ fn stopped_odometry_gives_a_stop_and_stale_input() {
             && t.duration_since(*stale_at) < Duration::from_secs(1)
             || p.commands.is_empty() && stale_at.duration_since(*t) < Duration::from_secs(1)));
 }
+
+#[test]
+fn the_simulator_is_the_robot_for_a_node_over_dds() {
+    let domain = 74;
+    // The node on the simulator's clock; the simulator twice as fast as
+    // real time, so the test is short.
+    let node = spawn(
+        domain,
+        &[
+            "run",
+            "--localhost-only",
+            "--duration",
+            "40",
+            "--ros-args",
+            "-p",
+            "use_sim_time:=true",
+        ],
+    );
+    let dir = scratch("sim-live");
+    let out = dir.join("narrow");
+    let sim = Command::new(env!("CARGO_BIN_EXE_hexnav"))
+        .args([
+            "sim",
+            "--world",
+            "narrow",
+            "--live",
+            "--localhost-only",
+            "--rate",
+            "2",
+            "--wait",
+            "20",
+            "--png",
+            "none",
+            "--json",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .output()
+        .expect("run the simulator");
+    let mut node = node;
+    let _ = Command::new("kill")
+        .args(["-TERM", &node.id().to_string()])
+        .status();
+    let stopped = node.wait().expect("node exits");
+    let said = common::text(&sim);
+    assert!(sim.status.success(), "{said}");
+    let summary: serde_json::Value =
+        serde_json::from_str(String::from_utf8_lossy(&sim.stdout).trim()).unwrap();
+    assert_eq!(summary["reached"], true, "{summary}");
+    assert!(
+        stopped.success(),
+        "the node did not stop cleanly on SIGTERM"
+    );
+    // The recording holds what came back over DDS.
+    let plans: Vec<GaitPlan> = read_all(&out, "/hexnav/gait_plan");
+    assert!(plans.iter().any(|p| !p.commands.is_empty()));
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -84,6 +84,21 @@ pub struct SimArgs {
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Be the robot for a `hexnav run` over DDS instead of running a
+    /// Navigator inside: publish the lidar, odometry, TF, the goal, /clock and
+    /// /sim/ground_truth in real time and walk the gait plans it publishes
+    /// (ROS_DOMAIN_ID and ROS_LOCALHOST_ONLY as the node reads them).
+    #[arg(long)]
+    pub live: bool,
+    /// With --live: DDS on 127.0.0.1 only.
+    #[arg(long)]
+    pub localhost_only: bool,
+    /// With --live: real-time factor (2 = twice as fast as real time).
+    #[arg(long, default_value_t = 1.0)]
+    pub rate: f64,
+    /// With --live: seconds to wait for the node to subscribe.
+    #[arg(long, default_value_t = 60.0)]
+    pub wait: f64,
 }
 
 /// `--raycast` values.
@@ -144,7 +159,11 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
         ))
         .into());
     }
-    let (_, model) = load_hexapod_model(&params)?;
+    let model = if args.live {
+        None
+    } else {
+        Some(load_hexapod_model(&params)?.1)
+    };
     let mut sim_params = SimParams {
         raycast: match args.raycast {
             RaycastName::Dda => RaycastMethod::Dda,
@@ -164,7 +183,11 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     let topics = params.topics.in_root_namespace();
     let limit = world.time_limit_s;
     let name = world.name.clone();
-    let mut sim = match Sim::new(world, sim_params, params, model, args.seed) {
+    let built = match model {
+        Some(model) => Sim::new(world, sim_params, params, model, args.seed),
+        None => Sim::new_external(world, sim_params, params, args.seed),
+    };
+    let mut sim = match built {
         Ok(sim) => sim,
         Err(e @ hexnav::sim::closed_loop::SimError::Capability(_)) => return Err(e.into()),
         Err(e) => return Err(UsageError(e.to_string()).into()),
@@ -182,7 +205,7 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     let bar = super::progress_bar((limit * 10.0) as u64, quiet, "sim");
     let mut failed = None;
     let no_clouds = args.no_clouds;
-    let summary = sim.run(|sim, messages| {
+    let sink = |sim: &Sim, messages: Vec<hexnav::sim::closed_loop::Stamped>| {
         bar.set_position((sim.time_s() * 10.0) as u64);
         if failed.is_some() {
             return;
@@ -196,7 +219,12 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
                 return;
             }
         }
-    });
+    };
+    let summary = if args.live {
+        live(&args, &mut sim, &topics, sink)?
+    } else {
+        sim.run(sink)
+    };
     bar.finish_and_clear();
     if let Some(e) = failed {
         return Err(anyhow::Error::new(e).context(format!("writing {}", out.display())));
@@ -244,6 +272,62 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     }
 }
 
+/// Runs the simulator as a robot over DDS until it ends or Ctrl-C.
+fn live(
+    args: &SimArgs,
+    sim: &mut Sim,
+    topics: &hexnav::params::Topics,
+    sink: impl FnMut(&Sim, Vec<hexnav::sim::closed_loop::Stamped>),
+) -> anyhow::Result<SimSummary> {
+    if !(args.rate.is_finite() && args.rate > 0.0) {
+        return Err(UsageError(format!("--rate must be > 0, not {}", args.rate)).into());
+    }
+    if !(args.wait.is_finite() && args.wait >= 0.0) {
+        return Err(UsageError(format!("--wait must be >= 0, not {}", args.wait)).into());
+    }
+    let env = hexnav::ros::args::RosEnv::from_env().map_err(|e| UsageError(e.to_string()))?;
+    let domain = hexnav::ros::dds::Domain {
+        id: env.domain_id,
+        localhost_only: env.localhost_only || args.localhost_only,
+    };
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
+    let summary = runtime.block_on(async {
+        let mut node =
+            hexnav::ros::dds::node(domain, "/", "hexnav_sim", ros2_client::NodeOptions::new())?;
+        let spinner = node
+            .spinner()
+            .map_err(|e| anyhow::anyhow!("node spinner: {e:?}"))?;
+        let spin = tokio::spawn(spinner.spin());
+        tracing::info!(
+            "simulated robot on domain {}: waiting for a node on {}",
+            domain.id,
+            topics.points
+        );
+        let result = hexnav::ros::live_sim::run(
+            sim,
+            &mut node,
+            topics,
+            args.rate,
+            std::time::Duration::from_secs_f64(args.wait),
+            sink,
+            async {
+                let _ = tokio::signal::ctrl_c().await;
+            },
+        )
+        .await;
+        node.stop_spinner();
+        let _ = tokio::time::timeout(std::time::Duration::from_secs(2), spin).await;
+        drop(node);
+        result
+    })?;
+    runtime.shutdown_timeout(std::time::Duration::from_secs(2));
+    Ok(summary)
+}
+
 fn print_summary(s: &SimSummary, wall_s: f64, out: &std::path::Path) -> anyhow::Result<()> {
     let outcome = match s.outcome {
         Some(Outcome::Reached) => "reached".to_string(),
@@ -274,10 +358,14 @@ fn print_summary(s: &SimSummary, wall_s: f64, out: &std::path::Path) -> anyhow::
         "walked     {:.2} m in {} tripod cycles (best path: {best}), {} stalled ({} slipped)",
         s.robot.distance_m, s.robot.cycles, s.robot.stalls, s.robot.slips
     ))?;
-    emit(&format!(
-        "planning   {} plans, {} path updates, {} clouds",
-        s.replans, s.follows, s.clouds
-    ))?;
+    if s.clouds > 0 {
+        emit(&format!(
+            "planning   {} plans, {} path updates, {} clouds",
+            s.replans, s.follows, s.clouds
+        ))?;
+    } else {
+        emit("planning   by the node over DDS (see its own summary)")?;
+    }
     emit(&format!("recorded   {}", out.display()))?;
     Ok(())
 }

@@ -14,6 +14,7 @@
 
 pub mod args;
 pub mod dds;
+pub mod live_sim;
 pub mod names;
 pub mod node;
 pub mod parameters;

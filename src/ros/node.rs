@@ -16,6 +16,7 @@
 //! dropped before its context, so peers are told it left.
 
 use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
@@ -73,6 +74,9 @@ pub struct NodeSummary {
     pub skipped: BTreeMap<String, SkipEntry>,
     /// Messages published, per output topic.
     pub published: BTreeMap<String, u64>,
+    /// Messages not sent because no subscriber was discovered (the latest
+    /// one goes out when one appears), per output topic.
+    pub held_back: BTreeMap<String, u64>,
     /// Publishes that failed, per output topic.
     pub publish_errors: BTreeMap<String, SkipEntry>,
     /// Plans computed.
@@ -157,15 +161,98 @@ impl Inbox {
     }
 }
 
+/// A publisher that holds its messages back while no subscriber is
+/// discovered, and sends the latest one held when one appears. (A RustDDS
+/// writer with no matched reader keeps every sample, up to 8,192 of them:
+/// half a gigabyte of height maps when no visualiser is running.)
+struct Gated<M: serde::Serialize> {
+    publisher: Publisher<M>,
+    topic: String,
+    readers: Arc<AtomicUsize>,
+    held: Option<M>,
+}
+
+impl<M: ros2_client::Message> Gated<M> {
+    fn new(publisher: Publisher<M>, topic: &str) -> Self {
+        Gated {
+            publisher,
+            topic: topic.to_string(),
+            // Until the first count arrives, assume a reader.
+            readers: Arc::new(AtomicUsize::new(1)),
+            held: None,
+        }
+    }
+
+    fn send(&mut self, summary: &mut NodeSummary, msg: M) {
+        if self.readers.load(Ordering::Relaxed) == 0 {
+            *summary.held_back.entry(self.topic.clone()).or_default() += 1;
+            self.held = Some(msg);
+        } else {
+            self.held = None;
+            publish(summary, &self.publisher, &self.topic, msg);
+        }
+    }
+
+    fn flush(&mut self, summary: &mut NodeSummary) {
+        if self.readers.load(Ordering::Relaxed) > 0 {
+            if let Some(m) = self.held.take() {
+                publish(summary, &self.publisher, &self.topic, m);
+            }
+        }
+    }
+}
+
+fn publish<M: ros2_client::Message>(
+    summary: &mut NodeSummary,
+    publisher: &Publisher<M>,
+    topic: &str,
+    msg: M,
+) {
+    match publisher.publish(msg) {
+        Ok(()) => *summary.published.entry(topic.to_string()).or_default() += 1,
+        Err(e) => {
+            if super::note_skip(&mut summary.publish_errors, topic, || e.to_string()) {
+                tracing::warn!("publishing on {topic}: {e}");
+            }
+        }
+    }
+}
+
 /// The output side, owned by the Navigator thread.
 struct Outputs {
-    topics: Topics,
-    path: Publisher<Path>,
-    gait: Publisher<GaitPlan>,
-    map: Publisher<GridMap>,
-    status: Publisher<NavigatorStatus>,
-    cmd_vel: Option<Publisher<Twist>>,
+    path: Gated<Path>,
+    gait: Gated<GaitPlan>,
+    map: Gated<GridMap>,
+    status: Gated<NavigatorStatus>,
+    cmd_vel: Option<Gated<Twist>>,
     cycle_s: f64,
+}
+
+impl Outputs {
+    /// Each output topic and its reader count, for the intake loop to keep
+    /// current.
+    fn reader_counts(&self) -> Vec<(String, Arc<AtomicUsize>)> {
+        let mut v = vec![
+            (self.path.topic.clone(), Arc::clone(&self.path.readers)),
+            (self.gait.topic.clone(), Arc::clone(&self.gait.readers)),
+            (self.map.topic.clone(), Arc::clone(&self.map.readers)),
+            (self.status.topic.clone(), Arc::clone(&self.status.readers)),
+        ];
+        if let Some(c) = &self.cmd_vel {
+            v.push((c.topic.clone(), Arc::clone(&c.readers)));
+        }
+        v
+    }
+
+    fn flush(&mut self, s: &mut NodeSummary) {
+        self.path.flush(s);
+        self.gait.flush(s);
+        self.map.flush(s);
+        self.status.flush(s);
+        if let Some(c) = &mut self.cmd_vel {
+            c.flush(s);
+        }
+    }
 }
 
 /// The Twist a gait plan asks for: its first command's walking velocity in
@@ -196,48 +283,33 @@ struct Worker {
 const MAX_LATENCY_SAMPLES: usize = 1 << 20;
 
 impl Worker {
-    fn publish<M: ros2_client::Message>(
-        summary: &mut NodeSummary,
-        publisher: &Publisher<M>,
-        topic: &str,
-        msg: M,
-    ) {
-        match publisher.publish(msg) {
-            Ok(()) => *summary.published.entry(topic.to_string()).or_default() += 1,
-            Err(e) => {
-                if super::note_skip(&mut summary.publish_errors, topic, || e.to_string()) {
-                    tracing::warn!("publishing on {topic}: {e}");
-                }
-            }
-        }
-    }
-
     /// Publishes the Navigator's outputs; true if a plan (path or gait
     /// plan) went out.
     fn emit(&mut self, outputs: Vec<Output>) -> bool {
         let mut planned = false;
         let s = &mut self.summary;
-        let o = &self.out;
+        let o = &mut self.out;
+        o.flush(s);
         for output in outputs {
             match output {
                 Output::Path(m) => {
                     planned = true;
-                    Self::publish(s, &o.path, &o.topics.path, m);
+                    o.path.send(s, m);
                 }
                 Output::GaitPlan(m) => {
                     planned = true;
-                    if let Some(p) = &o.cmd_vel {
-                        Self::publish(s, p, &o.topics.cmd_vel, twist_of(&m, o.cycle_s));
+                    if let Some(p) = &mut o.cmd_vel {
+                        p.send(s, twist_of(&m, o.cycle_s));
                     }
-                    Self::publish(s, &o.gait, &o.topics.gait_plan, m);
+                    o.gait.send(s, m);
                 }
-                Output::HeightMap(m) => Self::publish(s, &o.map, &o.topics.height_map, m),
+                Output::HeightMap(m) => o.map.send(s, m),
                 Output::Status(m) => {
                     s.final_state = crate::replay::state_name(m.state).to_string();
                     if !m.reason.is_empty() {
                         tracing::info!("status {}: {}", s.final_state, m.reason);
                     }
-                    Self::publish(s, &o.status, &o.topics.status, m);
+                    o.status.send(s, m);
                 }
                 Output::Skipped { kind, reason } => {
                     if super::note_skip(&mut s.skipped, kind.name(), || reason.clone()) {
@@ -428,30 +500,39 @@ pub async fn run(
     let map_topic = dds::topic::<GridMap>(&node, &t.height_map, &dds::latched(1))?;
     let status_topic = dds::topic::<NavigatorStatus>(&node, &t.status, &dds::reliable(10))?;
     let outputs = Outputs {
-        path: node
-            .create_publisher(&path_topic, None)
-            .map_err(|e| pub_err(&t.path, e))?,
-        gait: node
-            .create_publisher(&gait_topic, None)
-            .map_err(|e| pub_err(&t.gait_plan, e))?,
-        map: node
-            .create_publisher(&map_topic, None)
-            .map_err(|e| pub_err(&t.height_map, e))?,
-        status: node
-            .create_publisher(&status_topic, None)
-            .map_err(|e| pub_err(&t.status, e))?,
+        path: Gated::new(
+            node.create_publisher(&path_topic, None)
+                .map_err(|e| pub_err(&t.path, e))?,
+            &t.path,
+        ),
+        gait: Gated::new(
+            node.create_publisher(&gait_topic, None)
+                .map_err(|e| pub_err(&t.gait_plan, e))?,
+            &t.gait_plan,
+        ),
+        map: Gated::new(
+            node.create_publisher(&map_topic, None)
+                .map_err(|e| pub_err(&t.height_map, e))?,
+            &t.height_map,
+        ),
+        status: Gated::new(
+            node.create_publisher(&status_topic, None)
+                .map_err(|e| pub_err(&t.status, e))?,
+            &t.status,
+        ),
         cmd_vel: if t.cmd_vel.is_empty() {
             None
         } else {
             let topic = dds::topic::<Twist>(&node, &t.cmd_vel, &dds::reliable(10))?;
-            Some(
+            Some(Gated::new(
                 node.create_publisher(&topic, None)
                     .map_err(|e| pub_err(&t.cmd_vel, e))?,
-            )
+                &t.cmd_vel,
+            ))
         },
-        topics: topics.clone(),
         cycle_s: params.gaits.cycle_s,
     };
+    let reader_counts = outputs.reader_counts();
     tracing::info!(
         "node {} on domain {}{}: {} -> {}, {}",
         node.fully_qualified_name(),
@@ -507,6 +588,9 @@ pub async fn run(
                 m = tf.next() => (&t.tf, m.map(|r| r.map(|(m, _)| Queued2::Q(Queued::Transforms(m, false))))),
                 m = tf_static.next() => (&t.tf_static, m.map(|r| r.map(|(m, _)| Queued2::Q(Queued::Transforms(m, true))))),
                 _ = ticks.tick() => {
+                    for (topic, count) in &reader_counts {
+                        count.store(node.subscription_count(topic), Ordering::Relaxed);
+                    }
                     let now = ros_now(&node);
                     if now > 0 {
                         inbox.with(|s| s.tick = Some(now));
