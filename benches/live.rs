@@ -169,6 +169,7 @@ fn main() {
         let plans_received = Arc::new(AtomicU64::new(0));
         let first_plan_ms = Arc::new(AtomicU64::new(u64::MAX));
         let stale_at = Arc::new(std::sync::Mutex::new(None::<Instant>));
+        let planning_ms = Arc::new(std::sync::Mutex::new(Vec::<f64>::new()));
         let odom_stopped = Arc::new(std::sync::Mutex::new(None::<Instant>));
 
         let mut tf = tf_static.clone();
@@ -185,6 +186,7 @@ fn main() {
             let first_plan_ms = Arc::clone(&first_plan_ms);
             let stale_at = Arc::clone(&stale_at);
             let odom_stopped = Arc::clone(&odom_stopped);
+            let planning_ms = Arc::clone(&planning_ms);
             async move {
                 let gs = gait_s.async_stream();
                 let ss = status_s.async_stream();
@@ -199,6 +201,9 @@ fn main() {
                             }
                         }
                         Some(Ok((s, _))) = ss.next() => {
+                            if s.planning_time_ms > 0.0 {
+                                planning_ms.lock().unwrap().push(s.planning_time_ms as f64);
+                            }
                             if s.state == NavigatorStatus::STALE_INPUT
                                 && odom_stopped.lock().unwrap().is_some()
                             {
@@ -278,6 +283,16 @@ fn main() {
             summary.latency_ms_max.unwrap_or(f64::NAN),
             summary.latency_samples
         );
+        let mut pm = planning_ms.lock().unwrap().clone();
+        pm.sort_by(f64::total_cmp);
+        if !pm.is_empty() {
+            let q = |f: f64| pm[((pm.len() - 1) as f64 * f).round() as usize];
+            println!(
+                "  of which planning (the Navigator's own time, status.planning_time_ms): p50 {:.1} ms, p99 {:.1} ms",
+                q(0.5),
+                q(0.99)
+            );
+        }
         println!(
             "  clouds received {}, superseded before planning {}, plans {}",
             summary.received.get("/points").copied().unwrap_or(0),

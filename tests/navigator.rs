@@ -216,3 +216,29 @@ fn bad_odometry_and_goal_frames_are_skipped() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn a_raised_cancel_flag_gives_the_plan_up_and_the_next_input_plans() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    let flag = Arc::new(AtomicBool::new(true));
+    let mut nav = navigator().with_cancel(Arc::clone(&flag));
+    let recording = demo::recording(3.0, 1_000_000_000);
+    let half = recording.len() / 2;
+    let mut planned = false;
+    for (t, _, msg) in &recording[..half] {
+        for out in feed(&mut nav, *t, msg) {
+            planned |= matches!(out, Output::GaitPlan(ref p) if !p.commands.is_empty());
+        }
+    }
+    assert!(!planned, "a plan went out while cancelled");
+    assert!(nav.counters().cancelled > 0);
+    assert_eq!(nav.counters().plans, 0);
+    flag.store(false, Ordering::Relaxed);
+    for (t, _, msg) in &recording[half..] {
+        for out in feed(&mut nav, *t, msg) {
+            planned |= matches!(out, Output::GaitPlan(ref p) if !p.commands.is_empty());
+        }
+    }
+    assert!(planned, "no plan once the flag was lowered");
+}

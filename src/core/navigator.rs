@@ -18,7 +18,7 @@ use super::gait;
 use super::grid::{Cell, HeightMap};
 use super::height_grid::{HeightEstimate, HeightGrid, RasterStats, Rasteriser};
 use super::kernels::{KernelOptions, Kernels, PatchCache, Symmetrise};
-use super::planner::{plan, PlanError};
+use super::planner::{plan_until, PlanError};
 use super::pointcloud::CloudLayout;
 use super::transforms::{
     isometry_from_pose, isometry_from_transform, isometry_from_xyz_rpy, pose_from_isometry, yaw,
@@ -173,6 +173,8 @@ pub struct Counters {
     pub points_seen: usize,
     /// Planned steps marked failing after a stall.
     pub stalls: usize,
+    /// Plans given up because the cancel flag was raised.
+    pub cancelled: usize,
 }
 
 /// The sans-IO navigation core.
@@ -201,6 +203,8 @@ pub struct Navigator {
     last_reason: String,
     stale_key: String,
     timer: Box<dyn Fn() -> u64 + Send>,
+    /// Raised by the caller when a plan in flight is no longer wanted.
+    cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     counters: Counters,
     /// The step being walked: global cell, action, since when it last made
     /// progress [ns], and its best distance to the step's cell centre [m].
@@ -311,6 +315,7 @@ impl Navigator {
             last_reason: String::new(),
             stale_key: String::new(),
             timer: Box::new(|| 0),
+            cancel: None,
             counters: Counters::default(),
             walking: None,
             failed: std::collections::BTreeSet::new(),
@@ -323,6 +328,16 @@ impl Navigator {
     /// times read 0.
     pub fn with_timer(mut self, timer: impl Fn() -> u64 + Send + 'static) -> Self {
         self.timer = Box::new(timer);
+        self
+    }
+
+    /// Gives the Navigator a cancel check: while `flag` is raised, a plan
+    /// in flight stops at its next check (between backups of value
+    /// iteration), publishes nothing, and the next input plans again. The
+    /// caller lowers the flag before handing over the input that replaced
+    /// the request (a new goal) or stops calling (shutdown).
+    pub fn with_cancel(mut self, flag: std::sync::Arc<std::sync::atomic::AtomicBool>) -> Self {
+        self.cancel = Some(flag);
         self
     }
 
@@ -927,8 +942,21 @@ impl Navigator {
             .as_ref()
             .filter(|p| p.goal_cell == goal_cell && p.origin == origin)
             .map(|p| p.value_map.values.clone());
+        let cancel = self.cancel.clone();
+        let stop = move || {
+            cancel
+                .as_ref()
+                .is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
+        };
+        if stop() {
+            return self.cancelled();
+        }
         self.counters.plans += 1;
-        match plan(&kernels, start, goal_cell, self.vi, warm.as_ref()) {
+        match plan_until(&kernels, start, goal_cell, self.vi, warm.as_ref(), &stop) {
+            Err(PlanError::Cancelled) => {
+                self.counters.plans -= 1;
+                self.cancelled();
+            }
             Ok(result) => {
                 let ms = ((self.timer)().saturating_sub(t0)) as f32 / 1e6;
                 let iterations = result.value_map.iterations as u32;
@@ -972,6 +1000,14 @@ impl Navigator {
                 }
             }
         }
+    }
+
+    /// A plan given up for a newer request: nothing published, the next
+    /// input plans again.
+    fn cancelled(&mut self) {
+        self.counters.cancelled += 1;
+        self.goal_changed = self.goal.is_some();
+        self.dirty = true;
     }
 
     /// Unknown cells (and steps into them) only the high step crosses; steps

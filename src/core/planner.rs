@@ -6,11 +6,14 @@ use thiserror::Error;
 use super::grid::Cell;
 use super::kernels::Kernels;
 use super::path::{rollout, Path, RolloutError};
-use super::value_iteration::{value_iteration, ValueMap, ViOptions};
+use super::value_iteration::{value_iteration_until, ValueMap, ViOptions};
 
 /// Why no plan came out (Nav2's planner error codes, in spirit).
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum PlanError {
+    /// The request was cancelled (a newer one replaced it) before it finished.
+    #[error("planning was cancelled")]
+    Cancelled,
     /// The start is not inside the grid.
     #[error("start {cell} is outside the {rows} x {cols} grid")]
     StartOutsideGrid {
@@ -99,8 +102,22 @@ pub fn plan(
     options: ViOptions,
     warm_start: Option<&super::grid::Grid<f32>>,
 ) -> Result<Plan, PlanError> {
+    plan_until(kernels, start, goal, options, warm_start, &|| false)
+}
+
+/// [`plan`] with a cancel check: `PlanError::Cancelled` once `stop` says
+/// true during value iteration.
+pub fn plan_until(
+    kernels: &Kernels,
+    start: Cell,
+    goal: Cell,
+    options: ViOptions,
+    warm_start: Option<&super::grid::Grid<f32>>,
+    stop: &dyn Fn() -> bool,
+) -> Result<Plan, PlanError> {
     check_request(kernels, start, goal)?;
-    let value_map = value_iteration(kernels, goal, options, warm_start);
+    let value_map = value_iteration_until(kernels, goal, options, warm_start, stop)
+        .ok_or(PlanError::Cancelled)?;
     if !value_map.reaches_goal(start) && start != goal {
         return Err(PlanError::NoPath { start, goal });
     }

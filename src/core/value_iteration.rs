@@ -101,6 +101,9 @@ impl Ord for Entry {
 
 struct Solver<'a> {
     k: &'a Kernels,
+    /// Asked between backups: true = give up (a newer request came).
+    stop: &'a dyn Fn() -> bool,
+    stopped: std::cell::Cell<bool>,
     o: ViOptions,
     /// Per action: `living_cost * cost`.
     reward: Vec<f32>,
@@ -114,7 +117,7 @@ struct Solver<'a> {
 }
 
 impl<'a> Solver<'a> {
-    fn new(k: &'a Kernels, goal: Cell, o: ViOptions) -> Self {
+    fn new(k: &'a Kernels, goal: Cell, o: ViOptions, stop: &'a dyn Fn() -> bool) -> Self {
         let reward: Vec<f32> = k.action_cost.iter().map(|c| o.living_cost * c).collect();
         let inv_move: Vec<f32> = k
             .p_self
@@ -145,6 +148,8 @@ impl<'a> Solver<'a> {
                 .zip(&inv_move)
                 .any(|(&p, &inv)| p > 0.0 && inv > 0.0);
         Self {
+            stop,
+            stopped: std::cell::Cell::new(false),
             k,
             o,
             reward,
@@ -205,6 +210,10 @@ impl<'a> Solver<'a> {
         let mut sweeps = 0;
         let a_count = self.k.num_actions;
         while sweeps < self.o.max_sweeps {
+            if (self.stop)() {
+                self.stopped.set(true);
+                return (sweeps, sweeps * states.len(), false);
+            }
             sweeps += 1;
             let mut change = 0.0f32;
             for &p in states {
@@ -280,6 +289,11 @@ impl<'a> Solver<'a> {
             queued[e.1 as usize] = e.0;
         }
         let mut backups = 0usize;
+        if (self.stop)() {
+            self.stopped.set(true);
+            return (backups, false);
+        }
+        let mut next_check = 4096usize;
         while let Some(Entry(val, p)) = heap.pop() {
             let p = p as usize;
             if val != queued[p] {
@@ -308,6 +322,13 @@ impl<'a> Solver<'a> {
             }
             if backups > budget {
                 return (backups, false);
+            }
+            if backups >= next_check {
+                next_check = backups + 4096;
+                if (self.stop)() {
+                    self.stopped.set(true);
+                    return (backups, false);
+                }
             }
         }
         if !self.stochastic {
@@ -346,7 +367,20 @@ pub fn value_iteration(
     options: ViOptions,
     warm_start: Option<&Grid<f32>>,
 ) -> ValueMap {
-    let solver = Solver::new(kernels, goal, options);
+    value_iteration_until(kernels, goal, options, warm_start, &|| false).expect("never stopped")
+}
+
+/// [`value_iteration`] that asks `stop` every few thousand backups (and
+/// every sweep) and gives up, returning `None`, once it says true: a
+/// planner's cancel check for a request that a newer one replaced.
+pub fn value_iteration_until(
+    kernels: &Kernels,
+    goal: Cell,
+    options: ViOptions,
+    warm_start: Option<&Grid<f32>>,
+    stop: &dyn Fn() -> bool,
+) -> Option<ValueMap> {
+    let solver = Solver::new(kernels, goal, options, stop);
     let n = kernels.kernel_of.len();
     let states: Vec<usize> = (0..n)
         .filter(|&p| kernels.kernel_of[p] != NOT_A_STATE)
@@ -388,6 +422,9 @@ pub fn value_iteration(
         }
     };
 
+    if solver.stopped.get() {
+        return None;
+    }
     // Policy: argmax_a Q(s,a) at the fixed point.
     let mut policy = Grid::filled(kernels.rows, kernels.cols, -1i8);
     let mut values = Grid::filled(kernels.rows, kernels.cols, solver.floor);
@@ -406,14 +443,14 @@ pub fn value_iteration(
         }
         policy[cell] = best.1;
     }
-    ValueMap {
+    Some(ValueMap {
         values,
         policy,
         floor: solver.floor,
         iterations,
         backups,
         converged,
-    }
+    })
 }
 
 /// Makes a warm-start value map a valid lower bound for the prioritised
@@ -455,4 +492,28 @@ fn repair_warm_start(solver: &Solver<'_>, v: &mut [f32], states: &[usize]) -> Bi
         .filter(|&&p| v[p] > solver.floor)
         .map(|&p| Entry(v[p], p as u32))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::actions::Mechanism;
+    use crate::core::env::{maze, Dynamics};
+
+    #[test]
+    fn a_stop_check_that_says_stop_gives_up_and_one_that_never_does_changes_nothing() {
+        let (mz, _) = maze::from_ascii("S...\n.##.\n...G\n").unwrap();
+        let k = Kernels::from_dynamics(&mz.heights(), &Dynamics::maze(Mechanism::News));
+        for schedule in [Schedule::Prioritised, Schedule::Jacobi] {
+            let o = ViOptions {
+                schedule,
+                ..ViOptions::default()
+            };
+            assert!(value_iteration_until(&k, mz.goal, o, None, &|| true).is_none());
+            let a = value_iteration(&k, mz.goal, o, None);
+            let b = value_iteration_until(&k, mz.goal, o, None, &|| false).unwrap();
+            assert_eq!(a.values.as_slice(), b.values.as_slice());
+            assert_eq!(a.policy.as_slice(), b.policy.as_slice());
+        }
+    }
 }

@@ -16,7 +16,7 @@
 //! dropped before its context, so peers are told it left.
 
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
@@ -81,6 +81,8 @@ pub struct NodeSummary {
     pub publish_errors: BTreeMap<String, SkipEntry>,
     /// Plans computed.
     pub plans: usize,
+    /// Plans given up in flight for a newer goal (or shutdown).
+    pub plans_cancelled: usize,
     /// From a cloud's arrival to the publication of the plan it led to [ms]:
     /// median, 99th percentile, max, and how many.
     pub latency_ms_p50: Option<f64>,
@@ -126,6 +128,9 @@ impl InboxState {
 struct Inbox {
     state: Mutex<InboxState>,
     ready: Condvar,
+    /// Raised when an input makes the plan in flight moot (a new goal,
+    /// shutdown): the Navigator gives that plan up at its next check.
+    cancel: Arc<AtomicBool>,
 }
 
 impl Inbox {
@@ -137,7 +142,15 @@ impl Inbox {
     }
 
     fn push(&self, now: u64, q: Queued) {
+        if matches!(q, Queued::Goal(_)) {
+            self.cancel.store(true, Ordering::Relaxed);
+        }
         self.with(|s| s.queue.push((now, q)));
+    }
+
+    fn stop(&self, now: u64) {
+        self.cancel.store(true, Ordering::Relaxed);
+        self.with(|s| s.stop = Some(now.max(1)));
     }
 
     fn cloud(&self, now: u64, cloud: PointCloud2) {
@@ -157,6 +170,10 @@ impl Inbox {
         let superseded = s.superseded;
         let taken = std::mem::take(&mut *s);
         s.superseded = superseded;
+        // What raised the flag is in this batch now.
+        if taken.stop.is_none() {
+            self.cancel.store(false, Ordering::Relaxed);
+        }
         Some(taken)
     }
 }
@@ -380,6 +397,7 @@ impl Worker {
         }
         let mut s = self.summary;
         s.plans = self.nav.counters().plans;
+        s.plans_cancelled = self.nav.counters().cancelled;
         s.clouds_superseded = inbox.state.lock().map(|st| st.superseded).unwrap_or(0);
         let mut l = self.latencies;
         l.sort_by(f32::total_cmp);
@@ -426,9 +444,10 @@ pub async fn run(
     } = config;
     let topics = resolve_topics(&params.topics, &namespace, &name, &remaps)?;
     let clock = Instant::now();
-    let nav = Navigator::new(params.clone(), model)?
-        .with_timer(move || clock.elapsed().as_nanos() as u64);
     let inbox = Arc::new(Inbox::default());
+    let nav = Navigator::new(params.clone(), model)?
+        .with_timer(move || clock.elapsed().as_nanos() as u64)
+        .with_cancel(Arc::clone(&inbox.cancel));
 
     // Every parameter, checked on set by the same rules as a file.
     let current = Arc::new(Mutex::new(params.clone()));
@@ -622,7 +641,7 @@ pub async fn run(
     }
     // Shutdown: the Navigator thread publishes a stop and ends.
     let now = ros_now(&node);
-    inbox.with(|s| s.stop = Some(now.max(1)));
+    inbox.stop(now);
     let mut summary = worker
         .join()
         .map_err(|_| anyhow::anyhow!("the navigator thread panicked"))?;
