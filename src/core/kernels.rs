@@ -299,9 +299,23 @@ impl Kernels {
         cells: &[Cell],
         outcome: impl Fn(Cell, usize) -> Option<Option<(i32, i32)>>,
     ) {
+        self.override_outcomes_keyed(cells, |_| None, outcome)
+    }
+
+    /// [`override_outcomes`](Self::override_outcomes) with a shortcut: cells
+    /// for which `class` gives the same key get the same new kernel, built
+    /// once (the caller promises `outcome` then answers `Some` for every
+    /// action alike, so the module's kernel does not matter).
+    pub fn override_outcomes_keyed(
+        &mut self,
+        cells: &[Cell],
+        class: impl Fn(Cell) -> Option<u64>,
+        outcome: impl Fn(Cell, usize) -> Option<Option<(i32, i32)>>,
+    ) {
         let a_count = self.num_actions;
         let pc = self.padded_cols() as i64;
         let mut interned: FxHashMap<u64, u32> = FxHashMap::default();
+        let mut by_class: FxHashMap<u64, u32> = FxHashMap::default();
         let mut rows: Vec<(usize, usize, f32)> = Vec::with_capacity(a_count);
         let mut entries: Vec<(i32, f32)> = Vec::new();
         for &cell in cells {
@@ -311,6 +325,11 @@ impl Kernels {
             let p = self.padded_index(cell);
             let k = self.kernel_of[p];
             if k == NOT_A_STATE {
+                continue;
+            }
+            let key = class(cell);
+            if let Some(id) = key.and_then(|key| by_class.get(&key)) {
+                self.kernel_of[p] = *id;
                 continue;
             }
             // The new kernel: per action a range of `entries` and p_self.
@@ -379,6 +398,9 @@ impl Kernels {
                 }
             };
             self.kernel_of[p] = id;
+            if let Some(c) = class(cell) {
+                by_class.insert(c, id);
+            }
         }
     }
 
@@ -669,5 +691,43 @@ impl Builder {
             p_self: self.p_self,
             action_cost: self.action_cost,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::actions::Mechanism;
+    use crate::core::env::{maze, Dynamics};
+
+    #[test]
+    fn keyed_overrides_give_the_same_outcomes_as_plain_ones() {
+        let (mz, _) = maze::from_ascii("S.....\n.##...\n......\n...#..\n.....G\n").unwrap();
+        let base = Kernels::from_dynamics(&mz.heights(), &Dynamics::maze(Mechanism::News));
+        let cells: Vec<Cell> = (0..5)
+            .flat_map(|r| (0..6).map(move |c| Cell::new(r, c)))
+            .collect();
+        // Interior cells of column 4 and 5: every action stays, whatever the
+        // kernel was; the others keep the module's answer except action 0.
+        let fixed = |c: Cell| c.col >= 4 && c.row >= 1 && c.row <= 3;
+        let outcome = |c: Cell, a: usize| {
+            if fixed(c) {
+                Some(None)
+            } else if a == 0 {
+                Some(Some((0, 1)))
+            } else {
+                None
+            }
+        };
+        let mut plain = base.clone();
+        plain.override_outcomes(&cells, outcome);
+        let mut keyed = base.clone();
+        keyed.override_outcomes_keyed(&cells, |c| fixed(c).then_some(7), outcome);
+        for &c in &cells {
+            for a in 0..base.num_actions {
+                assert_eq!(plain.outcomes(c, a), keyed.outcomes(c, a), "{c:?} {a}");
+            }
+        }
+        assert!(keyed.num_kernels() <= plain.num_kernels());
     }
 }

@@ -1074,24 +1074,60 @@ impl Navigator {
             }
         }
         let is_inflated = |c: Cell| inflated[c.row * cols + c.col] && c != goal;
+        let allow_unknown = self.params.planner.allow_unknown;
+        // Cells whose 3 x 3 neighbourhood holds an unknown or inflated cell,
+        // a failed step or (with enforce) a step beyond the lowest limit.
+        let marked: Vec<bool> = (0..map.len())
+            .map(|i| {
+                let c = map.cell(i);
+                (allow_unknown && unknown[i]) || is_inflated(c)
+            })
+            .collect();
         let mut cells = Vec::new();
         for i in 0..map.len() {
             let c = map.cell(i);
-            let near = |f: &dyn Fn(Cell) -> bool| {
-                (-1..=1).any(|dr| (-1..=1).any(|dc| c.offset(dr, dc, rows, cols).is_some_and(f)))
-            };
-            let near_unknown = self.params.planner.allow_unknown && near(&is_unknown);
-            let has_failed = failed.range((c, 0)..=(c, usize::MAX)).next().is_some();
-            let near_step =
-                enforce && near(&|o: Cell| (map[o] - map[c]).abs() > lowest + CLIMB_TOLERANCE_M);
-            if near_unknown || has_failed || near_step || near(&is_inflated) {
+            let h = map[c];
+            let mut select =
+                !failed.is_empty() && failed.range((c, 0)..=(c, usize::MAX)).next().is_some();
+            'near: for dr in -1..=1 {
+                for dc in -1..=1 {
+                    if select {
+                        break 'near;
+                    }
+                    let Some(o) = c.offset(dr, dc, rows, cols) else {
+                        continue;
+                    };
+                    select = marked[o.row * cols + o.col]
+                        || (enforce && (map[o] - h).abs() > lowest + CLIMB_TOLERANCE_M);
+                }
+            }
+            if select {
                 cells.push(c);
             }
         }
         if cells.is_empty() {
             return;
         }
-        kernels.override_outcomes(&cells, |c, a| {
+        // An unknown cell inside the window with no failed step and no
+        // inflated neighbour: only the high step crosses it, whatever the
+        // module said. They all share one kernel.
+        let interior_unknown = |c: Cell| -> Option<u64> {
+            let inside = c.row >= 1 && c.col >= 1 && c.row + 1 < rows && c.col + 1 < cols;
+            if !(allow_unknown && inside && is_unknown(c)) {
+                return None;
+            }
+            if !failed.is_empty() && failed.range((c, 0)..=(c, usize::MAX)).next().is_some() {
+                return None;
+            }
+            let clear = (-1..=1).all(|dr| {
+                (-1..=1).all(|dc| {
+                    c.offset(dr, dc, rows, cols)
+                        .is_some_and(|o| !is_inflated(o))
+                })
+            });
+            clear.then_some(0)
+        };
+        kernels.override_outcomes_keyed(&cells, interior_unknown, |c, a| {
             if failed.contains(&(c, a)) {
                 return Some(None);
             }
