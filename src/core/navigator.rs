@@ -245,6 +245,41 @@ fn stamp_or(header_stamp: &Time, now_ns: u64) -> u64 {
     }
 }
 
+/// The last plan's values as a warm start for a plan toward the same goal
+/// cell (in global cells) after the window moved to `origin`: shifted by
+/// the move, NaN (= start from the floor) where the window is new.
+fn shifted_values(
+    old: &super::grid::Grid<f32>,
+    last_goal: Cell,
+    last_origin: (i64, i64),
+    goal_cell: Cell,
+    origin: (i64, i64),
+) -> Option<super::grid::Grid<f32>> {
+    let global = |c: Cell, o: (i64, i64)| (c.col as i64 + o.0, c.row as i64 + o.1);
+    if global(last_goal, last_origin) != global(goal_cell, origin) {
+        return None;
+    }
+    let (dc, dr) = (origin.0 - last_origin.0, origin.1 - last_origin.1);
+    if (dc, dr) == (0, 0) {
+        return Some(old.clone());
+    }
+    let (rows, cols) = (old.rows(), old.cols());
+    let mut w = super::grid::Grid::filled(rows, cols, f32::NAN);
+    for r in 0..rows {
+        let or = r as i64 + dr;
+        if or < 0 || or >= rows as i64 {
+            continue;
+        }
+        for c in 0..cols {
+            let oc = c as i64 + dc;
+            if oc >= 0 && oc < cols as i64 {
+                w[Cell::new(r, c)] = old[Cell::new(or as usize, oc as usize)];
+            }
+        }
+    }
+    Some(w)
+}
+
 /// What the Navigator derives from its parameters: value-iteration and
 /// kernel options, the height estimate.
 fn derived(params: &Params) -> (ViOptions, KernelOptions, HeightEstimate) {
@@ -937,11 +972,15 @@ impl Navigator {
             &mut self.cache,
         );
         self.override_kernels(&mut kernels, &map, &unknown, origin, goal_cell);
-        let warm = self
-            .plan
-            .as_ref()
-            .filter(|p| p.goal_cell == goal_cell && p.origin == origin)
-            .map(|p| p.value_map.values.clone());
+        let warm = self.plan.as_ref().and_then(|p| {
+            shifted_values(
+                &p.value_map.values,
+                p.goal_cell,
+                p.origin,
+                goal_cell,
+                origin,
+            )
+        });
         let cancel = self.cancel.clone();
         let stop = move || {
             cancel
@@ -1432,5 +1471,40 @@ impl Navigator {
             outer_start_index: 0,
             inner_start_index: 0,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::grid::Grid;
+
+    #[test]
+    fn a_warm_start_follows_the_window_and_needs_the_same_goal() {
+        let mut old = Grid::filled(4, 5, 0.0f32);
+        for r in 0..4 {
+            for c in 0..5 {
+                old[Cell::new(r, c)] = (10 * r + c) as f32;
+            }
+        }
+        let goal = Cell::new(2, 3);
+        // Same window: as it was.
+        let same = shifted_values(&old, goal, (7, 9), goal, (7, 9)).unwrap();
+        assert_eq!(same.as_slice(), old.as_slice());
+        // The window moved one cell +x and two +y: the goal is one column
+        // left and two rows down in it, values follow their global cells.
+        let moved = shifted_values(&old, goal, (7, 9), Cell::new(0, 2), (8, 11)).unwrap();
+        assert_eq!(moved[Cell::new(0, 2)], old[goal]);
+        assert_eq!(moved[Cell::new(1, 0)], old[Cell::new(3, 1)]);
+        assert!(
+            moved[Cell::new(2, 0)].is_nan(),
+            "new rows start from the floor"
+        );
+        assert!(
+            moved[Cell::new(0, 4)].is_nan(),
+            "new columns start from the floor"
+        );
+        // Another goal: no warm start.
+        assert!(shifted_values(&old, goal, (7, 9), Cell::new(0, 0), (8, 11)).is_none());
     }
 }
