@@ -207,6 +207,16 @@ pub struct PlannerParams {
     /// and nothing of a step down until past it; the plan corrects itself
     /// as the cells are seen.
     pub allow_unknown: bool,
+    /// With `allow_unknown`: each unknown cell within this of a cell where
+    /// a step stalled, and of ground the robot can reach through seen
+    /// cells (moves within the highest step), is estimated at the lowest
+    /// such ground, and a step from a known cell down into it by more
+    /// than the gait's climb limit never succeeds (the unseen foot of a
+    /// ledge the robot stands on, in the lidar's blind ring). The cell
+    /// stays unknown otherwise: climbs into it and its neighbours' walls
+    /// are not judged by the guess, and walls never spread into it.
+    /// 0 = off [m].
+    pub drop_estimate_m: f64,
     /// A move the planning map shows beyond its gait's climb limit never
     /// succeeds, whatever the capability module predicts: a safety net for
     /// the module's errors within a few centimetres of a limit.
@@ -217,6 +227,19 @@ pub struct PlannerParams {
     /// same direction's weaker gaits, and the Navigator replans without it
     /// (like Nav2's progress checker). 0 = never [s].
     pub stall_timeout_s: f64,
+    /// A stall on a step whose cells the planning map shows within the
+    /// gait's climb limit of each other proves the map wrong there; after
+    /// this many such stalls into a cell, its lidar height is not trusted
+    /// (it is planned as unknown until the robot stands in it). Odometry
+    /// drift smears a ledge's top over the cell beyond its edge, which the
+    /// ledge's own shadow keeps the lidar from correcting; one stall may
+    /// also be the body or a slip. 0 = never [stalls].
+    pub distrust_after_stalls: u32,
+    /// When no path is left and stalls have marked steps failing (or cells
+    /// distrusted), forget them all and plan again, once per replan (as
+    /// Nav2's recovery clears its costmap): a step that failed on a foot's
+    /// placement may be the robot's only way out [bool].
+    pub forget_stalls_on_no_path: bool,
     /// Cells whose centre is within this of a wall (a cell more than the
     /// highest step above them) cannot be entered: the body needs room, as
     /// Nav2's inflation layer keeps it [m].
@@ -241,8 +264,11 @@ impl Default for PlannerParams {
             base_height_m: 0.15,
             inpaint_m: 0.0,
             allow_unknown: true,
+            drop_estimate_m: 0.8,
             enforce_climb_limits: true,
             stall_timeout_s: 1.5,
+            distrust_after_stalls: 1,
+            forget_stalls_on_no_path: true,
             inflation_m: 0.28,
         }
     }
@@ -528,6 +554,7 @@ impl Params {
         non_negative("planner.fill_unknown_m", p.fill_unknown_m)?;
         non_negative("planner.base_height_m", p.base_height_m)?;
         non_negative("planner.inpaint_m", p.inpaint_m)?;
+        non_negative("planner.drop_estimate_m", p.drop_estimate_m)?;
         non_negative("planner.stall_timeout_s", p.stall_timeout_s)?;
         non_negative("planner.inflation_m", p.inflation_m)?;
         positive("timeouts.odom_s", self.timeouts.odom_s)?;
@@ -626,6 +653,10 @@ mod tests {
             ("grid: {resolution_m: -1}", "grid.resolution_m"),
             ("planner: {gamma: 1.5}", "planner.gamma"),
             ("planner: {living_cost: 0.5}", "planner.living_cost"),
+            (
+                "planner: {drop_estimate_m: -0.2}",
+                "planner.drop_estimate_m",
+            ),
             ("topics: {points: 'a b'}", "topics.points"),
             ("filters: {min_range_m: 40}", "filters.min_range_m"),
             (

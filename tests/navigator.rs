@@ -216,3 +216,40 @@ fn bad_odometry_and_goal_frames_are_skipped() {
         other => panic!("{other:?}"),
     }
 }
+
+/// A robot that never moves (the recording stands still) stalls on every
+/// step it is given; once the stalls leave no path, the Navigator forgets
+/// them and plans again (`planner.forget_stalls_on_no_path`), where
+/// without that it stops with no path.
+#[test]
+fn stalls_that_leave_no_path_are_forgotten_and_planned_again() {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("params/capability-hexapod.safetensors");
+    let model = CapabilityModel::from_safetensors(&std::fs::read(path).unwrap()).unwrap();
+    let recording = demo::recording(40.0, 1_000_000_000);
+    let run = |forget: bool| {
+        let mut params = Params::default();
+        params.planner.forget_stalls_on_no_path = forget;
+        let mut nav = Navigator::new(params, model.clone()).unwrap();
+        let mut states = Vec::new();
+        for (t, _, msg) in &recording {
+            for out in feed(&mut nav, *t, msg) {
+                if let Output::Status(s) = out {
+                    states.push(s.state);
+                }
+            }
+        }
+        (nav.counters(), states)
+    };
+    let (kept, states) = run(false);
+    assert!(kept.stalls > 0, "{kept:?}");
+    assert_eq!(kept.stall_resets, 0);
+    assert!(states.contains(&NavigatorStatus::NO_PATH), "{kept:?}");
+    let (forgot, states) = run(true);
+    assert!(forgot.stall_resets > 0, "{forgot:?}");
+    assert!(!states.contains(&NavigatorStatus::NO_PATH), "{forgot:?}");
+    assert!(
+        forgot.stalls > kept.stalls,
+        "it kept trying: {forgot:?} vs {kept:?}"
+    );
+}

@@ -16,9 +16,16 @@ use hexnav::sim::world::{true_dynamics, World};
 mod common;
 use common::{hexnav, text};
 
-/// Worlds finished for every seed measured (README, simulator results);
-/// uneven and random are not yet.
-const CLOSED_LOOP_WORLDS: &[&str] = &["stairs", "u_turn", "narrow", "left_turn", "real_map"];
+/// Worlds finished for seeds 0 and 1 (README, simulator results); random
+/// is not yet, nor uneven for every seed.
+const CLOSED_LOOP_WORLDS: &[&str] = &[
+    "stairs",
+    "uneven",
+    "u_turn",
+    "narrow",
+    "left_turn",
+    "real_map",
+];
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

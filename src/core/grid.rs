@@ -194,6 +194,77 @@ pub fn inpaint_lowest(map: &mut HeightMap, layers: usize) -> usize {
     filled
 }
 
+/// The known cells (finite) connected to `start` by 8-connected moves
+/// that climb or drop no more than `max_step_m`: the ground the robot can
+/// reach through what it has seen (a wall's top or far side is not in it).
+pub fn reachable_known(map: &HeightMap, start: Cell, max_step_m: f32) -> Vec<bool> {
+    let (rows, cols) = (map.rows(), map.cols());
+    let mut seen = vec![false; map.len()];
+    if !map.contains(start) || !map[start].is_finite() {
+        return seen;
+    }
+    let mut stack = vec![start];
+    seen[map.index(start)] = true;
+    while let Some(c) = stack.pop() {
+        for dr in -1..=1 {
+            for dc in -1..=1 {
+                let Some(n) = c.offset(dr, dc, rows, cols) else {
+                    continue;
+                };
+                let i = map.index(n);
+                if !seen[i] && map[n].is_finite() && (map[n] - map[c]).abs() <= max_step_m {
+                    seen[i] = true;
+                    stack.push(n);
+                }
+            }
+        }
+    }
+    seen
+}
+
+/// For every unknown (NaN) cell, the lowest height among the `sources`
+/// cells within `radius` cells (Chebyshev) of it; NaN where there is none
+/// (and for known cells). A pessimistic guess at an unseen cell next to
+/// ground: it may lie as low as the lowest ground around it.
+pub fn lowest_nearby(map: &HeightMap, sources: &[bool], radius: usize) -> Vec<f32> {
+    let (rows, cols) = (map.rows(), map.cols());
+    let r = radius as i64;
+    // Row pass (lowest source within r along the row), then columns.
+    let mut along_rows = vec![f32::INFINITY; map.len()];
+    for row in 0..rows {
+        for col in 0..cols {
+            let mut lowest = f32::INFINITY;
+            let lo = (col as i64 - r).max(0) as usize;
+            let hi = ((col as i64 + r) as usize).min(cols - 1);
+            for c in lo..=hi {
+                let i = row * cols + c;
+                if sources[i] {
+                    lowest = lowest.min(map.as_slice()[i]);
+                }
+            }
+            along_rows[row * cols + col] = lowest;
+        }
+    }
+    let mut out = vec![f32::NAN; map.len()];
+    for row in 0..rows {
+        for col in 0..cols {
+            let i = row * cols + col;
+            if !map.as_slice()[i].is_nan() {
+                continue;
+            }
+            let lo = (row as i64 - r).max(0) as usize;
+            let hi = ((row as i64 + r) as usize).min(rows - 1);
+            let lowest = (lo..=hi)
+                .map(|rr| along_rows[rr * cols + col])
+                .fold(f32::INFINITY, f32::min);
+            if lowest.is_finite() {
+                out[i] = lowest;
+            }
+        }
+    }
+    out
+}
+
 /// True if the height map has ground at `cell` (inside and finite).
 pub fn has_ground(map: &HeightMap, cell: Cell) -> bool {
     map.get(cell).is_some_and(|h| h.is_finite())
@@ -222,5 +293,37 @@ mod tests {
         assert_eq!(m.as_slice()[4], 0.5);
         let mut none = Grid::filled(2, 2, f32::NAN);
         assert_eq!(inpaint_lowest(&mut none, 3), 0);
+    }
+
+    #[test]
+    fn unseen_cells_are_estimated_from_reachable_ground_only() {
+        // Row 0: ground 0 | ledge 0.25 | ledge 0.45 | gap | gap | ground 0.1.
+        // Row 1: ground 0 | wall 1.2 | gap | gap | gap | ground 0.1.
+        let n = f32::NAN;
+        let m = Grid::from_vec(
+            2,
+            6,
+            vec![0.0, 0.25, 0.45, n, n, 0.1, 0.0, 1.2, n, n, n, 0.1],
+        )
+        .unwrap();
+        let reach = reachable_known(&m, Cell::new(0, 0), 0.3);
+        // The ledges climb 0.25 then 0.2; the wall and the far ground
+        // (only across the gap) are not reachable.
+        assert_eq!(
+            reach,
+            [true, true, true, false, false, false, true, false, false, false, false, false]
+        );
+        let est = lowest_nearby(&m, &reach, 1);
+        assert!(est[0].is_nan() && est[7].is_nan(), "known cells: none");
+        // Beside the 0.45 ledge only: 0.45; beside the wall and both
+        // ledges: the lower ledge, never the wall's 1.2.
+        assert_eq!((est[3], est[9]), (0.45, 0.45));
+        assert_eq!(est[8], 0.25);
+        assert!(est[4].is_nan(), "the far ground is not reachable");
+        assert_eq!(lowest_nearby(&m, &reach, 3)[4], 0.25);
+        assert_eq!(lowest_nearby(&m, &reach, 4)[4], 0.0);
+        assert!(reachable_known(&m, Cell::new(0, 3), 0.3)
+            .iter()
+            .all(|&r| !r));
     }
 }

@@ -45,6 +45,26 @@ const STAND_MARGIN_M: f64 = 0.03;
 /// than a slipping foot moves it).
 const STALL_PROGRESS_M: f64 = 0.05;
 
+/// True if a stall stepping from `from` to `to` with a gait climbing
+/// `limit_m` proves the planning map wrong about `to`: the map knew both
+/// cells (`unknown` false) and showed the step within the gait's limit.
+pub fn stall_disproves_target(
+    map: &HeightMap,
+    unknown: &[bool],
+    from: Cell,
+    to: Cell,
+    limit_m: f32,
+) -> bool {
+    let known = |c: Cell| map.contains(c) && !unknown[map.index(c)] && map[c].is_finite();
+    known(from) && known(to) && (map[to] - map[from]).abs() <= limit_m + CLIMB_TOLERANCE_M
+}
+
+/// True if stepping from a known cell at `from_m` down into an unknown
+/// cell guessed at `guess_m` (NaN = no guess) drops more than `limit_m`.
+pub fn steps_off_ledge(from_m: f32, guess_m: f32, limit_m: f32) -> bool {
+    guess_m.is_finite() && from_m - guess_m > limit_m + CLIMB_TOLERANCE_M
+}
+
 /// One input, borrowed from the caller.
 #[derive(Debug, Clone, Copy)]
 pub enum Input<'a> {
@@ -173,6 +193,8 @@ pub struct Counters {
     pub points_seen: usize,
     /// Planned steps marked failing after a stall.
     pub stalls: usize,
+    /// Times the stall memory was forgotten because it left no path.
+    pub stall_resets: usize,
 }
 
 /// The sans-IO navigation core.
@@ -207,6 +229,9 @@ pub struct Navigator {
     walking: Option<((i64, i64), usize, u64, f64)>,
     /// Steps that stalled: (global cell, action).
     failed: std::collections::BTreeSet<((i64, i64), usize)>,
+    /// Global cells whose lidar height stalls proved wrong, and how many
+    /// times (distrusted from `planner.distrust_after_stalls`).
+    disproved: std::collections::BTreeMap<(i64, i64), u32>,
     last_raster: RasterStats,
 }
 
@@ -307,6 +332,7 @@ impl Navigator {
             counters: Counters::default(),
             walking: None,
             failed: std::collections::BTreeSet::new(),
+            disproved: std::collections::BTreeMap::new(),
             last_raster: RasterStats::default(),
         })
     }
@@ -822,6 +848,22 @@ impl Navigator {
             self.height_estimate,
         );
         let origin = grid.origin();
+        // Cells a stall proved wrong are unknown, unless the robot stood there.
+        let after = self.params.planner.distrust_after_stalls;
+        let distrusted = self
+            .disproved
+            .iter()
+            .filter(|&(_, &n)| after > 0 && n >= after);
+        for (&(gx, gy), _) in distrusted {
+            let (c, r) = (gx - origin.0, gy - origin.1);
+            let n = map.rows() as i64;
+            if c >= 0 && r >= 0 && c < n && r < n {
+                let cell = Cell::new(r as usize, c as usize);
+                if !grid.at(cell).stood.is_finite() {
+                    map[cell] = f32::NAN;
+                }
+            }
+        }
         // The blind ring first, at the robot's feet, so the footprint fill
         // below cannot take a wall's height from a corridor's sides.
         self.fill_near_robot(&mut map, robot);
@@ -837,6 +879,41 @@ impl Navigator {
         let layers = (p.inpaint_m / grid.resolution()).floor() as usize;
         super::grid::inpaint_lowest(&mut map, layers);
         let unknown: Vec<bool> = map.as_slice().iter().map(|h| h.is_nan()).collect();
+        // Guesses at the unseen feet of ledges: the lowest ground the robot
+        // can reach through seen cells, near each unknown cell.
+        let drops = if p.allow_unknown && p.drop_estimate_m > 0.0 {
+            let climb = self
+                .actions
+                .actions
+                .iter()
+                .map(|a| a.max_climb_m)
+                .fold(0.0f32, f32::max);
+            let reach = super::grid::reachable_known(&map, start, climb + CLIMB_TOLERANCE_M);
+            let radius = (p.drop_estimate_m / grid.resolution() + 1e-9).floor() as usize;
+            let mut guesses = super::grid::lowest_nearby(&map, &reach, radius);
+            // Only near a step that stalled: the evidence of a ledge there
+            // (elsewhere, the lower ground near an unseen cell is as often
+            // the stairs the robot came up).
+            let n = map.rows() as i64;
+            let r = radius as i64;
+            let mut near_stall = vec![false; map.len()];
+            for &((gx, gy), _) in &self.failed {
+                let (c, row) = (gx - origin.0, gy - origin.1);
+                for rr in (row - r).max(0)..=(row + r).min(n - 1) {
+                    for cc in (c - r).max(0)..=(c + r).min(n - 1) {
+                        near_stall[(rr * n + cc) as usize] = true;
+                    }
+                }
+            }
+            for (g, near) in guesses.iter_mut().zip(&near_stall) {
+                if !near {
+                    *g = f32::NAN;
+                }
+            }
+            guesses
+        } else {
+            Vec::new()
+        };
         if p.allow_unknown {
             let ground = self.ground_under(robot);
             for h in map.as_mut_slice() {
@@ -861,7 +938,7 @@ impl Navigator {
             self.kernel_options,
             &mut self.cache,
         );
-        self.override_kernels(&mut kernels, &map, &unknown, origin, goal_cell);
+        self.override_kernels(&mut kernels, &map, &unknown, &drops, origin, goal_cell);
         let warm = self
             .plan
             .as_ref()
@@ -893,6 +970,18 @@ impl Navigator {
                 self.publish_plan(now_ns, &current, robot, ms, iterations, true, out);
                 self.plan = Some(current);
             }
+            Err(PlanError::NoPath { .. })
+                if self.params.planner.forget_stalls_on_no_path
+                    && !(self.failed.is_empty() && self.disproved.is_empty()) =>
+            {
+                // Recovery (as Nav2 clears its costmap): what the stalls
+                // taught may be what walls the robot in (a step that failed
+                // once on a foot's placement); forget it and plan again.
+                self.failed.clear();
+                self.disproved.clear();
+                self.counters.stall_resets += 1;
+                self.replan(now_ns, goal, robot, out);
+            }
             Err(e) => {
                 let reason = match e {
                     PlanError::NoPath { .. } => {
@@ -916,12 +1005,17 @@ impl Navigator {
 
     /// Unknown cells (and steps into them) only the high step crosses; steps
     /// that stalled do not happen; with `planner.enforce_climb_limits`, nor
-    /// do moves the map shows beyond their gait's climb limit.
+    /// do moves the map shows beyond their gait's climb limit; nor steps
+    /// from a known cell down into an unknown one whose guessed height
+    /// (`drops`, NaN = none; empty = no guesses) lies beyond the gait's
+    /// limit below it.
+    #[allow(clippy::too_many_arguments)]
     fn override_kernels(
         &self,
         kernels: &mut Kernels,
         map: &HeightMap,
         unknown: &[bool],
+        drops: &[f32],
         origin: (i64, i64),
         goal: Cell,
     ) {
@@ -1006,7 +1100,12 @@ impl Navigator {
             }
             let within = (map[to] - map[c]).abs() <= act.max_climb_m + CLIMB_TOLERANCE_M;
             if self.params.planner.allow_unknown && (is_unknown(c) || is_unknown(to)) {
-                if act.gait == Some(high) {
+                let guess = drops.get(to.row * cols + to.col).copied();
+                let off_ledge = !is_unknown(c)
+                    && guess.is_some_and(|g| steps_off_ledge(map[c], g, act.max_climb_m));
+                if off_ledge {
+                    Some(None)
+                } else if act.gait == Some(high) {
                     Some(Some((act.drow, act.dcol)))
                 } else {
                     Some(None)
@@ -1083,6 +1182,23 @@ impl Navigator {
                         }
                     }
                     self.failed.insert((global, action));
+                    // The map said the step was within the gait's limit:
+                    // it is wrong about the target cell.
+                    if self.params.planner.distrust_after_stalls > 0 {
+                        if let (Some(t), Some(act)) = (target, self.actions.actions.get(action)) {
+                            if stall_disproves_target(
+                                &plan.map,
+                                &plan.unknown,
+                                cell,
+                                t,
+                                act.max_climb_m,
+                            ) {
+                                let g =
+                                    (plan.origin.0 + t.col as i64, plan.origin.1 + t.row as i64);
+                                *self.disproved.entry(g).or_insert(0) += 1;
+                            }
+                        }
+                    }
                     self.counters.stalls += 1;
                     self.walking = None;
                     self.dirty = true;
@@ -1300,5 +1416,41 @@ impl Navigator {
             outer_start_index: 0,
             inner_start_index: 0,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::grid::Grid;
+
+    #[test]
+    fn a_stall_disproves_only_a_known_target_within_the_limit() {
+        // from 0.4 | to 0.38 (a ledge's top smeared past its edge) | 0.0 | unknown
+        let map = Grid::from_vec(1, 4, vec![0.4, 0.38, 0.0, 0.4]).unwrap();
+        let unknown = [false, false, false, true];
+        let (a, b, c, d) = (
+            Cell::new(0, 0),
+            Cell::new(0, 1),
+            Cell::new(0, 2),
+            Cell::new(0, 3),
+        );
+        assert!(stall_disproves_target(&map, &unknown, a, b, 0.1));
+        // The map showed the step beyond the gait: the stall agrees with it.
+        assert!(!stall_disproves_target(&map, &unknown, b, c, 0.3));
+        assert!(stall_disproves_target(&map, &unknown, b, c, 0.38));
+        // Unknown cells were not claimed.
+        assert!(!stall_disproves_target(&map, &unknown, a, d, 0.3));
+    }
+
+    #[test]
+    fn only_a_drop_beyond_the_limit_steps_off_a_ledge() {
+        assert!(steps_off_ledge(0.4, 0.0, 0.3));
+        assert!(!steps_off_ledge(0.4, 0.1, 0.3), "0.3 m down: the high step");
+        assert!(
+            !steps_off_ledge(0.0, 1.2, 0.3),
+            "a climb is not judged by the guess"
+        );
+        assert!(!steps_off_ledge(0.4, f32::NAN, 0.1), "no guess");
     }
 }
