@@ -465,3 +465,111 @@ fn the_simulator_is_the_robot_for_a_node_over_dds() {
     assert!(plans.iter().any(|p| !p.commands.is_empty()));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn parameters_are_served_and_a_bad_set_is_refused_with_the_reason() {
+    use ros2_client::rcl_interfaces::{
+        GetParametersRequest, GetParametersResponse, SetParametersRequest, SetParametersResponse,
+    };
+    use ros2_client::{Parameter, ParameterValue, ServiceMapping, ServiceTypeName};
+    let domain = 75;
+    let node = spawn(domain, &["run", "--localhost-only", "--duration", "15"]);
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    let (got, sets) = runtime.block_on(async {
+        let mut n = dds::node(
+            Domain::loopback(domain),
+            "/",
+            "hexnav_test_param_client",
+            NodeOptions::new(),
+        )
+        .unwrap();
+        let spin = tokio::spawn(n.spinner().unwrap().spin());
+        let qos = dds::reliable(1);
+        let get = n
+            .create_client::<GetParametersRequest, GetParametersResponse>(
+                ServiceMapping::Enhanced,
+                &Name::new("/hexnav", "get_parameters").unwrap(),
+                &ServiceTypeName::new("rcl_interfaces", "GetParameters"),
+                qos.clone(),
+                qos.clone(),
+            )
+            .unwrap();
+        let set = n
+            .create_client::<SetParametersRequest, SetParametersResponse>(
+                ServiceMapping::Enhanced,
+                &Name::new("/hexnav", "set_parameters").unwrap(),
+                &ServiceTypeName::new("rcl_interfaces", "SetParameters"),
+                qos.clone(),
+                qos,
+            )
+            .unwrap();
+        let limit = Duration::from_secs(10);
+        tokio::time::timeout(limit, get.wait_for_service(&n))
+            .await
+            .expect("the node's get_parameters service");
+        tokio::time::timeout(limit, set.wait_for_service(&n))
+            .await
+            .expect("the node's set_parameters service");
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        let mut sets = Vec::new();
+        for (name, value) in [
+            ("planner.goal_tolerance_m", ParameterValue::Double(-1.0)),
+            ("grid.size_cells", ParameterValue::Integer(100)),
+            ("planner.goal_tolerance_m", ParameterValue::Double(0.5)),
+        ] {
+            let id = set
+                .async_send_request(SetParametersRequest {
+                    parameter: vec![Parameter {
+                        name: name.into(),
+                        value,
+                    }
+                    .into()],
+                })
+                .await
+                .unwrap();
+            let r = tokio::time::timeout(limit, set.async_receive_response(id))
+                .await
+                .expect("a set_parameters response")
+                .unwrap();
+            sets.push((r.results[0].successful, r.results[0].reason.clone()));
+        }
+        let id = get
+            .async_send_request(GetParametersRequest {
+                names: vec!["planner.goal_tolerance_m".into(), "grid.size_cells".into()],
+            })
+            .await
+            .unwrap();
+        let got = tokio::time::timeout(limit, get.async_receive_response(id))
+            .await
+            .expect("a get_parameters response")
+            .unwrap();
+        let got: Vec<ParameterValue> = got.values.into_iter().map(ParameterValue::from).collect();
+        n.stop_spinner();
+        let _ = tokio::time::timeout(Duration::from_secs(2), spin).await;
+        drop((get, set));
+        drop(n);
+        (got, sets)
+    });
+    let mut node = node;
+    let _ = Command::new("kill")
+        .args(["-TERM", &node.id().to_string()])
+        .status();
+    let _ = node.wait();
+    assert!(!sets[0].0, "a negative tolerance was accepted");
+    assert!(
+        sets[0].1.contains("planner.goal_tolerance_m"),
+        "{}",
+        sets[0].1
+    );
+    assert!(!sets[1].0, "a read-only parameter changed");
+    assert!(sets[1].1.contains("read-only"), "{}", sets[1].1);
+    assert!(sets[2].0, "a good value was refused: {}", sets[2].1);
+    assert_eq!(
+        got,
+        vec![ParameterValue::Double(0.5), ParameterValue::Integer(200)]
+    );
+}
