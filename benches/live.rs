@@ -136,11 +136,7 @@ fn main() {
         use_sim_time: false,
         tick: Duration::from_millis(50),
     };
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
+    let runtime = dds::runtime().unwrap();
     runtime.block_on(async move {
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
         let node_task = tokio::spawn(node::run(config, async {
@@ -148,7 +144,7 @@ fn main() {
         }));
         let started = Instant::now();
         let mut peer = dds::node(domain, "/", "hexnav_bench_robot", NodeOptions::new()).unwrap();
-        let spin = tokio::spawn(peer.spinner().unwrap().spin());
+        let spinning = dds::Spinning::start(&mut peer).unwrap();
         let cloud_t = dds::topic::<PointCloud2>(&peer, "/points", &dds::sensor_data()).unwrap();
         let odom_t = dds::topic::<Odometry>(&peer, "/odom", &dds::reliable(50)).unwrap();
         let tfs_t = dds::topic::<TFMessage>(&peer, "/tf_static", &dds::latched(1)).unwrap();
@@ -266,8 +262,7 @@ fn main() {
         let _ = tokio::time::timeout(Duration::from_secs(2), listener).await;
         let _ = stop_tx.send(());
         let summary = node_task.await.unwrap().unwrap();
-        peer.stop_spinner();
-        let _ = tokio::time::timeout(Duration::from_secs(2), spin).await;
+        spinning.stop(&peer).await;
 
         let stopped = odom_stopped.lock().unwrap().unwrap();
         let stale = stale_at

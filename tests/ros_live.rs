@@ -80,11 +80,7 @@ struct Seen {
 }
 
 fn listen(domain: u16, limit: Duration, until: impl Fn(&Seen) -> bool) -> Seen {
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
+    let runtime = dds::runtime().unwrap();
     runtime.block_on(async move {
         let mut node = dds::node(
             Domain::loopback(domain),
@@ -93,7 +89,7 @@ fn listen(domain: u16, limit: Duration, until: impl Fn(&Seen) -> bool) -> Seen {
             NodeOptions::new(),
         )
         .unwrap();
-        let spin = tokio::spawn(node.spinner().unwrap().spin());
+        let spinning = dds::Spinning::start(&mut node).unwrap();
         let gait_t = dds::topic::<GaitPlan>(&node, "/hexnav/gait_plan", &dds::latched(1)).unwrap();
         let path_t = dds::topic::<PathMsg>(&node, "/hexnav/path", &dds::latched(1)).unwrap();
         let status_t =
@@ -128,8 +124,7 @@ fn listen(domain: u16, limit: Duration, until: impl Fn(&Seen) -> bool) -> Seen {
                 }
             }
         }
-        node.stop_spinner();
-        let _ = tokio::time::timeout(Duration::from_secs(2), spin).await;
+        spinning.stop(&node).await;
         drop((gait, path, status));
         drop(node);
         seen
@@ -260,11 +255,7 @@ fn malformed_cdr_is_counted_and_skipped_and_planning_goes_on() {
         &["run", "--localhost-only", "--duration", "12", "--json"],
     );
     // Garbage on every input topic first, from a participant of our own.
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
+    let runtime = dds::runtime().unwrap();
     runtime.block_on(async {
         let mut n = dds::node(
             Domain::loopback(domain),
@@ -273,7 +264,7 @@ fn malformed_cdr_is_counted_and_skipped_and_planning_goes_on() {
             NodeOptions::new(),
         )
         .unwrap();
-        let spin = tokio::spawn(n.spinner().unwrap().spin());
+        let spinning = dds::Spinning::start(&mut n).unwrap();
         let mut publishers = Vec::new();
         for (topic, pkg, ty, qos) in [
             ("/points", "sensor_msgs", "PointCloud2", dds::best_effort(5)),
@@ -316,8 +307,7 @@ fn malformed_cdr_is_counted_and_skipped_and_planning_goes_on() {
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
         tokio::time::sleep(Duration::from_millis(500)).await;
-        n.stop_spinner();
-        let _ = tokio::time::timeout(Duration::from_secs(2), spin).await;
+        spinning.stop(&n).await;
         drop(publishers);
         drop(n);
     });
@@ -474,11 +464,7 @@ fn parameters_are_served_and_a_bad_set_is_refused_with_the_reason() {
     use ros2_client::{Parameter, ParameterValue, ServiceMapping, ServiceTypeName};
     let domain = 75;
     let node = spawn(domain, &["run", "--localhost-only", "--duration", "15"]);
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
+    let runtime = dds::runtime().unwrap();
     let (got, sets) = runtime.block_on(async {
         let mut n = dds::node(
             Domain::loopback(domain),
@@ -487,7 +473,7 @@ fn parameters_are_served_and_a_bad_set_is_refused_with_the_reason() {
             NodeOptions::new(),
         )
         .unwrap();
-        let spin = tokio::spawn(n.spinner().unwrap().spin());
+        let spinning = dds::Spinning::start(&mut n).unwrap();
         let qos = dds::reliable(1);
         let get = n
             .create_client::<GetParametersRequest, GetParametersResponse>(
@@ -548,8 +534,7 @@ fn parameters_are_served_and_a_bad_set_is_refused_with_the_reason() {
             .expect("a get_parameters response")
             .unwrap();
         let got: Vec<ParameterValue> = got.values.into_iter().map(ParameterValue::from).collect();
-        n.stop_spinner();
-        let _ = tokio::time::timeout(Duration::from_secs(2), spin).await;
+        spinning.stop(&n).await;
         drop((get, set));
         drop(n);
         (got, sets)

@@ -65,11 +65,7 @@ pub fn run(args: PlayArgs) -> anyhow::Result<()> {
         clock: args.clock,
         topics: args.topics.clone(),
     };
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .context("starting the async runtime")?;
+    let runtime = dds::runtime()?;
     let bag = args.bag.clone();
     let summary = runtime.block_on(async move {
         let mut node = dds::node(
@@ -78,18 +74,14 @@ pub fn run(args: PlayArgs) -> anyhow::Result<()> {
             &format!("hexnav_player_{}", std::process::id()),
             ros2_client::NodeOptions::new(),
         )?;
-        let spinner = node
-            .spinner()
-            .map_err(|e| anyhow::anyhow!("node spinner: {e:?}"))?;
-        let spin = tokio::spawn(spinner.spin());
+        let spinning = dds::Spinning::start(&mut node)?;
         let result = tokio::select! {
             r = play(&mut node, &bag, &options) => r.with_context(|| format!("playing {}", bag.display())),
             _ = tokio::signal::ctrl_c() => Err(anyhow::anyhow!("interrupted")),
         };
         // Let reliable readers take the last messages before leaving.
         tokio::time::sleep(Duration::from_millis(300)).await;
-        node.stop_spinner();
-        let _ = tokio::time::timeout(Duration::from_secs(2), spin).await;
+        spinning.stop(&node).await;
         drop(node);
         result
     })?;

@@ -128,11 +128,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         use_sim_time: s.use_sim_time,
         tick: Duration::from_millis(50),
     };
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .context("starting the async runtime")?;
+    let runtime = hexnav::ros::dds::runtime()?;
     let duration = args.duration;
     let summary = runtime.block_on(async move {
         let shutdown = async move {

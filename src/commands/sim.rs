@@ -290,18 +290,11 @@ fn live(
         id: env.domain_id,
         localhost_only: env.localhost_only || args.localhost_only,
     };
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .context("starting the async runtime")?;
+    let runtime = hexnav::ros::dds::runtime()?;
     let summary = runtime.block_on(async {
         let mut node =
             hexnav::ros::dds::node(domain, "/", "hexnav_sim", ros2_client::NodeOptions::new())?;
-        let spinner = node
-            .spinner()
-            .map_err(|e| anyhow::anyhow!("node spinner: {e:?}"))?;
-        let spin = tokio::spawn(spinner.spin());
+        let spinning = hexnav::ros::dds::Spinning::start(&mut node)?;
         tracing::info!(
             "simulated robot on domain {}: waiting for a node on {}",
             domain.id,
@@ -319,8 +312,7 @@ fn live(
             },
         )
         .await;
-        node.stop_spinner();
-        let _ = tokio::time::timeout(std::time::Duration::from_secs(2), spin).await;
+        spinning.stop(&node).await;
         drop(node);
         result
     })?;

@@ -53,6 +53,42 @@ pub fn node(domain: Domain, ns: &str, name: &str, options: NodeOptions) -> anyho
         .map_err(|e| anyhow::anyhow!("node {ns}/{name}: {e:?}"))
 }
 
+/// The runtime the node, the player and the simulator run on: two workers
+/// (the DDS spinner and the intake loop), timers, signals.
+pub fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(|e| anyhow::anyhow!("starting the async runtime: {e}"))
+}
+
+/// A node's spinner running on the current runtime (exactly one a node:
+/// two on one context make discovery hang).
+pub struct Spinning(tokio::task::JoinHandle<Result<(), ros2_client::CreateError>>);
+
+impl Spinning {
+    /// Starts `node`'s spinner.
+    pub fn start(node: &mut Node) -> anyhow::Result<Self> {
+        let spinner = node
+            .spinner()
+            .map_err(|e| anyhow::anyhow!("node spinner: {e:?}"))?;
+        Ok(Spinning(tokio::spawn(spinner.spin())))
+    }
+
+    /// Stops it, waiting up to 2 s; then the node can be dropped (and with
+    /// it the context), so peers are told it left.
+    pub async fn stop(self, node: &Node) {
+        node.stop_spinner();
+        match tokio::time::timeout(Duration::from_secs(2), self.0).await {
+            Ok(Ok(Ok(()))) => {}
+            Ok(Ok(Err(e))) => tracing::warn!("node spinner: {e:?}"),
+            Ok(Err(e)) => tracing::warn!("node spinner task: {e}"),
+            Err(_) => tracing::warn!("node spinner did not stop within 2 s"),
+        }
+    }
+}
+
 /// `sensor_msgs`-style data (clouds): best effort, keep last 5, volatile.
 pub fn sensor_data() -> QosProfile {
     QosProfile::subscription_default().history(History::KeepLast { depth: 5 })

@@ -483,10 +483,7 @@ pub async fn run(
         node.set_parameter("use_sim_time", ParameterValue::Boolean(true))
             .map_err(|e| anyhow::anyhow!("use_sim_time: {e}"))?;
     }
-    let spinner = node
-        .spinner()
-        .map_err(|e| anyhow::anyhow!("node spinner: {e:?}"))?;
-    let spin_task = tokio::spawn(spinner.spin());
+    let spinning = dds::Spinning::start(&mut node)?;
 
     let sub_err =
         |what: &str, e: ros2_client::CreateError| anyhow::anyhow!("subscribing to {what}: {e:?}");
@@ -649,13 +646,7 @@ pub async fn run(
     summary.malformed = malformed;
     // Let the stop reach reliable readers before the writers go.
     tokio::time::sleep(Duration::from_millis(200)).await;
-    node.stop_spinner();
-    match tokio::time::timeout(Duration::from_secs(2), spin_task).await {
-        Ok(Ok(Ok(()))) => {}
-        Ok(Ok(Err(e))) => tracing::warn!("node spinner: {e:?}"),
-        Ok(Err(e)) => tracing::warn!("node spinner task: {e}"),
-        Err(_) => tracing::warn!("node spinner did not stop within 2 s"),
-    }
+    spinning.stop(&node).await;
     drop((points_sub, odom_sub, goal_sub, tf_sub, tf_static_sub));
     drop(node);
     Ok(summary)
