@@ -6,7 +6,6 @@ use std::time::Duration;
 use anyhow::Context;
 use clap::Args;
 
-use hexnav::ros::args::RosEnv;
 use hexnav::ros::dds::{self, Domain};
 use hexnav::ros::peer::{play, PlayOptions};
 
@@ -54,11 +53,7 @@ pub fn run(args: PlayArgs) -> anyhow::Result<()> {
     if !(args.rate.is_finite() && args.rate > 0.0) {
         return Err(UsageError(format!("--rate must be > 0, not {}", args.rate)).into());
     }
-    let env = RosEnv::from_env().map_err(|e| UsageError(e.to_string()))?;
-    let domain = Domain {
-        id: env.domain_id,
-        localhost_only: env.localhost_only || args.localhost_only,
-    };
+    let domain = Domain::from_env(args.localhost_only).map_err(|e| UsageError(e.to_string()))?;
     let options = PlayOptions {
         rate: args.rate,
         delay: Duration::from_secs_f64(args.delay),

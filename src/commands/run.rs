@@ -7,7 +7,7 @@ use anyhow::Context;
 use clap::Args;
 
 use hexnav::params::Params;
-use hexnav::ros::args::{RosArgs, RosEnv};
+use hexnav::ros::args::RosArgs;
 use hexnav::ros::dds::Domain;
 use hexnav::ros::names::{normalise_namespace, validate_node_name};
 use hexnav::ros::node::{self, NodeConfig};
@@ -83,7 +83,7 @@ pub struct Startup {
 pub fn startup(args: &RunArgs) -> anyhow::Result<Startup> {
     let ros =
         RosArgs::parse(args.ros_args.iter().cloned()).map_err(|e| UsageError(e.to_string()))?;
-    let env = RosEnv::from_env().map_err(|e| UsageError(e.to_string()))?;
+    let domain = Domain::from_env(args.localhost_only).map_err(|e| UsageError(e.to_string()))?;
     let name = ros.node_name.clone().unwrap_or_else(|| "hexnav".into());
     validate_node_name(&name).map_err(|e| UsageError(format!("-r __node:=: {e}")))?;
     let namespace = normalise_namespace(ros.namespace.as_deref().unwrap_or("/"))
@@ -101,10 +101,7 @@ pub fn startup(args: &RunArgs) -> anyhow::Result<Startup> {
     let (params, sim_time) = Params::from_ros_files(&texts, &name, &ros.params_for(&name))
         .map_err(|e| UsageError(format!("parameters: {e}")))?;
     Ok(Startup {
-        domain: Domain {
-            id: env.domain_id,
-            localhost_only: env.localhost_only || args.localhost_only,
-        },
+        domain,
         name,
         namespace,
         params,

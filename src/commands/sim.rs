@@ -285,11 +285,8 @@ fn live(
     if !(args.wait.is_finite() && args.wait >= 0.0) {
         return Err(UsageError(format!("--wait must be >= 0, not {}", args.wait)).into());
     }
-    let env = hexnav::ros::args::RosEnv::from_env().map_err(|e| UsageError(e.to_string()))?;
-    let domain = hexnav::ros::dds::Domain {
-        id: env.domain_id,
-        localhost_only: env.localhost_only || args.localhost_only,
-    };
+    let domain = hexnav::ros::dds::Domain::from_env(args.localhost_only)
+        .map_err(|e| UsageError(e.to_string()))?;
     let runtime = hexnav::ros::dds::runtime()?;
     let summary = runtime.block_on(async {
         let mut node =

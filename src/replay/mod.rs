@@ -85,12 +85,26 @@ impl Summary {
     }
 
     fn skip(&mut self, kind: &str, reason: String) {
-        let e = self.skipped.entry(kind.to_string()).or_default();
-        if e.count == 0 {
+        if note_skip(&mut self.skipped, kind, || reason.clone()) {
             tracing::warn!("skipping input ({kind}): {reason}");
-            e.first_reason = reason;
         }
-        e.count += 1;
+    }
+}
+
+/// Counts one skip of kind `key` in `map`; the first one's reason is kept,
+/// and true says it was the first (to be logged).
+pub fn note_skip(
+    map: &mut BTreeMap<String, SkipEntry>,
+    key: &str,
+    reason: impl FnOnce() -> String,
+) -> bool {
+    let e = map.entry(key.to_string()).or_default();
+    e.count += 1;
+    if e.count == 1 {
+        e.first_reason = reason();
+        true
+    } else {
+        false
     }
 }
 

@@ -21,6 +21,16 @@ pub struct Domain {
 }
 
 impl Domain {
+    /// The domain the `ROS_*` environment names, loopback only if it or
+    /// `localhost_only` (a command-line flag) says so.
+    pub fn from_env(localhost_only: bool) -> Result<Self, super::args::RosArgsError> {
+        let env = super::args::RosEnv::from_env()?;
+        Ok(Domain {
+            id: env.domain_id,
+            localhost_only: env.localhost_only || localhost_only,
+        })
+    }
+
     /// Domain `id` on loopback only (tests, benchmarks, demos).
     pub fn loopback(id: u16) -> Self {
         Domain {
@@ -121,6 +131,28 @@ pub fn type_name<T: RosMessage>() -> MessageTypeName {
     let package = parts.next().unwrap_or_default();
     let name = parts.next_back().unwrap_or_default();
     MessageTypeName::new(package, name)
+}
+
+/// A publisher of `T` on the resolved topic `name`.
+pub fn publisher<T: RosMessage + ros2_client::Message>(
+    node: &mut Node,
+    name: &str,
+    qos: &QosProfile,
+) -> anyhow::Result<ros2_client::Publisher<T>> {
+    let t = topic::<T>(node, name, qos)?;
+    node.create_publisher(&t, None)
+        .map_err(|e| anyhow::anyhow!("publishing {name}: {e:?}"))
+}
+
+/// A subscription to `T` on the resolved topic `name`.
+pub fn subscription<T: RosMessage + ros2_client::Message + 'static>(
+    node: &mut Node,
+    name: &str,
+    qos: &QosProfile,
+) -> anyhow::Result<ros2_client::Subscription<T>> {
+    let t = topic::<T>(node, name, qos)?;
+    node.create_subscription(&t, None)
+        .map_err(|e| anyhow::anyhow!("subscribing to {name}: {e:?}"))
 }
 
 /// The DDS topic of a resolved (absolute) ROS topic name and a wire type.

@@ -7,6 +7,8 @@ use std::time::{Duration, Instant};
 
 use ros2_client::{Node, Publisher, Subscription};
 
+use crate::msgs::builtin_interfaces::Time;
+
 use super::dds;
 use crate::core::navigator::Output;
 use crate::msgs::geometry_msgs::PoseStamped;
@@ -34,40 +36,20 @@ struct Wire {
     status: Subscription<NavigatorStatus>,
 }
 
-fn publisher<T: crate::msgs::RosMessage + ros2_client::Message>(
-    node: &mut Node,
-    topic: &str,
-    qos: &ros2_client::qos::QosProfile,
-) -> anyhow::Result<Publisher<T>> {
-    let t = dds::topic::<T>(node, topic, qos)?;
-    node.create_publisher(&t, None)
-        .map_err(|e| anyhow::anyhow!("publisher on {topic}: {e:?}"))
-}
-
-fn subscription<T: crate::msgs::RosMessage + ros2_client::Message + 'static>(
-    node: &mut Node,
-    topic: &str,
-    qos: &ros2_client::qos::QosProfile,
-) -> anyhow::Result<Subscription<T>> {
-    let t = dds::topic::<T>(node, topic, qos)?;
-    node.create_subscription(&t, None)
-        .map_err(|e| anyhow::anyhow!("subscription to {topic}: {e:?}"))
-}
-
 impl Wire {
     fn new(node: &mut Node, t: &Topics) -> anyhow::Result<Self> {
         Ok(Wire {
-            points: publisher(node, &t.points, &dds::sensor_data())?,
-            odom: publisher(node, &t.odom, &dds::reliable(10))?,
-            tf: publisher(node, &t.tf, &dds::reliable(100))?,
-            tf_static: publisher(node, &t.tf_static, &dds::latched(1))?,
+            points: dds::publisher(node, &t.points, &dds::sensor_data())?,
+            odom: dds::publisher(node, &t.odom, &dds::reliable(10))?,
+            tf: dds::publisher(node, &t.tf, &dds::reliable(100))?,
+            tf_static: dds::publisher(node, &t.tf_static, &dds::latched(1))?,
             // Latched, so a node started after the simulator gets it.
-            goal: publisher(node, &t.goal, &dds::latched(1))?,
-            truth: publisher(node, GROUND_TRUTH_TOPIC, &dds::reliable(10))?,
-            clock: publisher(node, "/clock", &dds::best_effort(1))?,
-            gait: subscription(node, &t.gait_plan, &dds::latched(10))?,
-            path: subscription(node, &t.path, &dds::latched(10))?,
-            status: subscription(node, &t.status, &dds::reliable(100))?,
+            goal: dds::publisher(node, &t.goal, &dds::latched(1))?,
+            truth: dds::publisher(node, GROUND_TRUTH_TOPIC, &dds::reliable(10))?,
+            clock: dds::publisher(node, "/clock", &dds::best_effort(1))?,
+            gait: dds::subscription(node, &t.gait_plan, &dds::latched(10))?,
+            path: dds::subscription(node, &t.path, &dds::latched(10))?,
+            status: dds::subscription(node, &t.status, &dds::reliable(100))?,
         })
     }
 
@@ -164,7 +146,7 @@ pub async fn run(
         let log_time = messages.last().map_or(0, |m| m.log_time_ns);
         if let Some(first) = messages.first() {
             let _ = wire.clock.publish(Clock {
-                clock: super::stamp(first.log_time_ns),
+                clock: Time::from_nanos(first.log_time_ns),
             });
         }
         for m in &messages {

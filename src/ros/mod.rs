@@ -20,8 +20,6 @@ pub mod node;
 pub mod parameters;
 pub mod peer;
 
-use crate::msgs::builtin_interfaces::Time;
-
 /// Our wire types are plain serde structs in `.msg` order: ros2-client
 /// sends them as they are.
 macro_rules! dds_message {
@@ -49,25 +47,4 @@ pub fn system_now_ns() -> u64 {
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_nanos() as u64)
         .unwrap_or(0)
-}
-
-/// A ROS time stamp for `ns` since the epoch.
-pub fn stamp(ns: u64) -> Time {
-    Time::from_nanos(ns)
-}
-
-/// Counts one skip of kind `key`; true (and the reason kept) for the first.
-pub(crate) fn note_skip(
-    map: &mut std::collections::BTreeMap<String, crate::replay::SkipEntry>,
-    key: &str,
-    reason: impl FnOnce() -> String,
-) -> bool {
-    let e = map.entry(key.to_string()).or_default();
-    e.count += 1;
-    if e.count == 1 {
-        e.first_reason = reason();
-        true
-    } else {
-        false
-    }
 }

@@ -228,7 +228,7 @@ fn publish<M: ros2_client::Message>(
     match publisher.publish(msg) {
         Ok(()) => *summary.published.entry(topic.to_string()).or_default() += 1,
         Err(e) => {
-            if super::note_skip(&mut summary.publish_errors, topic, || e.to_string()) {
+            if crate::replay::note_skip(&mut summary.publish_errors, topic, || e.to_string()) {
                 tracing::warn!("publishing on {topic}: {e}");
             }
         }
@@ -329,7 +329,7 @@ impl Worker {
                     o.status.send(s, m);
                 }
                 Output::Skipped { kind, reason } => {
-                    if super::note_skip(&mut s.skipped, kind.name(), || reason.clone()) {
+                    if crate::replay::note_skip(&mut s.skipped, kind.name(), || reason.clone()) {
                         tracing::warn!("skipped input ({}): {reason}", kind.name());
                     } else {
                         tracing::debug!("skipped input ({}): {reason}", kind.name());
@@ -485,64 +485,35 @@ pub async fn run(
     }
     let spinning = dds::Spinning::start(&mut node)?;
 
-    let sub_err =
-        |what: &str, e: ros2_client::CreateError| anyhow::anyhow!("subscribing to {what}: {e:?}");
-    let pub_err =
-        |what: &str, e: ros2_client::CreateError| anyhow::anyhow!("publishing {what}: {e:?}");
     let t = &topics;
-    let points_topic = dds::topic::<PointCloud2>(&node, &t.points, &dds::sensor_data())?;
-    let odom_topic = dds::topic::<Odometry>(&node, &t.odom, &dds::best_effort(50))?;
-    let goal_topic = dds::topic::<PoseStamped>(&node, &t.goal, &dds::reliable(10))?;
-    let tf_topic = dds::topic::<TFMessage>(&node, &t.tf, &dds::best_effort(100))?;
-    let tf_static_topic = dds::topic::<TFMessage>(&node, &t.tf_static, &dds::latched(100))?;
-    let points_sub = node
-        .create_subscription::<PointCloud2>(&points_topic, None)
-        .map_err(|e| sub_err(&t.points, e))?;
-    let odom_sub = node
-        .create_subscription::<Odometry>(&odom_topic, None)
-        .map_err(|e| sub_err(&t.odom, e))?;
-    let goal_sub = node
-        .create_subscription::<PoseStamped>(&goal_topic, None)
-        .map_err(|e| sub_err(&t.goal, e))?;
-    let tf_sub = node
-        .create_subscription::<TFMessage>(&tf_topic, None)
-        .map_err(|e| sub_err(&t.tf, e))?;
-    let tf_static_sub = node
-        .create_subscription::<TFMessage>(&tf_static_topic, None)
-        .map_err(|e| sub_err(&t.tf_static, e))?;
-
-    let path_topic = dds::topic::<Path>(&node, &t.path, &dds::latched(1))?;
-    let gait_topic = dds::topic::<GaitPlan>(&node, &t.gait_plan, &dds::latched(1))?;
-    let map_topic = dds::topic::<GridMap>(&node, &t.height_map, &dds::latched(1))?;
-    let status_topic = dds::topic::<NavigatorStatus>(&node, &t.status, &dds::reliable(10))?;
+    let points_sub = dds::subscription::<PointCloud2>(&mut node, &t.points, &dds::sensor_data())?;
+    let odom_sub = dds::subscription::<Odometry>(&mut node, &t.odom, &dds::best_effort(50))?;
+    let goal_sub = dds::subscription::<PoseStamped>(&mut node, &t.goal, &dds::reliable(10))?;
+    let tf_sub = dds::subscription::<TFMessage>(&mut node, &t.tf, &dds::best_effort(100))?;
+    let tf_static_sub =
+        dds::subscription::<TFMessage>(&mut node, &t.tf_static, &dds::latched(100))?;
     let outputs = Outputs {
         path: Gated::new(
-            node.create_publisher(&path_topic, None)
-                .map_err(|e| pub_err(&t.path, e))?,
+            dds::publisher(&mut node, &t.path, &dds::latched(1))?,
             &t.path,
         ),
         gait: Gated::new(
-            node.create_publisher(&gait_topic, None)
-                .map_err(|e| pub_err(&t.gait_plan, e))?,
+            dds::publisher(&mut node, &t.gait_plan, &dds::latched(1))?,
             &t.gait_plan,
         ),
         map: Gated::new(
-            node.create_publisher(&map_topic, None)
-                .map_err(|e| pub_err(&t.height_map, e))?,
+            dds::publisher(&mut node, &t.height_map, &dds::latched(1))?,
             &t.height_map,
         ),
         status: Gated::new(
-            node.create_publisher(&status_topic, None)
-                .map_err(|e| pub_err(&t.status, e))?,
+            dds::publisher(&mut node, &t.status, &dds::reliable(10))?,
             &t.status,
         ),
         cmd_vel: if t.cmd_vel.is_empty() {
             None
         } else {
-            let topic = dds::topic::<Twist>(&node, &t.cmd_vel, &dds::reliable(10))?;
             Some(Gated::new(
-                node.create_publisher(&topic, None)
-                    .map_err(|e| pub_err(&t.cmd_vel, e))?,
+                dds::publisher(&mut node, &t.cmd_vel, &dds::reliable(10))?,
                 &t.cmd_vel,
             ))
         },
@@ -598,11 +569,11 @@ pub async fn run(
         loop {
             // One event per turn; the intake never plans.
             let (topic, result) = tokio::select! {
-                m = points.next() => (&t.points, m.map(|r| r.map(|(m, _)| Queued2::Cloud(m)))),
-                m = odom.next() => (&t.odom, m.map(|r| r.map(|(m, _)| Queued2::Q(Queued::Odometry(Box::new(m)))))),
-                m = goal.next() => (&t.goal, m.map(|r| r.map(|(m, _)| Queued2::Q(Queued::Goal(m))))),
-                m = tf.next() => (&t.tf, m.map(|r| r.map(|(m, _)| Queued2::Q(Queued::Transforms(m, false))))),
-                m = tf_static.next() => (&t.tf_static, m.map(|r| r.map(|(m, _)| Queued2::Q(Queued::Transforms(m, true))))),
+                m = points.next() => (&t.points, m.map(|r| r.map(|(m, _)| Intake::Cloud(m)))),
+                m = odom.next() => (&t.odom, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Odometry(Box::new(m)))))),
+                m = goal.next() => (&t.goal, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Goal(m))))),
+                m = tf.next() => (&t.tf, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Transforms(m, false))))),
+                m = tf_static.next() => (&t.tf_static, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Transforms(m, true))))),
                 _ = ticks.tick() => {
                     for (topic, count) in &reader_counts {
                         count.store(node.subscription_count(topic), Ordering::Relaxed);
@@ -622,15 +593,15 @@ pub async fn run(
                     break;
                 }
                 Some(Err(e)) => {
-                    if super::note_skip(&mut malformed, topic, || format!("{e:?}")) {
+                    if crate::replay::note_skip(&mut malformed, topic, || format!("{e:?}")) {
                         tracing::warn!("{topic}: a message that does not decode, skipped: {e:?}");
                     }
                 }
                 Some(Ok(msg)) => {
                     *received.entry(topic.clone()).or_default() += 1;
                     match msg {
-                        Queued2::Cloud(c) => inbox.cloud(now, c),
-                        Queued2::Q(q) => inbox.push(now, q),
+                        Intake::Cloud(c) => inbox.cloud(now, c),
+                        Intake::Q(q) => inbox.push(now, q),
                     }
                 }
             }
@@ -653,7 +624,7 @@ pub async fn run(
 }
 
 /// An intake event's payload.
-enum Queued2 {
+enum Intake {
     Cloud(PointCloud2),
     Q(Queued),
 }

@@ -77,10 +77,7 @@ macro_rules! any_publisher {
             ) -> anyhow::Result<Option<Self>> {
                 $(
                     if type_name == <$ty>::TYPE_NAME {
-                        let t = dds::topic::<$ty>(node, topic, qos)?;
-                        let p = node
-                            .create_publisher::<$ty>(&t, None)
-                            .map_err(|e| anyhow::anyhow!("publisher on {topic}: {e:?}"))?;
+                        let p = dds::publisher::<$ty>(node, topic, qos)?;
                         return Ok(Some(AnyPublisher::$variant(p)));
                     }
                 )*
@@ -181,11 +178,11 @@ pub async fn play(
         publishers.insert(t.name.clone(), publisher);
     }
     let clock = if options.clock {
-        let t = dds::topic::<Clock>(node, "/clock", &dds::best_effort(1))?;
-        Some(
-            node.create_publisher::<Clock>(&t, None)
-                .map_err(|e| anyhow::anyhow!("publisher on /clock: {e:?}"))?,
-        )
+        Some(dds::publisher::<Clock>(
+            node,
+            "/clock",
+            &dds::best_effort(1),
+        )?)
     } else {
         None
     };
@@ -207,11 +204,11 @@ pub async fn play(
         }
         if let Some(c) = &clock {
             let _ = c.publish(Clock {
-                clock: super::stamp(msg.log_time_ns),
+                clock: crate::msgs::builtin_interfaces::Time::from_nanos(msg.log_time_ns),
             });
         }
         let Some(publisher) = publisher else {
-            super::note_skip(
+            crate::replay::note_skip(
                 &mut summary.skipped,
                 &format!("{}: no wire type", msg.topic.name),
                 || msg.topic.type_name.clone(),
@@ -221,7 +218,7 @@ pub async fn play(
         match publisher.publish_cdr(&msg.data) {
             Ok(()) => *summary.published.entry(msg.topic.name.clone()).or_default() += 1,
             Err(e) => {
-                super::note_skip(
+                crate::replay::note_skip(
                     &mut summary.skipped,
                     &format!("{}: not published", msg.topic.name),
                     || e,
@@ -230,7 +227,7 @@ pub async fn play(
         }
     }
     for d in messages.damage() {
-        super::note_skip(&mut summary.skipped, "damaged bag data", || {
+        crate::replay::note_skip(&mut summary.skipped, "damaged bag data", || {
             format!("{d:?}")
         });
     }
