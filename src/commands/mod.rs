@@ -2,6 +2,7 @@
 
 mod demo_bag;
 mod eval;
+mod imitation;
 mod plan;
 mod play;
 mod replay;

@@ -8,9 +8,12 @@ use clap::Args;
 use hexnav::train::from_bags::{self, FromBagsOptions};
 use hexnav::train::supervised::{self, SupervisedOptions, TrainEnv};
 
+use hexnav::core::actions::Mechanism;
+
 use super::{EnvName, MechanismName};
 
-/// Train the capability module on random-policy transitions (MSE, Adam).
+/// Train the capability module on random-policy transitions (MSE, Adam),
+/// or (`--end-to-end`, mazes) the whole CIN or the VIN baseline by imitation.
 ///
 /// With `--from-bags` (hexapod), recorded walks join the grid model's
 /// transitions: each step of a walk, the map hexnav planned on, the action
@@ -74,6 +77,8 @@ pub struct TrainArgs {
     /// ones (default: the bundled hexapod weights).
     #[arg(long)]
     compare: Option<PathBuf>,
+    #[command(flatten)]
+    end_to_end: super::imitation::EndToEndArgs,
 }
 
 /// The hexapod's grid cell (the planner's `grid.resolution_m` default) [m].
@@ -89,6 +94,9 @@ pub enum LossName {
 }
 
 pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
+    if args.end_to_end.end_to_end {
+        return run_end_to_end(args, quiet);
+    }
     let env = match args.env {
         EnvName::Maze => TrainEnv::Maze(args.mechanism.into()),
         EnvName::Terrain => TrainEnv::Terrain,
@@ -250,4 +258,73 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
     });
     super::emit(&summary.to_string())?;
     Ok(())
+}
+
+/// `--end-to-end`: one model, one seed, trained by imitation on mazes.
+fn run_end_to_end(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
+    use super::imitation;
+    if args.env != EnvName::Maze {
+        return Err(super::UsageError("--end-to-end needs --env maze".into()).into());
+    }
+    if args.batch.is_some_and(|b| !(1..=4096).contains(&b)) {
+        return Err(super::UsageError("--batch must be 1..4096 mazes".into()).into());
+    }
+    let e2e = &args.end_to_end;
+    let model = e2e.model.into();
+    let options = imitation::options(
+        e2e,
+        model,
+        args.seed,
+        args.batch,
+        args.lr,
+        args.hidden.clone(),
+    )?;
+    let mechanism = args.mechanism.into();
+    let data = imitation::load_data(e2e, mechanism)?;
+    let started = std::time::Instant::now();
+    let (trained, curve) = imitation::train_one(&options, &data, e2e.curve.as_deref(), quiet)?;
+    let mechanism_name = args.mechanism_name();
+    let out = args.out.unwrap_or_else(|| {
+        super::params_dir().join(format!(
+            "{}-maze-{}-end-to-end.safetensors",
+            match model {
+                hexnav::train::imitation::ModelKind::Cin => "capability",
+                hexnav::train::imitation::ModelKind::Vin => "vin",
+            },
+            mechanism_name
+        ))
+    });
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    std::fs::write(&out, trained.to_safetensors()?)
+        .with_context(|| format!("writing {}", out.display()))?;
+    let last = curve.last();
+    let summary = serde_json::json!({
+        "env": "maze",
+        "method": "end-to-end",
+        "model": model.name(),
+        "seed": options.seed,
+        "out": out.display().to_string(),
+        "size": data.0.size,
+        "train_mazes": data.0.mazes.len(),
+        "valid_mazes": data.1.mazes.len(),
+        "train_states": data.0.states(),
+        "k": options.k,
+        "valid_states_within_k": data.1.share_within(options.k),
+        "epochs": options.epochs,
+        "first_loss": curve.first().map(|s| s.train_loss),
+        "final_loss": last.map(|s| s.train_loss),
+        "final_valid_error_pct": last.map(|s| s.valid_error),
+        "mazes_per_s": last.map(|s| s.mazes_per_s),
+        "seconds": started.elapsed().as_secs_f64(),
+    });
+    super::emit(&summary.to_string())?;
+    Ok(())
+}
+
+impl TrainArgs {
+    fn mechanism_name(&self) -> &'static str {
+        Mechanism::from(self.mechanism).name()
+    }
 }

@@ -2,4 +2,6 @@
 //! reads the weights that training writes.
 
 pub mod from_bags;
+pub mod imitation;
 pub mod supervised;
+pub mod vin;

@@ -295,7 +295,11 @@ fn collect(
     samples
 }
 
-fn init_linear(inputs: usize, outputs: usize, rng: &mut ChaCha8Rng) -> (Vec<f32>, Vec<f32>) {
+pub(crate) fn init_linear(
+    inputs: usize,
+    outputs: usize,
+    rng: &mut ChaCha8Rng,
+) -> (Vec<f32>, Vec<f32>) {
     let bound = (1.0 / inputs as f32).sqrt();
     let w = (0..inputs * outputs)
         .map(|_| rng.random_range(-bound..bound))
@@ -306,13 +310,40 @@ fn init_linear(inputs: usize, outputs: usize, rng: &mut ChaCha8Rng) -> (Vec<f32>
     (w, b)
 }
 
-struct Net {
-    layers: Vec<(Var, Var)>,
-    gain: f64,
+/// The capability MLP under training: ReLU layers, a fixed gain on the logits.
+pub(crate) struct Net {
+    pub(crate) layers: Vec<(Var, Var)>,
+    pub(crate) gain: f64,
 }
 
 impl Net {
-    fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
+    /// Layers of widths `dims` (input first), initialised like torch's `Linear`.
+    pub(crate) fn new(
+        dims: &[usize],
+        gain: f64,
+        rng: &mut ChaCha8Rng,
+        device: &Device,
+    ) -> candle_core::Result<Self> {
+        let mut layers = Vec::new();
+        for w in dims.windows(2) {
+            let (wv, bv) = init_linear(w[0], w[1], rng);
+            layers.push((
+                Var::from_tensor(&Tensor::from_vec(wv, (w[1], w[0]), device)?)?,
+                Var::from_tensor(&Tensor::from_vec(bv, w[1], device)?)?,
+            ));
+        }
+        Ok(Self { layers, gain })
+    }
+
+    /// The trainable variables.
+    pub(crate) fn vars(&self) -> Vec<Var> {
+        self.layers
+            .iter()
+            .flat_map(|(w, b)| [w.clone(), b.clone()])
+            .collect()
+    }
+
+    pub(crate) fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
         let mut h = x.clone();
         let last = self.layers.len() - 1;
         for (i, (w, b)) in self.layers.iter().enumerate() {
@@ -326,7 +357,7 @@ impl Net {
         h * self.gain
     }
 
-    fn export(&self) -> candle_core::Result<Mlp> {
+    pub(crate) fn export(&self) -> candle_core::Result<Mlp> {
         let mut layers = Vec::new();
         let last = self.layers.len() - 1;
         for (i, (w, b)) in self.layers.iter().enumerate() {
@@ -414,23 +445,8 @@ pub fn train_with_recorded(
     let mut dims = vec![in_len];
     dims.extend(&options.hidden);
     dims.push(a_count * f2);
-    let mut layers = Vec::new();
-    for w in dims.windows(2) {
-        let (wv, bv) = init_linear(w[0], w[1], &mut rng);
-        layers.push((
-            Var::from_tensor(&Tensor::from_vec(wv, (w[1], w[0]), &device)?)?,
-            Var::from_tensor(&Tensor::from_vec(bv, w[1], &device)?)?,
-        ));
-    }
-    let net = Net {
-        layers,
-        gain: options.logit_gain as f64,
-    };
-    let vars: Vec<Var> = net
-        .layers
-        .iter()
-        .flat_map(|(w, b)| [w.clone(), b.clone()])
-        .collect();
+    let net = Net::new(&dims, options.logit_gain as f64, &mut rng, &device)?;
+    let vars = net.vars();
     let mut opt = AdamW::new(
         vars,
         ParamsAdamW {
