@@ -7,6 +7,7 @@ pub mod demo;
 pub mod formats;
 pub mod msgs;
 pub mod params;
+pub mod plot;
 pub mod render;
 pub mod replay;
 pub mod ros;

@@ -46,38 +46,45 @@ pub struct EndToEndArgs {
     /// With --end-to-end: the planner to train.
     #[arg(long, value_enum, default_value = "cin")]
     pub model: ModelName,
-    /// With --end-to-end: passes over the training mazes.
-    #[arg(long, default_value_t = 30)]
-    pub epochs: usize,
-    /// With --end-to-end: value-iteration steps K.
-    #[arg(long, default_value_t = 40)]
-    pub k: usize,
-    /// With --end-to-end: generated training mazes.
-    #[arg(long, default_value_t = 2000)]
-    pub mazes: usize,
-    /// With --end-to-end: generated validation mazes.
-    #[arg(long, default_value_t = 500)]
-    pub valid: usize,
-    /// With --end-to-end: side of the generated mazes.
-    #[arg(long, default_value_t = 15)]
-    pub size: usize,
-    /// With --end-to-end: seed of the generated mazes and the expert's tie
-    /// breaks (the same data for every model and --seed).
-    #[arg(long, default_value_t = 0)]
-    pub data_seed: u64,
-    /// With --end-to-end: read the train and valid splits of this GPPN `.npz`
-    /// instead of generating mazes.
-    #[arg(long)]
-    pub dataset: Option<PathBuf>,
     /// With --end-to-end: append each epoch's validation %Error to this CSV
     /// (model, seed, epoch, train_loss, valid_error_pct, train_seconds,
     /// mazes_per_s); the header is written when the file is new.
     #[arg(long)]
     pub curve: Option<PathBuf>,
+    #[command(flatten)]
+    pub setup: ImitationArgs,
+}
+
+/// The data and schedule of end-to-end runs (the same for every model).
+#[derive(Debug, Clone, Args)]
+pub struct ImitationArgs {
+    /// End to end: passes over the training mazes.
+    #[arg(long, default_value_t = 30)]
+    pub epochs: usize,
+    /// End to end: value-iteration steps K.
+    #[arg(long, default_value_t = 40)]
+    pub k: usize,
+    /// End to end: generated training mazes.
+    #[arg(long, default_value_t = 2000)]
+    pub mazes: usize,
+    /// End to end: generated validation mazes.
+    #[arg(long, default_value_t = 500)]
+    pub valid: usize,
+    /// End to end: side of the generated mazes.
+    #[arg(long, default_value_t = 15)]
+    pub size: usize,
+    /// End to end: seed of the generated mazes and the expert's tie breaks
+    /// (the same data for every model and --seed).
+    #[arg(long, default_value_t = 0)]
+    pub data_seed: u64,
+    /// End to end: read the train and valid splits of this GPPN `.npz`
+    /// instead of generating mazes.
+    #[arg(long)]
+    pub dataset: Option<PathBuf>,
 }
 
 /// The training and validation mazes for `args`.
-pub fn load_data(args: &EndToEndArgs, mechanism: Mechanism) -> anyhow::Result<(MazeSet, MazeSet)> {
+pub fn load_data(args: &ImitationArgs, mechanism: Mechanism) -> anyhow::Result<(MazeSet, MazeSet)> {
     let mut tie_rng = ChaCha8Rng::seed_from_u64(args.data_seed ^ 0x7E5_0000);
     match &args.dataset {
         Some(path) => {
@@ -138,12 +145,13 @@ pub fn load_data(args: &EndToEndArgs, mechanism: Mechanism) -> anyhow::Result<(M
 
 /// Checks the shared flags of one run.
 pub fn options(
-    args: &EndToEndArgs,
+    args: &ImitationArgs,
     model: ModelKind,
     seed: u64,
     batch: Option<usize>,
     lr: Option<f64>,
     hidden: Option<Vec<usize>>,
+    logit_gain: Option<f32>,
 ) -> anyhow::Result<ImitationOptions> {
     let mut o = ImitationOptions::new(model);
     o.seed = seed;
@@ -164,6 +172,9 @@ pub fn options(
     if let Some(h) = hidden {
         o.hidden = h;
     }
+    if let Some(g) = logit_gain {
+        o.logit_gain = g;
+    }
     Ok(o)
 }
 
@@ -180,6 +191,9 @@ pub fn train_one(
     let label = format!("{} seed {}", options.model.name(), options.seed);
     let bar = super::progress_bar(batches * options.epochs as u64, quiet, &label);
     let mut last_error = f64::NAN;
+    // Each epoch is appended as it ends: a long run's curve can be watched,
+    // and survives an interrupted run.
+    let mut write_error: Option<anyhow::Error> = None;
     let (trained, stats) = imitation::train(options, train, valid, |p| match p {
         ImitationProgress::Batch { loss, .. } => {
             bar.inc(1);
@@ -196,11 +210,14 @@ pub fn train_one(
                 mazes_per_s = s.mazes_per_s,
                 "epoch"
             );
+            if let (Some(path), None) = (curve, &write_error) {
+                write_error = append_curve(path, options, &s).err();
+            }
         }
     })?;
     bar.finish_and_clear();
-    if let Some(path) = curve {
-        append_curve(path, options, &stats)?;
+    if let Some(e) = write_error {
+        return Err(e);
     }
     Ok((trained, stats))
 }
@@ -209,11 +226,7 @@ pub fn train_one(
 pub const CURVE_HEADER: &str =
     "model,seed,epoch,train_loss,valid_error_pct,train_seconds,mazes_per_s";
 
-fn append_curve(
-    path: &Path,
-    options: &ImitationOptions,
-    stats: &[EpochStats],
-) -> anyhow::Result<()> {
+fn append_curve(path: &Path, options: &ImitationOptions, s: &EpochStats) -> anyhow::Result<()> {
     let new = !path.exists() || std::fs::metadata(path).is_ok_and(|m| m.len() == 0);
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -228,18 +241,16 @@ fn append_curve(
         text.push_str(CURVE_HEADER);
         text.push('\n');
     }
-    for s in stats {
-        text.push_str(&format!(
-            "{},{},{},{:.6},{:.4},{:.3},{:.2}\n",
-            options.model.name(),
-            options.seed,
-            s.epoch,
-            s.train_loss,
-            s.valid_error,
-            s.train_seconds,
-            s.mazes_per_s
-        ));
-    }
+    text.push_str(&format!(
+        "{},{},{},{:.6},{:.4},{:.3},{:.2}\n",
+        options.model.name(),
+        options.seed,
+        s.epoch,
+        s.train_loss,
+        s.valid_error,
+        s.train_seconds,
+        s.mazes_per_s
+    ));
     f.write_all(text.as_bytes())
         .with_context(|| format!("writing {}", path.display()))
 }

@@ -3,8 +3,10 @@
 mod demo_bag;
 mod eval;
 mod imitation;
+mod learning_curves;
 mod plan;
 mod play;
+mod plot_curves;
 mod replay;
 mod run;
 mod sim;
@@ -45,6 +47,11 @@ const EXIT_CODES: &str = "Exit codes: 0 ok, 1 other error (e.g. cannot write out
 enum Command {
     /// Train the capability module alone (supervised, on random-policy transitions).
     Train(train::TrainArgs),
+    /// CIN and VIN trained end to end on the same mazes over several seeds:
+    /// learning curves, their plot and a summary (the paper's Fig. 4).
+    LearningCurves(learning_curves::LearningCurvesArgs),
+    /// Plot learning-curve CSVs: mean and min-max band over seeds per model.
+    PlotCurves(plot_curves::PlotCurvesArgs),
     /// Reproduce the paper's benchmark tables (%Opt, %Suc) on fresh or GPPN test sets.
     Eval(eval::EvalArgs),
     /// Plan on one map and print the result as JSON.
@@ -95,6 +102,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Train(args) => train::run(args, cli.quiet),
         Command::Eval(args) => eval::run(args, cli.quiet),
+        Command::LearningCurves(args) => learning_curves::run(args, cli.quiet),
+        Command::PlotCurves(args) => plot_curves::run(args),
         Command::Plan(args) => plan::run(args),
         Command::Replay(args) => replay::run(args, cli.quiet),
         Command::DemoBag(args) => demo_bag::run(args),

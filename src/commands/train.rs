@@ -272,15 +272,16 @@ fn run_end_to_end(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
     let e2e = &args.end_to_end;
     let model = e2e.model.into();
     let options = imitation::options(
-        e2e,
+        &e2e.setup,
         model,
         args.seed,
         args.batch,
         args.lr,
         args.hidden.clone(),
+        args.logit_gain,
     )?;
     let mechanism = args.mechanism.into();
-    let data = imitation::load_data(e2e, mechanism)?;
+    let data = imitation::load_data(&e2e.setup, mechanism)?;
     let started = std::time::Instant::now();
     let (trained, curve) = imitation::train_one(&options, &data, e2e.curve.as_deref(), quiet)?;
     let mechanism_name = args.mechanism_name();
