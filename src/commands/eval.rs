@@ -19,6 +19,7 @@ use hexnav::core::kernels::{KernelOptions, Kernels, PatchCache, Symmetrise};
 use hexnav::core::metrics::{score_policy, Score};
 use hexnav::core::value_iteration::{value_iteration, Schedule, ViOptions};
 use hexnav::formats;
+use hexnav::train::vin::VinModel;
 
 use super::{emit, EnvName, InputError, MechanismName, UsageError};
 
@@ -64,9 +65,16 @@ pub struct EvalArgs {
     /// format, or heights/goals/max_climb for terrain).
     #[arg(long)]
     dataset: Option<PathBuf>,
-    /// Capability weights (default: the bundled ones for the environment).
+    /// Capability weights (default: the bundled ones for the environment);
+    /// several (comma-separated) are scored one after another on the same
+    /// test sets. A VIN weight file (`hexnav train --end-to-end --model
+    /// vin`) is run as VIN (maze only).
+    #[arg(long, value_delimiter = ',')]
+    weights: Vec<PathBuf>,
+    /// VIN's recurrent steps (default: its training K scaled by the map side
+    /// over the training side, so the recurrence spans the map).
     #[arg(long)]
-    weights: Option<PathBuf>,
+    vin_k: Option<usize>,
     /// Use the exact ground-truth kernels instead of the learned module
     /// (a reference run; rows are labelled `ground-truth`).
     #[arg(long)]
@@ -77,9 +85,10 @@ pub struct EvalArgs {
     /// Value-iteration schedule.
     #[arg(long, value_enum, default_value = "prioritised")]
     schedule: ScheduleName,
-    /// Drop kernel probabilities below this.
-    #[arg(long, default_value_t = 0.02)]
-    prune: f32,
+    /// Drop kernel probabilities below this and renormalise (default: the
+    /// threshold an end-to-end weight file was calibrated with, else 0.02).
+    #[arg(long)]
+    prune: Option<f32>,
     /// Average the capability module over the 8 symmetries of the square
     /// (rotations and mirrors): `all` patches (8 network evaluations each),
     /// or only `uncertain` ones (some outcome probability in (0.02, 0.98)).
@@ -140,23 +149,7 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
         EnvName::Maze => Dynamics::maze(mechanism),
         _ => Dynamics::terrain(1.0),
     };
-    let model = if args.ground_truth {
-        None
-    } else {
-        let path = args.weights.clone().unwrap_or_else(|| {
-            let file = match args.env {
-                EnvName::Maze => format!("capability-maze-{}.safetensors", mechanism.name()),
-                _ => "capability-terrain.safetensors".into(),
-            };
-            super::params_dir().join(file)
-        });
-        Some(super::load_model(
-            &path,
-            env_name,
-            &reference.actions,
-            None,
-        )?)
-    };
+    let planners = load_planners(&args, env_name, &reference)?;
     let schedule = match args.schedule {
         ScheduleName::Prioritised => Schedule::Prioritised,
         ScheduleName::Jacobi => Schedule::Jacobi,
@@ -166,7 +159,7 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
         ..ViOptions::default()
     };
     let kernel_options = KernelOptions {
-        prune_below: args.prune,
+        prune_below: args.prune.unwrap_or(KernelOptions::default().prune_below),
         symmetrise: args.symmetrise.into(),
     };
 
@@ -197,15 +190,13 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
             .into());
         }
     }
-    if !(args.prune.is_finite() && (0.0..1.0).contains(&args.prune)) {
-        return Err(UsageError(format!("--prune must be in [0, 1), got {}", args.prune)).into());
+    if let Some(p) = args
+        .prune
+        .filter(|p| !(p.is_finite() && (0.0..1.0).contains(p)))
+    {
+        return Err(UsageError(format!("--prune must be in [0, 1), got {p}")).into());
     }
 
-    let kernels_label = if model.is_some() {
-        "learned"
-    } else {
-        "ground-truth"
-    };
     let mechanism_label = if args.env == EnvName::Maze {
         mechanism.name()
     } else {
@@ -214,51 +205,65 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
     if !args.json {
         emit("| env | mechanism | m | n | %Opt | %Suc | plan ms (median) | kernels |\n|---|---|---|---|---|---|---|---|")?;
     }
-    let setting = Setting {
-        env: args.env,
-        mechanism,
-        model: model.as_ref(),
-        kernel_options,
-        vi,
-        keep_policies: args.policies_out.is_some(),
-        quiet,
-    };
-    // One test set at a time; generated maps are scored as they are made.
-    let rows: Box<dyn Iterator<Item = anyhow::Result<Row>>> = match &args.dataset {
-        Some(path) => {
-            let (size, climb, maps) = load_dataset(path, args.env, mechanism)?;
-            if maps.is_empty() {
-                return Err(
-                    InputError(format!("{}: the test split is empty", path.display())).into(),
-                );
+    if args.policies_out.is_some() && planners.len() != 1 {
+        return Err(UsageError("--policies-out needs one --weights file".into()).into());
+    }
+    for planner in &planners {
+        let kernels_label = planner.label();
+        let setting = Setting {
+            env: args.env,
+            mechanism,
+            planner,
+            vin_k: args.vin_k,
+            kernel_options: KernelOptions {
+                prune_below: match (args.prune, planner) {
+                    (None, Planner::Cin(m)) => {
+                        calibrated_prune(m).unwrap_or(kernel_options.prune_below)
+                    }
+                    _ => kernel_options.prune_below,
+                },
+                ..kernel_options
+            },
+            vi,
+            keep_policies: args.policies_out.is_some(),
+            quiet,
+        };
+        // One test set at a time; generated maps are scored as they are made.
+        let rows: Box<dyn Iterator<Item = anyhow::Result<Row>>> = match &args.dataset {
+            Some(path) => {
+                let (size, climb, maps) = load_dataset(path, args.env, mechanism)?;
+                if maps.is_empty() {
+                    return Err(
+                        InputError(format!("{}: the test split is empty", path.display())).into(),
+                    );
+                }
+                let n = maps.len();
+                Box::new(std::iter::once(evaluate(
+                    size,
+                    climb,
+                    n,
+                    maps.into_iter(),
+                    &setting,
+                )))
             }
-            let n = maps.len();
-            Box::new(std::iter::once(Ok(evaluate(
-                size,
-                climb,
-                n,
-                maps.into_iter(),
-                &setting,
-            ))))
-        }
-        None => Box::new(args.sizes.iter().map(|&m| {
-            let maps = generate(
-                args.env,
-                mechanism,
-                m,
-                args.n,
-                args.seed,
-                args.max_climb,
-                args.continuous,
-            );
-            Ok(evaluate((m, m), args.max_climb, args.n, maps, &setting))
-        })),
-    };
-    for row in rows {
-        let row = row?;
-        let (rows_m, cols_m) = row.size;
-        if args.json {
-            emit(
+            None => Box::new(args.sizes.iter().map(|&m| {
+                let maps = generate(
+                    args.env,
+                    mechanism,
+                    m,
+                    args.n,
+                    args.seed,
+                    args.max_climb,
+                    args.continuous,
+                );
+                evaluate((m, m), args.max_climb, args.n, maps, &setting)
+            })),
+        };
+        for row in rows {
+            let row = row?;
+            let (rows_m, cols_m) = row.size;
+            if args.json {
+                emit(
                 &serde_json::json!({
                     "env": env_name,
                     "mechanism": mechanism_label,
@@ -270,35 +275,123 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
                     "pct_suc": row.score.pct_suc(),
                     "plan_ms_median": row.plan_ms_median,
                     "kernels": kernels_label,
+                    "prune": matches!(planner, Planner::Cin(_)).then_some(setting.kernel_options.prune_below),
                     "schedule": format!("{:?}", schedule).to_lowercase(),
                 })
                 .to_string(),
             )?;
-        } else {
-            let m = if rows_m == cols_m {
-                rows_m.to_string()
             } else {
-                format!("{rows_m}x{cols_m}")
-            };
-            emit(&format!(
-                "| {env_name} | {mechanism_label} | {m} | {} | {:.2} | {:.2} | {:.3} | {kernels_label} |",
+                let m = if rows_m == cols_m {
+                    rows_m.to_string()
+                } else {
+                    format!("{rows_m}x{cols_m}")
+                };
+                emit(&format!(
+                "| {env_name} | {mechanism_label} | {m} | {} | {:.2} | {:.2} | {:.3} | {kernels_label}{} |",
                 row.n,
                 row.score.pct_opt(),
                 row.score.pct_suc(),
-                row.plan_ms_median
+                row.plan_ms_median,
+                match planner {
+                    Planner::Cin(_) if setting.kernel_options.prune_below != KernelOptions::default().prune_below =>
+                        format!(" (prune {})", setting.kernel_options.prune_below),
+                    _ => String::new(),
+                }
             ))?;
-        }
-        if let Some(out) = &args.policies_out {
-            let flat: Vec<i8> = row
-                .policies
-                .iter()
-                .flat_map(|p| p.as_slice().iter().copied())
-                .collect();
-            let bytes = formats::npy::write_npy_i8(&[row.policies.len(), rows_m, cols_m], &flat);
-            std::fs::write(out, bytes).with_context(|| format!("writing {}", out.display()))?;
+            }
+            if let Some(out) = &args.policies_out {
+                let flat: Vec<i8> = row
+                    .policies
+                    .iter()
+                    .flat_map(|p| p.as_slice().iter().copied())
+                    .collect();
+                let bytes =
+                    formats::npy::write_npy_i8(&[row.policies.len(), rows_m, cols_m], &flat);
+                std::fs::write(out, bytes).with_context(|| format!("writing {}", out.display()))?;
+            }
         }
     }
     Ok(())
+}
+
+/// The pruning threshold an end-to-end module was calibrated with, if any.
+fn calibrated_prune(model: &CapabilityModel) -> Option<f32> {
+    model
+        .meta
+        .training
+        .iter()
+        .find(|(k, _)| k == hexnav::train::imitation::PRUNE_KEY)
+        .and_then(|(_, v)| v.parse::<f32>().ok())
+        .filter(|p| p.is_finite() && (0.0..1.0).contains(p))
+}
+
+/// What plans the test maps.
+enum Planner {
+    /// The exact kernels (`--ground-truth`).
+    GroundTruth,
+    /// CIN with a capability module.
+    Cin(CapabilityModel),
+    /// The VIN baseline.
+    Vin(VinModel),
+}
+
+impl Planner {
+    fn label(&self) -> &'static str {
+        match self {
+            Planner::GroundTruth => "ground-truth",
+            Planner::Cin(_) => "learned",
+            Planner::Vin(_) => "vin",
+        }
+    }
+}
+
+fn load_planners(
+    args: &EvalArgs,
+    env_name: &str,
+    reference: &Dynamics,
+) -> anyhow::Result<Vec<Planner>> {
+    if args.ground_truth {
+        return Ok(vec![Planner::GroundTruth]);
+    }
+    let paths = if args.weights.is_empty() {
+        let file = match args.env {
+            EnvName::Maze => format!(
+                "capability-maze-{}.safetensors",
+                Mechanism::from(args.mechanism).name()
+            ),
+            _ => "capability-terrain.safetensors".into(),
+        };
+        vec![super::params_dir().join(file)]
+    } else {
+        args.weights.clone()
+    };
+    let mut planners = Vec::new();
+    for path in &paths {
+        let bytes = super::read_file(path)?;
+        if VinModel::is_vin(&bytes) {
+            let vin = VinModel::from_safetensors(&bytes)
+                .map_err(|e| super::WeightsError(format!("{}: {e}", path.display())))?;
+            if args.env != EnvName::Maze || vin.mechanism != Mechanism::from(args.mechanism) {
+                return Err(super::WeightsError(format!(
+                    "{}: VIN weights for {} mazes, but the run is {} {}",
+                    path.display(),
+                    vin.mechanism.name(),
+                    env_name,
+                    Mechanism::from(args.mechanism).name()
+                ))
+                .into());
+            }
+            planners.push(Planner::Vin(vin));
+        } else {
+            planners.push(Planner::Cin(super::load_model(
+                path,
+                env_name,
+                &reference.actions,
+                None,
+            )?));
+        }
+    }
+    Ok(planners)
 }
 
 fn generate(
@@ -398,7 +491,8 @@ fn load_dataset(
 struct Setting<'a> {
     env: EnvName,
     mechanism: Mechanism,
-    model: Option<&'a CapabilityModel>,
+    planner: &'a Planner,
+    vin_k: Option<usize>,
     kernel_options: KernelOptions,
     vi: ViOptions,
     keep_policies: bool,
@@ -411,11 +505,12 @@ fn evaluate(
     n: usize,
     maps: impl Iterator<Item = TestMap>,
     setting: &Setting<'_>,
-) -> Row {
+) -> anyhow::Result<Row> {
     let Setting {
         env,
         mechanism,
-        model,
+        planner,
+        vin_k,
         kernel_options,
         vi,
         keep_policies,
@@ -432,34 +527,46 @@ fn evaluate(
     let bar = super::progress_bar(n as u64, quiet, &format!("m={}", size.0));
     for map in maps {
         let started = Instant::now();
-        let kernels = match model {
-            Some(model) => {
-                Kernels::from_model(&map.heights, model, climb, kernel_options, &mut cache)
+        let policy = match planner {
+            Planner::Vin(vin) => {
+                let free = map.heights.map(|h| u8::from(h.is_finite()));
+                // The recurrence must span the map: K grows with its side.
+                let k = vin_k.unwrap_or_else(|| {
+                    (vin.trained_k * size.0.max(size.1)).div_ceil(vin.trained_size)
+                });
+                vin.policy(&free, map.goal, k)?
             }
-            None => Kernels::from_dynamics(&map.heights, &dynamics),
+            Planner::Cin(model) => {
+                let kernels =
+                    Kernels::from_model(&map.heights, model, climb, kernel_options, &mut cache);
+                value_iteration(&kernels, map.goal, vi, None).policy
+            }
+            Planner::GroundTruth => {
+                let kernels = Kernels::from_dynamics(&map.heights, &dynamics);
+                value_iteration(&kernels, map.goal, vi, None).policy
+            }
         };
-        let values = value_iteration(&kernels, map.goal, vi, None);
         times.push(started.elapsed().as_secs_f64() * 1e3);
         let dist = dijkstra::distances(&map.heights, &dynamics, map.goal);
         score.add(score_policy(
             &map.heights,
             &dynamics,
             map.goal,
-            &values.policy,
+            &policy,
             &dist,
         ));
         if keep_policies {
-            policies.push(values.policy);
+            policies.push(policy);
         }
         bar.inc(1);
     }
     bar.finish_and_clear();
     times.sort_by(f64::total_cmp);
-    Row {
+    Ok(Row {
         size,
         n: times.len(),
         score,
         plan_ms_median: times.get(times.len() / 2).copied().unwrap_or(0.0),
         policies,
-    }
+    })
 }

@@ -151,6 +151,11 @@ pub struct InputError(pub String);
 #[error("{0}")]
 pub struct UsageError(pub String);
 
+/// Weights that do not load or do not fit the run (exit 5, like `CapabilityError`).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct WeightsError(pub String);
+
 /// A start or goal that is not on the map (exit 4, like `PlanError`).
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
@@ -159,7 +164,7 @@ pub struct OffMapError(pub String);
 /// Exit code for an error, by what kind of thing failed.
 pub fn exit_code(err: &anyhow::Error) -> u8 {
     for cause in err.chain() {
-        if cause.is::<CapabilityError>() {
+        if cause.is::<CapabilityError>() || cause.is::<WeightsError>() {
             return 5;
         }
         if cause.is::<PlanError>() || cause.is::<RolloutError>() || cause.is::<OffMapError>() {

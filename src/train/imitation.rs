@@ -393,34 +393,12 @@ impl CinNet {
 
     /// `Q_K(s, a)` for every cell, `(b, m*m, A)`.
     fn q(&self, g: &Geometry, batch: &Batch, k: usize) -> candle_core::Result<Tensor> {
-        let (mm, a, f2) = (g.m * g.m, g.actions, g.f * g.f);
-        let b = batch.b;
+        let (a, f2) = (g.actions, g.f * g.f);
         let table = self.net.forward(&self.patterns)?;
         let count = table.dim(0)?;
         let table = candle_nn::ops::softmax(&table.reshape((count, a, f2))?, D::Minus1)?
             .reshape((count, a * f2))?;
-        let p = table
-            .index_select(&batch.codes, 0)?
-            .reshape((b, mm, a, f2))?;
-        let floor_col = Tensor::full(g.floor, (b, 1), p.device())?;
-        let mut v = (batch.keep.affine(g.floor as f64, 0.0)? + &batch.fixed)?;
-        let mut step = 0;
-        loop {
-            let ext = Tensor::cat(&[&v, &floor_col], 1)?;
-            let vn = ext
-                .index_select(&g.neighbours, 1)?
-                .reshape((b, mm, 1, f2))?;
-            let q = p
-                .broadcast_mul(&vn)?
-                .sum(D::Minus1)?
-                .broadcast_add(&g.reward)?;
-            step += 1;
-            if step >= k {
-                return Ok(q);
-            }
-            let best = q.max(D::Minus1)?.maximum(g.floor)?;
-            v = ((best * &batch.keep)? + &batch.fixed)?;
-        }
+        plan(g, batch, &table, k)
     }
 
     /// The trained module in the capability weight format.
@@ -433,6 +411,112 @@ impl CinNet {
             mlp: self.net.export()?,
         })
     }
+}
+
+/// CIN's value-iteration module on a batch: `Q_k(s, a)` for every cell,
+/// `(b, m*m, A)`, from `table` — for every wall pattern (row = its code, bit
+/// `i` set when patch slot `i` is free), `P(s'|s, a)` over the 3 x 3
+/// neighbourhood, `(2^9, A * 9)`. `Q = R + sum P V`, `V = max(floor, max_a
+/// Q)` at free cells, the goal reward at the goal and the floor at walls and
+/// outside; values start at the floor, `k` backups.
+pub fn plan(g: &Geometry, batch: &Batch, table: &Tensor, k: usize) -> candle_core::Result<Tensor> {
+    let (mm, a, f2) = (g.m * g.m, g.actions, g.f * g.f);
+    let b = batch.b;
+    let p = table
+        .index_select(&batch.codes, 0)?
+        .reshape((b, mm, a, f2))?;
+    let floor_col = Tensor::full(g.floor, (b, 1), p.device())?;
+    let mut v = (batch.keep.affine(g.floor as f64, 0.0)? + &batch.fixed)?;
+    let mut step = 0;
+    loop {
+        let ext = Tensor::cat(&[&v, &floor_col], 1)?;
+        let vn = ext
+            .index_select(&g.neighbours, 1)?
+            .reshape((b, mm, 1, f2))?;
+        let q = p
+            .broadcast_mul(&vn)?
+            .sum(D::Minus1)?
+            .broadcast_add(&g.reward)?;
+        step += 1;
+        if step >= k.max(1) {
+            return Ok(q);
+        }
+        let best = q.max(D::Minus1)?.maximum(g.floor)?;
+        v = ((best * &batch.keep)? + &batch.fixed)?;
+    }
+}
+
+/// Labelled states of `mazes` and how many of them `q` (`(b, m*m, A)`, the
+/// mazes in order) gets wrong: its argmax is not an optimal action.
+pub fn count_errors(q: &Tensor, mazes: &[&LabelledMaze]) -> candle_core::Result<(usize, usize)> {
+    let mm = q.dim(1)?;
+    let best: Vec<u32> = q.argmax(D::Minus1)?.flatten_all()?.to_vec1()?;
+    let (mut wrong, mut all) = (0usize, 0usize);
+    for (bi, z) in mazes.iter().enumerate() {
+        for i in 0..mm {
+            if z.label[i] < 0 {
+                continue;
+            }
+            all += 1;
+            if z.optimal[i] >> best[bi * mm + i] & 1 == 0 {
+                wrong += 1;
+            }
+        }
+    }
+    Ok((wrong, all))
+}
+
+/// The pruning thresholds [`calibrate_prune`] tries.
+pub const PRUNE_CANDIDATES: [f32; 7] = [0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4];
+
+/// The metadata key of the calibrated threshold in CIN's weight file.
+pub const PRUNE_KEY: &str = "planning_prune_below";
+
+/// Chooses the kernel pruning threshold the planner should use with an end
+/// to end module: for every candidate, the core planner (pruned kernels,
+/// value iteration to convergence) on the validation mazes, scored with
+/// GPPN's %Opt; the smallest threshold with the best score wins. Returns it
+/// and every candidate's %Opt.
+///
+/// Imitation only asks that `argmax Q` be right after `K` steps, so the
+/// module's most likely outcomes are the real moves but its small
+/// probabilities are free to be anything that ranks actions well after `K`
+/// steps; planned to convergence those tails mislead. The threshold is a
+/// planning setting chosen on validation data, like any hyperparameter.
+pub fn calibrate_prune(model: &CapabilityModel, valid: &MazeSet) -> (f32, Vec<(f32, f64)>) {
+    use crate::core::kernels::{KernelOptions, Kernels, PatchCache};
+    use crate::core::metrics::{score_policy, Score};
+    use crate::core::value_iteration::value_iteration;
+    let dynamics = Dynamics::maze(valid.mechanism);
+    let mut scores = Vec::new();
+    for &prune in &PRUNE_CANDIDATES {
+        let options = KernelOptions {
+            prune_below: prune,
+            ..KernelOptions::default()
+        };
+        let mut cache = PatchCache::new();
+        let mut score = Score::default();
+        for z in &valid.mazes {
+            let heights = maze::occupancy_to_heights(&z.free);
+            let kernels = Kernels::from_model(&heights, model, 1.0, options, &mut cache);
+            let values = value_iteration(&kernels, z.goal, ViOptions::default(), None);
+            let dist = dijkstra::distances(&heights, &dynamics, z.goal);
+            score.add(score_policy(
+                &heights,
+                &dynamics,
+                z.goal,
+                &values.policy,
+                &dist,
+            ));
+        }
+        scores.push((prune, score.pct_opt()));
+    }
+    let best = scores.iter().map(|s| s.1).fold(f64::NEG_INFINITY, f64::max);
+    let chosen = scores
+        .iter()
+        .find(|s| s.1 >= best)
+        .map_or(PRUNE_CANDIDATES[0], |s| s.0);
+    (chosen, scores)
 }
 
 /// A trained planner.
@@ -528,23 +612,13 @@ fn error_pct(
     device: &Device,
 ) -> candle_core::Result<f64> {
     let (mut wrong, mut all) = (0usize, 0usize);
-    let mm = g.m * g.m;
     for chunk in set.mazes.chunks(batch.max(1)) {
         let refs: Vec<&LabelledMaze> = chunk.iter().collect();
         let bt = g.batch(&refs, device)?;
         let q = model.q(g, &bt, k)?.detach();
-        let best: Vec<u32> = q.argmax(D::Minus1)?.flatten_all()?.to_vec1()?;
-        for (bi, z) in chunk.iter().enumerate() {
-            for i in 0..mm {
-                if z.label[i] < 0 {
-                    continue;
-                }
-                all += 1;
-                if z.optimal[i] >> best[bi * mm + i] & 1 == 0 {
-                    wrong += 1;
-                }
-            }
-        }
+        let (w, a) = count_errors(&q, &refs)?;
+        wrong += w;
+        all += a;
     }
     Ok(100.0 * wrong as f64 / all.max(1) as f64)
 }
@@ -645,7 +719,23 @@ pub fn train(
         ),
     ];
     let trained = match model {
-        Model::Cin(net) => Trained::Cin(net.export(facts)?),
+        Model::Cin(net) => {
+            let mut module = net.export(facts)?;
+            let (prune, scores) = calibrate_prune(&module, valid);
+            module
+                .meta
+                .training
+                .push((PRUNE_KEY.into(), prune.to_string()));
+            module.meta.training.push((
+                "valid_pct_opt_by_prune".into(),
+                scores
+                    .iter()
+                    .map(|(p, s)| format!("{p}:{s:.3}"))
+                    .collect::<Vec<_>>()
+                    .join(" "),
+            ));
+            Trained::Cin(module)
+        }
         Model::Vin(net) => Trained::Vin(net.export(mechanism, train.size, options.k, facts)?),
     };
     Ok((trained, curve))

@@ -390,3 +390,72 @@ impl VinModel {
 fn bad_shape(rows: usize, cols: usize) -> TrainError {
     TrainError::Options(format!("VIN policy: cannot shape {rows} x {cols}"))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn the_gathered_3x3_product_is_a_zero_padded_convolution() {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let (b, rows, cols, lq) = (2, 5, 7, 3);
+        let x: Vec<f32> = (0..b * rows * cols)
+            .map(|_| rng.random_range(-1.0..1.0))
+            .collect();
+        let w: Vec<f32> = (0..lq * 9).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let dev = Device::Cpu;
+        let xt = Tensor::from_vec(x, (b, 1, rows, cols), &dev).unwrap();
+        let wt = Tensor::from_vec(w, (lq, 1, 3, 3), &dev).unwrap();
+        let want: Vec<f32> = xt
+            .conv2d(&wt, 1, 1, 1, 1)
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1()
+            .unwrap();
+        let nb = Tensor::from_vec(neighbour_index(rows, cols), rows * cols * 9, &dev).unwrap();
+        let zero = Tensor::zeros((b, 1), candle_core::DType::F32, &dev).unwrap();
+        let flat = xt.reshape((b, rows * cols)).unwrap();
+        let got = Tensor::cat(&[&flat, &zero], 1)
+            .unwrap()
+            .index_select(&nb, 1)
+            .unwrap()
+            .reshape((b * rows * cols, 9))
+            .unwrap()
+            .matmul(&wt.reshape((lq, 9)).unwrap().t().unwrap())
+            .unwrap()
+            .reshape((b, rows * cols, lq))
+            .unwrap()
+            .transpose(1, 2)
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap();
+        assert_eq!(got.len(), want.len());
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() < 1e-5, "{g} vs {w}");
+        }
+    }
+
+    #[test]
+    fn weights_round_trip_and_bad_files_are_errors() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let net = VinNet::new(8, 4, 4, &mut rng, &Device::Cpu).unwrap();
+        let model = net.export(Mechanism::News, 9, 12, vec![]).unwrap();
+        let bytes = model.to_safetensors().unwrap();
+        assert!(VinModel::is_vin(&bytes));
+        let back = VinModel::from_safetensors(&bytes).unwrap();
+        assert_eq!((back.trained_size, back.trained_k), (9, 12));
+        let free = Grid::filled(6, 6, 1u8);
+        let p = back.policy(&free, Cell::new(2, 2), 10).unwrap();
+        assert_eq!(p[Cell::new(2, 2)], -1);
+        assert!(p.as_slice().iter().filter(|&&a| a >= 0).all(|&a| a < 4));
+        assert!(VinModel::from_safetensors(&bytes[..bytes.len() / 2]).is_err());
+        assert!(VinModel::from_safetensors(b"not a weight file").is_err());
+        // The wrong action count for the mechanism.
+        let net = VinNet::new(8, 4, 8, &mut rng, &Device::Cpu).unwrap();
+        assert!(net.export(Mechanism::News, 9, 12, vec![]).is_err());
+    }
+}
