@@ -1,6 +1,7 @@
 //! End-to-end training throughput, CIN against VIN: one epoch (forward
 //! through K = 40 value-iteration steps, backward, Adam) over 64 generated
 //! 15 x 15 NEWS mazes in batches of 32, the comparison's settings.
+//! The CIN export's pruning calibration is left out.
 //! Throughput is in training mazes per second, on one thread (the bench
 //! sets `RAYON_NUM_THREADS=1` unless it is set, as `hexnav learning-curves`
 //! does for each run).
@@ -26,6 +27,8 @@ fn bench(c: &mut Criterion) {
     for model in [ModelKind::Cin, ModelKind::Vin] {
         let mut options = ImitationOptions::new(model);
         options.epochs = 1;
+        // Training alone: not the pruning calibration at the end.
+        options.calibrate = false;
         group.bench_function(format!("{}_64_mazes_k40", model.name()), |b| {
             b.iter(|| {
                 let out = imitation::train(&options, &train, &valid, |_| {}).expect("training");

@@ -74,6 +74,10 @@ pub struct ImitationOptions {
     pub vin_hidden: usize,
     /// VIN: Q channels (`l_q`).
     pub vin_q: usize,
+    /// CIN: choose the planner's pruning threshold on the validation split
+    /// when training ends ([`calibrate_prune`]; seconds to minutes, more
+    /// for an untrained module whose soft kernels converge slowly).
+    pub calibrate: bool,
 }
 
 impl ImitationOptions {
@@ -93,6 +97,7 @@ impl ImitationOptions {
             logit_gain: 1.0,
             vin_hidden: 150,
             vin_q: 10,
+            calibrate: true,
         }
     }
 }
@@ -719,6 +724,7 @@ pub fn train(
         ),
     ];
     let trained = match model {
+        Model::Cin(net) if !options.calibrate => Trained::Cin(net.export(facts)?),
         Model::Cin(net) => {
             let mut module = net.export(facts)?;
             let (prune, scores) = calibrate_prune(&module, valid);
