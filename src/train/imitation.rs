@@ -17,12 +17,15 @@
 //!   function, its gradient summed over the cells that share it).
 //! - **VIN** ([`super::vin`]): a learned reward map and one global kernel.
 
+use std::sync::Arc;
+
 use candle_core::{DType, Device, Tensor, Var, D};
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::backup::{Backup, Out};
 use super::supervised::{self, Net, TrainEnv, TrainError};
 use super::vin::{VinModel, VinNet};
 use crate::core::actions::Mechanism;
@@ -237,6 +240,8 @@ pub struct Batch {
     pub image: Tensor,
     /// The expert action one-hot at labelled states, `(b * m*m, A)`.
     pub target: Tensor,
+    /// `keep` and `fixed` as the fused backup reads them.
+    pub masks: (Arc<Vec<f32>>, Arc<Vec<f32>>),
     /// Labelled states in the batch.
     pub labelled: usize,
 }
@@ -252,10 +257,14 @@ pub struct Geometry {
     /// For every cell and 3 x 3 patch slot, the index in `V` with one slot
     /// appended (`m*m` = outside), `m*m*9` (u32).
     pub neighbours: Tensor,
+    /// `neighbours` as the fused backup reads it.
+    pub neighbour_index: Arc<Vec<u32>>,
     /// The floor value.
     pub floor: f32,
     /// Per action `r_n * cost`, `(1, 1, A)`.
     pub reward: Tensor,
+    /// `reward` as the fused backup reads it.
+    pub reward_host: Arc<Vec<f32>>,
     /// The goal reward.
     pub goal_reward: f32,
 }
@@ -284,9 +293,11 @@ impl Geometry {
             m,
             actions,
             f,
-            neighbours: Tensor::from_vec(idx, m * m * f * f, device)?,
+            neighbours: Tensor::from_vec(idx.clone(), m * m * f * f, device)?,
+            neighbour_index: Arc::new(idx),
             floor: training_floor(m, &vi),
-            reward: Tensor::from_vec(reward, (1, 1, actions), device)?,
+            reward: Tensor::from_vec(reward.clone(), (1, 1, actions), device)?,
+            reward_host: Arc::new(reward),
             goal_reward: vi.goal_reward,
         })
     }
@@ -346,10 +357,11 @@ impl Geometry {
         Ok(Batch {
             b,
             codes: Tensor::from_vec(codes, b * mm, device)?,
-            keep: Tensor::from_vec(keep, (b, mm), device)?,
-            fixed: Tensor::from_vec(fixed, (b, mm), device)?,
+            keep: Tensor::from_vec(keep.clone(), (b, mm), device)?,
+            fixed: Tensor::from_vec(fixed.clone(), (b, mm), device)?,
             image: Tensor::from_vec(image, (b, 2, m, m), device)?,
             target: Tensor::from_vec(target, (b * mm, a_count), device)?,
+            masks: (Arc::new(keep), Arc::new(fixed)),
             labelled,
         })
     }
@@ -426,29 +438,26 @@ impl CinNet {
 /// outside; values start at the floor, `k` backups.
 pub fn plan(g: &Geometry, batch: &Batch, table: &Tensor, k: usize) -> candle_core::Result<Tensor> {
     let (mm, a, f2) = (g.m * g.m, g.actions, g.f * g.f);
-    let b = batch.b;
     let p = table
         .index_select(&batch.codes, 0)?
-        .reshape((b, mm, a, f2))?;
-    let floor_col = Tensor::full(g.floor, (b, 1), p.device())?;
+        .reshape((batch.b, mm, a, f2))?
+        .contiguous()?;
+    let mut backup = Backup {
+        neighbours: g.neighbour_index.clone(),
+        reward: g.reward_host.clone(),
+        keep: batch.masks.0.clone(),
+        fixed: batch.masks.1.clone(),
+        floor: g.floor,
+        mm,
+        f2,
+        out: Out::V,
+    };
     let mut v = (batch.keep.affine(g.floor as f64, 0.0)? + &batch.fixed)?;
-    let mut step = 0;
-    loop {
-        let ext = Tensor::cat(&[&v, &floor_col], 1)?;
-        let vn = ext
-            .index_select(&g.neighbours, 1)?
-            .reshape((b, mm, 1, f2))?;
-        let q = p
-            .broadcast_mul(&vn)?
-            .sum(D::Minus1)?
-            .broadcast_add(&g.reward)?;
-        step += 1;
-        if step >= k.max(1) {
-            return Ok(q);
-        }
-        let best = q.max(D::Minus1)?.maximum(g.floor)?;
-        v = ((best * &batch.keep)? + &batch.fixed)?;
+    for _ in 1..k.max(1) {
+        v = backup.apply(&p, &v)?;
     }
+    backup.out = Out::Q;
+    backup.apply(&p, &v)
 }
 
 /// Labelled states of `mazes` and how many of them `q` (`(b, m*m, A)`, the
@@ -480,8 +489,9 @@ pub const PRUNE_KEY: &str = "planning_prune_below";
 /// Chooses the kernel pruning threshold the planner should use with an end
 /// to end module: for every candidate, the core planner (pruned kernels,
 /// value iteration to convergence) on the validation mazes, scored with
-/// GPPN's %Opt; the smallest threshold with the best score wins. Returns it
-/// and every candidate's %Opt.
+/// GPPN's %Opt; the smallest threshold with the best score wins (the search
+/// stops at the first perfect score). Returns it and every tried
+/// candidate's %Opt.
 ///
 /// Imitation only asks that `argmax Q` be right after `K` steps, so the
 /// module's most likely outcomes are the real moves but its small
@@ -514,7 +524,12 @@ pub fn calibrate_prune(model: &CapabilityModel, valid: &MazeSet) -> (f32, Vec<(f
                 &dist,
             ));
         }
-        scores.push((prune, score.pct_opt()));
+        let pct = score.pct_opt();
+        scores.push((prune, pct));
+        if pct >= 100.0 {
+            // No larger threshold can score higher, and the smallest wins.
+            break;
+        }
     }
     let best = scores.iter().map(|s| s.1).fold(f64::NEG_INFINITY, f64::max);
     let chosen = scores
