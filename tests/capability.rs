@@ -235,3 +235,70 @@ fn symmetrised_module_is_equivariant() {
         }
     }
 }
+
+/// Under the learned (stochastic) kernels a warm start from the values of
+/// an older map lands on the cold fixed point of the new one: the repair
+/// queues only what changed, and the sweeps that finish a stochastic run
+/// make up the rest.
+#[test]
+fn warm_start_under_learned_kernels_reaches_the_cold_fixed_point() {
+    use hexnav::core::kernels::{KernelOptions, Kernels, PatchCache};
+    use hexnav::core::value_iteration::{value_iteration, ViOptions};
+    let model = load("capability-terrain.safetensors");
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let options = terrain::TerrainOptions::default();
+    let mut cache = PatchCache::new();
+    for round in 0..3 {
+        let t = terrain::generate(48, options, &mut rng);
+        let kernels = |map: &HeightMap, cache: &mut PatchCache| {
+            Kernels::from_model(map, &model, 0.25, KernelOptions::default(), cache)
+        };
+        let vi = ViOptions::default();
+        let before = value_iteration(&kernels(&t.heights, &mut cache), t.goal, vi, None);
+        // Walls appear and go, ground rises in a band.
+        let mut changed = t.heights.clone();
+        for i in 0..changed.len() {
+            let c = changed.cell(i);
+            if c == t.goal {
+                continue;
+            }
+            let r: f32 = rand::Rng::random(&mut rng);
+            if r < 0.02 {
+                changed[c] = f32::NAN;
+            } else if r < 0.05 {
+                changed[c] = 0.0;
+            } else if c.row % 7 == round && changed[c].is_finite() {
+                changed[c] += 0.1;
+            }
+        }
+        let k = kernels(&changed, &mut cache);
+        let cold = value_iteration(&k, t.goal, vi, None);
+        let warm = value_iteration(&k, t.goal, vi, Some(&before.values));
+        assert!(cold.converged && warm.converged);
+        let mut compared = 0;
+        for i in 0..changed.len() {
+            let c = changed.cell(i);
+            if !changed[c].is_finite() {
+                continue;
+            }
+            assert_eq!(
+                cold.reaches_goal(c),
+                warm.reaches_goal(c),
+                "round {round}, {c}"
+            );
+            if cold.reaches_goal(c) {
+                compared += 1;
+                assert!(
+                    (cold.values[c] - warm.values[c]).abs() < 0.05,
+                    "round {round}, {c}: cold {} warm {}",
+                    cold.values[c],
+                    warm.values[c]
+                );
+            }
+        }
+        assert!(
+            compared > 500,
+            "round {round}: {compared} cells reach the goal"
+        );
+    }
+}

@@ -454,44 +454,81 @@ pub fn value_iteration_until(
 }
 
 /// Makes a warm-start value map a valid lower bound for the prioritised
-/// schedule: every cell whose value is higher than its backup (an overestimate,
-/// e.g. an obstacle appeared), and every cell whose best action depends on one,
-/// is reset to the floor; then all cells are queued by value.
+/// schedule, and queues only what can change: every cell whose value is
+/// higher than its backup (an overestimate, e.g. an obstacle appeared), and
+/// every cell whose best action depends on one, is reset to the floor; then
+/// the reset cells and those whose backup beats their value are backed up
+/// and queued. Cells already at their backup stay out of the queue: their
+/// values do not move, so nothing that depends on them has to be looked at
+/// again (a replan on a window that changed a little touches a little).
 fn repair_warm_start(solver: &Solver<'_>, v: &mut [f32], states: &[usize]) -> BinaryHeap<Entry> {
     let k = solver.k;
     let tol = solver.o.eps.max(1e-4) * 4.0;
-    // Dependents: reverse edges of each cell's best action.
     let n = v.len();
-    let mut dependents: Vec<Vec<u32>> = vec![Vec::new(); n];
+    // Dependents (reverse edges of each cell's best action), as pairs
+    // (outcome cell, cell) sorted into one flat array below.
+    let mut pairs: Vec<(u32, u32)> = Vec::new();
     let mut invalid: Vec<usize> = Vec::new();
+    let mut improvable: Vec<usize> = Vec::new();
     for &p in states {
-        if p == solver.goal || v[p] <= solver.floor {
+        if p == solver.goal {
             continue;
         }
         let (b, a) = solver.best(v, p);
-        if b < v[p] - tol || a == usize::MAX {
-            invalid.push(p);
-            continue;
+        if v[p] > solver.floor {
+            if b < v[p] - tol || a == usize::MAX {
+                invalid.push(p);
+                continue;
+            }
+            let ka = k.kernel_of[p] as usize * k.num_actions + a;
+            for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
+                let s = (p as isize + k.delta[e] as isize) as usize;
+                pairs.push((s as u32, p as u32));
+            }
         }
-        let ka = k.kernel_of[p] as usize * k.num_actions + a;
-        for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
-            let s = (p as isize + k.delta[e] as isize) as usize;
-            dependents[s].push(p as u32);
+        if b > v[p] {
+            improvable.push(p);
         }
     }
+    let mut start = vec![0u32; n + 1];
+    for &(s, _) in &pairs {
+        start[s as usize + 1] += 1;
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut dependents = vec![0u32; pairs.len()];
+    for &(s, p) in &pairs {
+        dependents[fill[s as usize] as usize] = p;
+        fill[s as usize] += 1;
+    }
+    drop((pairs, fill));
+
+    let mut seeds = Vec::new();
     let mut stack = invalid;
     while let Some(p) = stack.pop() {
         if v[p] <= solver.floor {
             continue;
         }
         v[p] = solver.floor;
-        stack.extend(dependents[p].iter().map(|&d| d as usize));
+        seeds.push(p);
+        let deps = &dependents[start[p] as usize..start[p + 1] as usize];
+        stack.extend(deps.iter().map(|&d| d as usize));
     }
-    states
-        .iter()
-        .filter(|&&p| v[p] > solver.floor)
-        .map(|&p| Entry(v[p], p as u32))
-        .collect()
+    // Resetting only lowers values, so a cell that was not improvable
+    // before is not now; the reset cells and the improvable ones are
+    // backed up again on the repaired values and queued if they rise.
+    seeds.extend(improvable);
+    let mut heap = BinaryHeap::with_capacity(seeds.len());
+    for p in seeds {
+        let b = solver.backup(v, p);
+        if b > v[p] {
+            v[p] = b;
+            heap.push(Entry(b, p as u32));
+        }
+    }
+    heap
 }
 
 #[cfg(test)]
