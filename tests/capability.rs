@@ -236,25 +236,29 @@ fn symmetrised_module_is_equivariant() {
     }
 }
 
-/// Under the learned (stochastic) kernels a warm start from the values of
-/// an older map lands on the cold fixed point of the new one: the repair
-/// queues only what changed, and the sweeps that finish a stochastic run
-/// make up the rest.
+/// Under the learned (stochastic) kernels the prioritised schedule, cold
+/// or warm-started from the values of an older map, lands on the fixed
+/// point of the paper's synchronous sweeps.
 #[test]
-fn warm_start_under_learned_kernels_reaches_the_cold_fixed_point() {
+fn prioritised_value_iteration_under_learned_kernels_reaches_the_sweeps_fixed_point() {
     use hexnav::core::kernels::{KernelOptions, Kernels, PatchCache};
-    use hexnav::core::value_iteration::{value_iteration, ViOptions};
+    use hexnav::core::value_iteration::{value_iteration, Schedule, ViOptions};
     let model = load("capability-terrain.safetensors");
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let options = terrain::TerrainOptions::default();
     let mut cache = PatchCache::new();
+    let vi = ViOptions::default();
+    let sweeps = ViOptions {
+        schedule: Schedule::Jacobi,
+        eps: 1e-5,
+        ..vi
+    };
     for round in 0..3 {
         let t = terrain::generate(48, options, &mut rng);
-        let kernels = |map: &HeightMap, cache: &mut PatchCache| {
-            Kernels::from_model(map, &model, 0.25, KernelOptions::default(), cache)
+        let mut kernels = |map: &HeightMap| {
+            Kernels::from_model(map, &model, 0.25, KernelOptions::default(), &mut cache)
         };
-        let vi = ViOptions::default();
-        let before = value_iteration(&kernels(&t.heights, &mut cache), t.goal, vi, None);
+        let before = value_iteration(&kernels(&t.heights), t.goal, vi, None);
         // Walls appear and go, ground rises in a band.
         let mut changed = t.heights.clone();
         for i in 0..changed.len() {
@@ -271,34 +275,31 @@ fn warm_start_under_learned_kernels_reaches_the_cold_fixed_point() {
                 changed[c] += 0.1;
             }
         }
-        let k = kernels(&changed, &mut cache);
+        let k = kernels(&changed);
+        let reference = value_iteration(&k, t.goal, sweeps, None);
         let cold = value_iteration(&k, t.goal, vi, None);
         let warm = value_iteration(&k, t.goal, vi, Some(&before.values));
-        assert!(cold.converged && warm.converged);
+        assert!(reference.converged && cold.converged && warm.converged);
         let mut compared = 0;
         for i in 0..changed.len() {
             let c = changed.cell(i);
             if !changed[c].is_finite() {
                 continue;
             }
-            assert_eq!(
-                cold.reaches_goal(c),
-                warm.reaches_goal(c),
-                "round {round}, {c}"
-            );
-            if cold.reaches_goal(c) {
-                compared += 1;
-                assert!(
-                    (cold.values[c] - warm.values[c]).abs() < 0.05,
-                    "round {round}, {c}: cold {} warm {}",
-                    cold.values[c],
-                    warm.values[c]
-                );
+            for (name, vm) in [("cold", &cold), ("warm", &warm)] {
+                let reaches = reference.reaches_goal(c);
+                assert_eq!(reaches, vm.reaches_goal(c), "round {round}, {name}, {c}");
+                if reaches {
+                    compared += 1;
+                    assert!(
+                        (reference.values[c] - vm.values[c]).abs() < 0.05,
+                        "round {round}, {name} at {c}: {} against the sweeps' {}",
+                        vm.values[c],
+                        reference.values[c]
+                    );
+                }
             }
         }
-        assert!(
-            compared > 500,
-            "round {round}: {compared} cells reach the goal"
-        );
+        assert!(compared > 1500, "round {round}: {compared} comparisons");
     }
 }

@@ -11,7 +11,9 @@
 //!   (`V = max_a (R + gamma * sum_{s' != s} P V(s')) / (1 - gamma P(s|s,a))`,
 //!   the same fixed point), so under deterministic kernels every cell's value
 //!   is set once and the schedule is Dijkstra's algorithm. Under stochastic
-//!   kernels in-place sweeps finish what the ordered pass leaves below `eps`.
+//!   kernels a cell may rise several times; every rise is passed on to the
+//!   cells that depend on it, so when the queue empties no backup can raise
+//!   a value.
 //!
 //! Cells the goal cannot be reached from hold a floor value worse than any path.
 
@@ -111,9 +113,6 @@ struct Solver<'a> {
     inv_move: Vec<f32>,
     floor: f32,
     goal: usize,
-    /// Some kernel has more than one outcome: the prioritised order is then
-    /// not exact and is finished by sweeps.
-    stochastic: bool,
 }
 
 impl<'a> Solver<'a> {
@@ -142,11 +141,6 @@ impl<'a> Solver<'a> {
             .fold(1.0f32, f32::max);
         let states = k.num_states().max(1) as f32;
         let floor = o.goal_reward - (worst_step.max(o.living_cost.abs()) * states * 2.0 + 10.0);
-        let stochastic = k.prob.iter().any(|&p| p < 1.0)
-            || k.p_self
-                .iter()
-                .zip(&inv_move)
-                .any(|(&p, &inv)| p > 0.0 && inv > 0.0);
         Self {
             stop,
             stopped: std::cell::Cell::new(false),
@@ -156,7 +150,6 @@ impl<'a> Solver<'a> {
             inv_move,
             floor,
             goal: k.padded_index(goal),
-            stochastic,
         }
     }
 
@@ -238,7 +231,12 @@ impl<'a> Solver<'a> {
         (sweeps, sweeps * states.len(), false)
     }
 
-    /// Prioritised asynchronous backups starting from the cells in `heap`.
+    /// Prioritised asynchronous backups starting from the cells in `heap`
+    /// (each already holding its queued value). A popped cell's
+    /// predecessors are found through its neighbourhood: every cell within
+    /// the patch radius whose kernel has an action with an outcome at that
+    /// offset (one bit mask per distinct kernel and offset, so the setup
+    /// costs the distinct kernels, not the cells).
     fn prioritised(
         &self,
         v: &mut [f32],
@@ -247,44 +245,38 @@ impl<'a> Solver<'a> {
     ) -> (usize, bool) {
         let budget = self.o.max_sweeps.saturating_mul(n_states.max(1));
         let k = self.k;
-        let a_count = k.num_actions;
-        // Reverse edges: for every cell, the (state, action) pairs with an
-        // outcome there (counting sort into one flat array).
-        let n = v.len();
-        // Calls `f(state, action, outcome cell)` for every edge that can move.
-        let edges = |f: &mut dyn FnMut(usize, usize, usize)| {
-            for s in 0..n {
-                if s == self.goal || k.kernel_of[s] == NOT_A_STATE {
+        let a_count = k.num_actions.max(1);
+        let r = k.radius as isize;
+        let side = 2 * k.radius + 1;
+        let offsets = side * side;
+        let pc = k.padded_cols() as isize;
+        let words = a_count.div_ceil(64);
+        let kernels = k.p_self.len() / a_count;
+        // masks[(kernel * offsets + o) * words + w]: bit `a` set when
+        // action `a` of that kernel can move to offset `o`.
+        let mut masks = vec![0u64; kernels * offsets * words];
+        for kid in 0..kernels {
+            for a in 0..a_count {
+                let ka = kid * a_count + a;
+                if self.inv_move[ka] == 0.0 {
                     continue;
                 }
-                let kid = k.kernel_of[s] as usize;
-                for a in 0..a_count {
-                    let ka = kid * a_count + a;
-                    if self.inv_move[ka] == 0.0 {
-                        continue;
-                    }
-                    for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
-                        f(s, a, (s as isize + k.delta[e] as isize) as usize);
-                    }
+                for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
+                    let d = k.delta[e] as isize;
+                    let dr = (d + r).div_euclid(pc);
+                    let dc = d - dr * pc;
+                    let o = ((dr + r) * side as isize + dc + r) as usize;
+                    masks[(kid * offsets + o) * words + a / 64] |= 1 << (a % 64);
                 }
             }
-        };
-        let mut rev_start = vec![0u32; n + 1];
-        edges(&mut |_, _, u| rev_start[u + 1] += 1);
-        for i in 0..n {
-            rev_start[i + 1] += rev_start[i];
         }
-        let mut fill = rev_start.clone();
-        let mut rev = vec![(0u32, 0u16); rev_start[n] as usize];
-        edges(&mut |s, a, u| {
-            rev[fill[u] as usize] = (s as u32, a as u16);
-            fill[u] += 1;
-        });
-        drop(fill);
+        let deltas: Vec<isize> = (0..offsets)
+            .map(|o| ((o / side) as isize - r) * pc + (o % side) as isize - r)
+            .collect();
 
         // The value each cell is queued with (NaN = not queued): an entry is
         // current while it matches, even if the cell has since risen a little.
-        let mut queued = vec![f32::NAN; n];
+        let mut queued = vec![f32::NAN; v.len()];
         for e in heap.iter() {
             queued[e.1 as usize] = e.0;
         }
@@ -302,21 +294,34 @@ impl<'a> Solver<'a> {
             queued[p] = f32::NAN;
             // Values only rise, so only the actions with an outcome at p can
             // improve their state.
-            for &(s, a) in &rev[rev_start[p] as usize..rev_start[p + 1] as usize] {
-                let (s, a) = (s as usize, a as usize);
-                backups += 1;
-                let ka = k.kernel_of[s] as usize * a_count + a;
-                let mut acc = 0.0f32;
-                for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
-                    acc += k.prob[e] * v[(s as isize + k.delta[e] as isize) as usize];
+            for (o, &d) in deltas.iter().enumerate() {
+                let s = (p as isize - d) as usize;
+                let kid = k.kernel_of[s];
+                if d == 0 || s == self.goal || kid == NOT_A_STATE {
+                    continue;
                 }
-                let new = (self.reward[a] + self.o.gamma * acc) * self.inv_move[ka];
-                if new > v[s] {
-                    v[s] = new;
-                    // Re-queue unless already queued within eps/100 of this value.
-                    if queued[s].is_nan() || queued[s] < new - self.o.eps * 0.01 {
-                        queued[s] = new;
-                        heap.push(Entry(new, s as u32));
+                let base = (kid as usize * offsets + o) * words;
+                for w in 0..words {
+                    let mut bits = masks[base + w];
+                    while bits != 0 {
+                        let a = w * 64 + bits.trailing_zeros() as usize;
+                        bits &= bits - 1;
+                        backups += 1;
+                        let ka = kid as usize * a_count + a;
+                        let mut acc = 0.0f32;
+                        for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
+                            acc += k.prob[e] * v[(s as isize + k.delta[e] as isize) as usize];
+                        }
+                        let new = (self.reward[a] + self.o.gamma * acc) * self.inv_move[ka];
+                        if new > v[s] {
+                            v[s] = new;
+                            // Queue unless already queued (that entry will
+                            // pass the rise on when it is popped).
+                            if queued[s].is_nan() || queued[s] < new - self.o.eps * 0.01 {
+                                queued[s] = new;
+                                heap.push(Entry(new, s as u32));
+                            }
+                        }
                     }
                 }
             }
@@ -331,31 +336,10 @@ impl<'a> Solver<'a> {
                 }
             }
         }
-        if !self.stochastic {
-            return (backups, true);
-        }
-        // Increases below eps/100 were not passed on: finish with in-place sweeps
-        // until no value moves by eps, so both schedules share a fixed point.
-        let states: Vec<usize> = (0..v.len())
-            .filter(|&p| p != self.goal && self.k.kernel_of[p] != NOT_A_STATE)
-            .collect();
-        loop {
-            let mut change = 0.0f32;
-            for &p in &states {
-                let new = self.backup(v, p);
-                if new > v[p] {
-                    change = change.max(new - v[p]);
-                    v[p] = new;
-                }
-            }
-            backups += states.len();
-            if change < self.o.eps {
-                return (backups, true);
-            }
-            if backups > budget {
-                return (backups, false);
-            }
-        }
+        // Every rise was passed on to the cells that depend on it, so no
+        // backup can raise a value now: the fixed point, under stochastic
+        // kernels as under deterministic ones.
+        (backups, true)
     }
 }
 
