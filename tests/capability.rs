@@ -303,3 +303,51 @@ fn prioritised_value_iteration_under_learned_kernels_reaches_the_sweeps_fixed_po
         assert!(compared > 1500, "round {round}: {compared} comparisons");
     }
 }
+
+/// Placeholder cells are states in which no action moves, their patches are
+/// not evaluated, and every other cell gets the kernel `from_model` gives.
+#[test]
+fn placeholder_cells_are_still_states_and_change_no_other_kernel() {
+    use hexnav::core::kernels::{KernelOptions, Kernels, PatchCache};
+    let model = load("capability-terrain.safetensors");
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let map = terrain::generate(40, terrain::TerrainOptions::default(), &mut rng).heights;
+    let flags: Vec<bool> = (0..map.len()).map(|i| i % 3 == 0).collect();
+    let plain = Kernels::from_model(
+        &map,
+        &model,
+        0.25,
+        KernelOptions::default(),
+        &mut PatchCache::new(),
+    );
+    let mut cache = PatchCache::new();
+    let some = Kernels::from_model_except(
+        &map,
+        &model,
+        0.25,
+        KernelOptions::default(),
+        &mut cache,
+        &flags,
+    );
+    assert_eq!(plain.num_states(), some.num_states());
+    let mut placeholders = 0;
+    for i in 0..map.len() {
+        let cell = map.cell(i);
+        if !map[cell].is_finite() {
+            continue;
+        }
+        for a in 0..model.num_actions() {
+            if flags[i] {
+                assert_eq!(some.outcomes(cell, a), vec![(cell, 1.0)], "{cell:?} {a}");
+            } else {
+                assert_eq!(some.outcomes(cell, a), plain.outcomes(cell, a), "{cell:?} {a}");
+            }
+        }
+        placeholders += usize::from(flags[i]);
+    }
+    assert!(placeholders > 300);
+    // Their patches were never evaluated: fewer than all the map's.
+    let mut all = PatchCache::new();
+    Kernels::from_model(&map, &model, 0.25, KernelOptions::default(), &mut all);
+    assert!(cache.misses < all.misses, "{} vs {}", cache.misses, all.misses);
+}

@@ -227,39 +227,60 @@ pub fn reachable_known(map: &HeightMap, start: Cell, max_step_m: f32) -> Vec<boo
 /// (and for known cells). A pessimistic guess at an unseen cell next to
 /// ground: it may lie as low as the lowest ground around it.
 pub fn lowest_nearby(map: &HeightMap, sources: &[bool], radius: usize) -> Vec<f32> {
+    let lowest = square_fold(map, sources, radius, f32::INFINITY, f32::min);
+    map.as_slice()
+        .iter()
+        .zip(lowest)
+        .map(|(h, l)| {
+            if h.is_nan() && l.is_finite() {
+                l
+            } else {
+                f32::NAN
+            }
+        })
+        .collect()
+}
+
+/// For every cell, the highest height among the cells within `radius` cells
+/// (Chebyshev) that `exclude` does not flag; -inf where there is none.
+pub fn square_max(map: &HeightMap, exclude: &[bool], radius: usize) -> Vec<f32> {
+    let include: Vec<bool> = exclude.iter().map(|&e| !e).collect();
+    square_fold(map, &include, radius, f32::NEG_INFINITY, f32::max)
+}
+
+/// `fold` over the heights of the `include`d cells in the square of
+/// `radius` around every cell, from `init`: a row pass, then columns.
+fn square_fold(
+    map: &HeightMap,
+    include: &[bool],
+    radius: usize,
+    init: f32,
+    fold: fn(f32, f32) -> f32,
+) -> Vec<f32> {
     let (rows, cols) = (map.rows(), map.cols());
-    let r = radius as i64;
-    // Row pass (lowest source within r along the row), then columns.
-    let mut along_rows = vec![f32::INFINITY; map.len()];
+    let heights = map.as_slice();
+    let mut along_rows = vec![init; map.len()];
     for row in 0..rows {
         for col in 0..cols {
-            let mut lowest = f32::INFINITY;
-            let lo = (col as i64 - r).max(0) as usize;
-            let hi = ((col as i64 + r) as usize).min(cols - 1);
-            for c in lo..=hi {
-                let i = row * cols + c;
-                if sources[i] {
-                    lowest = lowest.min(map.as_slice()[i]);
+            let lo = col.saturating_sub(radius);
+            let hi = (col + radius).min(cols - 1);
+            let mut acc = init;
+            for i in row * cols + lo..=row * cols + hi {
+                if include.get(i).copied().unwrap_or(false) {
+                    acc = fold(acc, heights[i]);
                 }
             }
-            along_rows[row * cols + col] = lowest;
+            along_rows[row * cols + col] = acc;
         }
     }
-    let mut out = vec![f32::NAN; map.len()];
+    let mut out = vec![init; map.len()];
     for row in 0..rows {
+        let lo = row.saturating_sub(radius);
+        let hi = (row + radius).min(rows - 1);
         for col in 0..cols {
-            let i = row * cols + col;
-            if !map.as_slice()[i].is_nan() {
-                continue;
-            }
-            let lo = (row as i64 - r).max(0) as usize;
-            let hi = ((row as i64 + r) as usize).min(rows - 1);
-            let lowest = (lo..=hi)
+            out[row * cols + col] = (lo..=hi)
                 .map(|rr| along_rows[rr * cols + col])
-                .fold(f32::INFINITY, f32::min);
-            if lowest.is_finite() {
-                out[i] = lowest;
-            }
+                .fold(init, fold);
         }
     }
     out
@@ -325,5 +346,21 @@ mod tests {
         assert!(reachable_known(&m, Cell::new(0, 3), 0.3)
             .iter()
             .all(|&r| !r));
+    }
+
+    #[test]
+    fn square_max_is_the_highest_included_cell_within_the_radius() {
+        let m = Grid::from_vec(3, 4, (0..12).map(|i| i as f32).collect()).unwrap();
+        let mut exclude = vec![false; 12];
+        let all = square_max(&m, &exclude, 1);
+        // Cell (0, 0) sees rows 0-1, columns 0-1; (1, 1) sees everything
+        // up to column 2; the corner (2, 3) its own 2 x 2.
+        assert_eq!((all[0], all[5], all[11]), (5.0, 10.0, 11.0));
+        exclude[11] = true;
+        exclude[10] = true;
+        let some = square_max(&m, &exclude, 1);
+        assert_eq!((some[5], some[11]), (9.0, 7.0));
+        assert_eq!(square_max(&m, &exclude, 0)[11], f32::NEG_INFINITY);
+        assert_eq!(square_max(&m, &exclude, 5)[0], 9.0);
     }
 }

@@ -448,6 +448,23 @@ impl Kernels {
         options: KernelOptions,
         cache: &mut PatchCache,
     ) -> Self {
+        Self::from_model_except(map, model, max_climb_m, options, cache, &[])
+    }
+
+    /// [`from_model`](Self::from_model), except that the cells flagged in
+    /// `placeholder` (row-major, one flag a cell; empty = none) are states
+    /// that share one kernel in which no action moves, and their patches are
+    /// neither encoded nor evaluated: for cells whose every action the
+    /// caller overrides (unknown ground, say), the module's answer would be
+    /// thrown away.
+    pub fn from_model_except(
+        map: &HeightMap,
+        model: &CapabilityModel,
+        max_climb_m: f32,
+        options: KernelOptions,
+        cache: &mut PatchCache,
+        placeholder: &[bool],
+    ) -> Self {
         let encoding = model.encoding(max_climb_m);
         let radius = encoding.radius();
         let a_count = model.num_actions();
@@ -466,9 +483,14 @@ impl Kernels {
         let mut scratch = vec![0.0f32; len];
         let mut cell_slot: Vec<(Cell, u32)> = Vec::with_capacity(map.len());
         let mut collided: Vec<(Cell, Vec<f32>)> = Vec::new();
+        let mut placeholders: Vec<Cell> = Vec::new();
         for i in 0..map.len() {
             let cell = map.cell(i);
             if !map[cell].is_finite() {
+                continue;
+            }
+            if placeholder.get(i).copied().unwrap_or(false) {
+                placeholders.push(cell);
                 continue;
             }
             encoding.encode(map, cell, &mut scratch);
@@ -511,6 +533,18 @@ impl Kernels {
             let alone = infer_sparse(model, input, 1, options);
             let id = builder.push(alone.get(0));
             builder.assign(*cell, id);
+        }
+        if !placeholders.is_empty() {
+            let centre = ((2 * radius + 1) * (2 * radius + 1) / 2) as u8;
+            let entries = vec![(centre, 1.0f32); a_count];
+            let starts: Vec<u32> = (0..=a_count as u32).collect();
+            let id = builder.push(KernelView {
+                starts: &starts,
+                entries: &entries,
+            });
+            for cell in placeholders {
+                builder.assign(cell, id);
+            }
         }
         builder.finish()
     }

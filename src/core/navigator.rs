@@ -1041,12 +1041,28 @@ impl Navigator {
                 out,
             );
         };
-        let mut kernels = Kernels::from_model(
+        // Unknown cells away from the window's edge have every action
+        // overridden below (only the high step crosses them), so the module
+        // is not asked about them.
+        let edge = self.actions.reach();
+        let (rows, cols) = (map.rows(), map.cols());
+        let placeholder: Vec<bool> = if p.allow_unknown {
+            (0..map.len())
+                .map(|i| {
+                    let (r, c) = (i / cols, i % cols);
+                    unknown[i] && r >= edge && c >= edge && r + edge < rows && c + edge < cols
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let mut kernels = Kernels::from_model_except(
             &map,
             &self.model,
             f32::INFINITY,
             self.kernel_options,
             &mut self.cache,
+            &placeholder,
         );
         self.override_kernels(&mut kernels, &map, &unknown, &drops, origin, goal_cell);
         let warm = self.plan.as_ref().and_then(|p| {
@@ -1184,9 +1200,16 @@ impl Navigator {
         let reach = (r / res).ceil() as i32;
         let mut inflated = vec![false; map.len()];
         if r > 0.0 {
+            // The highest known cell within the square around each cell: a
+            // cell with none above its own height plus the climb has no
+            // wall near it (most cells), and skips the exact test below.
+            let nearby_max = super::grid::square_max(map, unknown, reach.max(0) as usize);
             for (i, flag) in inflated.iter_mut().enumerate() {
                 let c = map.cell(i);
                 let h = map[c];
+                if unknown[i] || !(nearby_max[i] > h + climb) {
+                    continue;
+                }
                 'cell: for dr in -reach..=reach {
                     for dc in -reach..=reach {
                         let Some(o) = c.offset(dr, dc, rows, cols) else {

@@ -418,14 +418,11 @@ pub fn value_iteration_until(
         if p == goal_p || v[p] <= solver.floor {
             continue;
         }
-        let mut best = (f32::NEG_INFINITY, -1i8);
-        for a in 0..kernels.num_actions {
-            let q = solver.q(&v, p, a);
-            if q > best.0 {
-                best = (q, a as i8);
-            }
-        }
-        policy[cell] = best.1;
+        // The action of the self-loop-eliminated backup: at the fixed point
+        // the one whose Q (self term included) is V, and actions that never
+        // move are not looked at.
+        let (_, a) = solver.best(&v, p);
+        policy[cell] = if a == usize::MAX { -1 } else { a as i8 };
     }
     Some(ValueMap {
         values,
