@@ -331,23 +331,32 @@ fn placeholder_cells_are_still_states_and_change_no_other_kernel() {
     );
     assert_eq!(plain.num_states(), some.num_states());
     let mut placeholders = 0;
-    for i in 0..map.len() {
+    for (i, &flag) in flags.iter().enumerate() {
         let cell = map.cell(i);
         if !map[cell].is_finite() {
             continue;
         }
         for a in 0..model.num_actions() {
-            if flags[i] {
+            if flag {
                 assert_eq!(some.outcomes(cell, a), vec![(cell, 1.0)], "{cell:?} {a}");
             } else {
-                assert_eq!(some.outcomes(cell, a), plain.outcomes(cell, a), "{cell:?} {a}");
+                assert_eq!(
+                    some.outcomes(cell, a),
+                    plain.outcomes(cell, a),
+                    "{cell:?} {a}"
+                );
             }
         }
-        placeholders += usize::from(flags[i]);
+        placeholders += usize::from(flag);
     }
     assert!(placeholders > 300);
     // Their patches were never evaluated: fewer than all the map's.
     let mut all = PatchCache::new();
     Kernels::from_model(&map, &model, 0.25, KernelOptions::default(), &mut all);
-    assert!(cache.misses < all.misses, "{} vs {}", cache.misses, all.misses);
+    assert!(
+        cache.misses < all.misses,
+        "{} vs {}",
+        cache.misses,
+        all.misses
+    );
 }

@@ -265,9 +265,10 @@ fn square_fold(
             let lo = col.saturating_sub(radius);
             let hi = (col + radius).min(cols - 1);
             let mut acc = init;
-            for i in row * cols + lo..=row * cols + hi {
-                if include.get(i).copied().unwrap_or(false) {
-                    acc = fold(acc, heights[i]);
+            let span = row * cols + lo..=row * cols + hi;
+            for (&h, &inc) in heights[span.clone()].iter().zip(&include[span]) {
+                if inc {
+                    acc = fold(acc, h);
                 }
             }
             along_rows[row * cols + col] = acc;

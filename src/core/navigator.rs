@@ -1207,7 +1207,7 @@ impl Navigator {
             for (i, flag) in inflated.iter_mut().enumerate() {
                 let c = map.cell(i);
                 let h = map[c];
-                if unknown[i] || !(nearby_max[i] > h + climb) {
+                if unknown[i] || h.is_nan() || nearby_max[i] <= h + climb {
                     continue;
                 }
                 'cell: for dr in -reach..=reach {
