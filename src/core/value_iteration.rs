@@ -167,16 +167,24 @@ impl<'a> Solver<'a> {
             if inv == 0.0 {
                 continue;
             }
-            let mut acc = 0.0f32;
-            for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
-                acc += k.prob[e] * v[(p as isize + k.delta[e] as isize) as usize];
-            }
-            let q = (self.reward[a] + self.o.gamma * acc) * inv;
+            let q = self.eliminated(v, p, ka, a);
             if q > best.0 {
                 best = (q, a);
             }
         }
         best
+    }
+
+    /// The self-loop-eliminated value of action `a` (kernel-action `ka`)
+    /// at padded cell `p`: `(R + gamma * sum_{s' != p} P V(s')) / (1 - gamma P(p|p,a))`.
+    #[inline]
+    fn eliminated(&self, v: &[f32], p: usize, ka: usize, a: usize) -> f32 {
+        let k = self.k;
+        let mut acc = 0.0f32;
+        for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
+            acc += k.prob[e] * v[(p as isize + k.delta[e] as isize) as usize];
+        }
+        (self.reward[a] + self.o.gamma * acc) * self.inv_move[ka]
     }
 
     /// The self-loop-eliminated backup of padded cell `p`.
@@ -307,12 +315,7 @@ impl<'a> Solver<'a> {
                         let a = w * 64 + bits.trailing_zeros() as usize;
                         bits &= bits - 1;
                         backups += 1;
-                        let ka = kid as usize * a_count + a;
-                        let mut acc = 0.0f32;
-                        for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
-                            acc += k.prob[e] * v[(s as isize + k.delta[e] as isize) as usize];
-                        }
-                        let new = (self.reward[a] + self.o.gamma * acc) * self.inv_move[ka];
+                        let new = self.eliminated(v, s, kid as usize * a_count + a, a);
                         if new > v[s] {
                             v[s] = new;
                             // Queue unless already queued (that entry will

@@ -277,7 +277,10 @@ mod tests {
             .index_select(&batch.codes, 0)?
             .reshape((b, mm, a, f2))?;
         let floor_col = Tensor::full(g.floor, (b, 1), p.device())?;
-        let mut v = (batch.keep.affine(g.floor as f64, 0.0)? + &batch.fixed)?;
+        let keep = Tensor::from_slice(&batch.keep, (b, mm), p.device())?;
+        let fixed = Tensor::from_slice(&batch.fixed, (b, mm), p.device())?;
+        let reward = Tensor::from_slice(&g.reward, (1, 1, a), p.device())?;
+        let mut v = (keep.affine(g.floor as f64, 0.0)? + &fixed)?;
         let mut step = 0;
         loop {
             let ext = Tensor::cat(&[&v, &floor_col], 1)?;
@@ -287,13 +290,13 @@ mod tests {
             let q = p
                 .broadcast_mul(&vn)?
                 .sum(D::Minus1)?
-                .broadcast_add(&g.reward)?;
+                .broadcast_add(&reward)?;
             step += 1;
             if step >= k.max(1) {
                 return Ok(q);
             }
             let best = q.max(D::Minus1)?.maximum(g.floor)?;
-            v = ((best * &batch.keep)? + &batch.fixed)?;
+            v = ((best * &keep)? + &fixed)?;
         }
     }
 

@@ -232,16 +232,14 @@ pub struct Batch {
     pub b: usize,
     /// CIN: each cell's wall pattern, `b * m * m` (u32).
     pub codes: Tensor,
-    /// 1 at free cells other than the goal, `(b, m*m)`.
-    pub keep: Tensor,
-    /// The goal reward at the goal, the floor at walls, 0 elsewhere, `(b, m*m)`.
-    pub fixed: Tensor,
+    /// 1 at free cells other than the goal, `b * m*m`.
+    pub keep: Arc<Vec<f32>>,
+    /// The goal reward at the goal, the floor at walls, 0 elsewhere, `b * m*m`.
+    pub fixed: Arc<Vec<f32>>,
     /// VIN: free map and goal map, `(b, 2, m, m)`.
     pub image: Tensor,
     /// The expert action one-hot at labelled states, `(b * m*m, A)`.
     pub target: Tensor,
-    /// `keep` and `fixed` as the fused backup reads them.
-    pub masks: (Arc<Vec<f32>>, Arc<Vec<f32>>),
     /// Labelled states in the batch.
     pub labelled: usize,
 }
@@ -261,10 +259,8 @@ pub struct Geometry {
     pub neighbour_index: Arc<Vec<u32>>,
     /// The floor value.
     pub floor: f32,
-    /// Per action `r_n * cost`, `(1, 1, A)`.
-    pub reward: Tensor,
-    /// `reward` as the fused backup reads it.
-    pub reward_host: Arc<Vec<f32>>,
+    /// Per action `r_n * cost`.
+    pub reward: Arc<Vec<f32>>,
     /// The goal reward.
     pub goal_reward: f32,
 }
@@ -296,8 +292,7 @@ impl Geometry {
             neighbours: Tensor::from_vec(idx.clone(), m * m * f * f, device)?,
             neighbour_index: Arc::new(idx),
             floor: training_floor(m, &vi),
-            reward: Tensor::from_vec(reward.clone(), (1, 1, actions), device)?,
-            reward_host: Arc::new(reward),
+            reward: Arc::new(reward),
             goal_reward: vi.goal_reward,
         })
     }
@@ -357,11 +352,10 @@ impl Geometry {
         Ok(Batch {
             b,
             codes: Tensor::from_vec(codes, b * mm, device)?,
-            keep: Tensor::from_vec(keep.clone(), (b, mm), device)?,
-            fixed: Tensor::from_vec(fixed.clone(), (b, mm), device)?,
+            keep: Arc::new(keep),
+            fixed: Arc::new(fixed),
             image: Tensor::from_vec(image, (b, 2, m, m), device)?,
             target: Tensor::from_vec(target, (b * mm, a_count), device)?,
-            masks: (Arc::new(keep), Arc::new(fixed)),
             labelled,
         })
     }
@@ -444,15 +438,21 @@ pub fn plan(g: &Geometry, batch: &Batch, table: &Tensor, k: usize) -> candle_cor
         .contiguous()?;
     let mut backup = Backup {
         neighbours: g.neighbour_index.clone(),
-        reward: g.reward_host.clone(),
-        keep: batch.masks.0.clone(),
-        fixed: batch.masks.1.clone(),
+        reward: g.reward.clone(),
+        keep: batch.keep.clone(),
+        fixed: batch.fixed.clone(),
         floor: g.floor,
         mm,
         f2,
         out: Out::V,
     };
-    let mut v = (batch.keep.affine(g.floor as f64, 0.0)? + &batch.fixed)?;
+    let start: Vec<f32> = batch
+        .keep
+        .iter()
+        .zip(batch.fixed.iter())
+        .map(|(k, f)| k * g.floor + f)
+        .collect();
+    let mut v = Tensor::from_vec(start, (batch.b, mm), p.device())?;
     for _ in 1..k.max(1) {
         v = backup.apply(&p, &v)?;
     }
