@@ -49,10 +49,11 @@ hexnav:
       base_height_m: 0.15           # base frame height above the ground under the feet [m]
       inpaint_m: 0.0                # then plan over unknown cells this close to known ground at the lowest known height beside them (gaps between lidar rings); 0 = off [m]
       allow_unknown: true           # then plan over the remaining unknown cells as rough ground only the high step crosses (as Nav2 plans through unknown space) [bool]
+      refuse_unknown_after_stall: true  # with allow_unknown: a stall on the high step into an unknown cell refuses that cell to every step while it stays unknown (unseen ground the body cannot enter from one side is most often a slope or drop it fits on from none) [bool]
       drop_estimate_m: 0.8          # with allow_unknown: unknown cells this close to a stalled step and to ground reachable through seen cells are guessed at the lowest such ground, and a step down into one from a known cell beyond its gait's limit never succeeds (a ledge's unseen foot); 0 = off [m]
       enforce_climb_limits: true    # a move the map shows beyond its gait's climb limit never succeeds, whatever the module predicts (a safety net at the limits) [bool]
       inflation_m: 0.28             # cells with their centre this close to a wall (a cell higher than the highest step) cannot be entered [m]
-      stall_timeout_s: 1.5          # a planned step the robot has not come 5 cm closer to in this long is marked failing there (with the weaker gaits) and replanned around; 0 = never [s]
+      stall_timeout_s: 1.5          # a robot whose base has not moved 5 cm in this long has stalled: each first step it was commanded meanwhile (for a cycle or more) is marked failing there, with the weaker gaits, and replanned around; 0 = never [s]
       distrust_after_stalls: 1      # stalls on steps the map shows within the gait's limit into one cell before its lidar height is not trusted (planned as unknown until the robot stands in it: drift smears a ledge's top past its edge, in the ledge's shadow); 0 = never [stalls]
       forget_stalls_on_no_path: true   # when no path is left, forget the failed steps and distrusted cells and plan again (as Nav2's recovery clears its costmap) [bool]
     timeouts:

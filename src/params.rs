@@ -243,6 +243,12 @@ pub struct PlannerParams {
     /// and nothing of a step down until past it; the plan corrects itself
     /// as the cells are seen.
     pub allow_unknown: bool,
+    /// With `allow_unknown`: a stall on the high step into an unknown cell
+    /// refuses that cell to every step while it stays unknown (not only to
+    /// the step that stalled), as a stall on seen ground distrusts its
+    /// height: unseen ground the high step cannot enter from one side is
+    /// most often a slope or a drop the body does not fit on from any.
+    pub refuse_unknown_after_stall: bool,
     /// With `allow_unknown`: each unknown cell within this of a cell where
     /// a step stalled, and of ground the robot can reach through seen
     /// cells (moves within the highest step), is estimated at the lowest
@@ -257,11 +263,12 @@ pub struct PlannerParams {
     /// succeeds, whatever the capability module predicts: a safety net for
     /// the module's errors within a few centimetres of a limit.
     pub enforce_climb_limits: bool,
-    /// A planned step the robot has not come 5 cm closer to in this long
-    /// while walking its plan (it stalled: the step was beyond its gait, or
-    /// the body did not fit) is marked as failing at that cell, with the
-    /// same direction's weaker gaits, and the Navigator replans without it
-    /// (like Nav2's progress checker). 0 = never [s].
+    /// A robot whose base has not moved 5 cm in this long while walking its
+    /// plan has stalled (a step beyond its gait, or a body that did not
+    /// fit): every first step it was commanded meanwhile for a tripod cycle
+    /// or more is marked as failing at its cell, with the same direction's
+    /// weaker gaits, and the Navigator replans without them (like Nav2's
+    /// progress checker). 0 = never [s].
     pub stall_timeout_s: f64,
     /// A stall on a step whose cells the planning map shows within the
     /// gait's climb limit of each other proves the map wrong there; after
@@ -300,6 +307,7 @@ impl Default for PlannerParams {
             base_height_m: 0.15,
             inpaint_m: 0.0,
             allow_unknown: true,
+            refuse_unknown_after_stall: true,
             drop_estimate_m: 0.8,
             enforce_climb_limits: true,
             stall_timeout_s: 1.5,

@@ -328,6 +328,7 @@ fn placeholder_cells_are_still_states_and_change_no_other_kernel() {
         KernelOptions::default(),
         &mut cache,
         &flags,
+        &[],
     );
     assert_eq!(plain.num_states(), some.num_states());
     let mut placeholders = 0;
@@ -359,4 +360,40 @@ fn placeholder_cells_are_still_states_and_change_no_other_kernel() {
         cache.misses,
         all.misses
     );
+}
+
+/// Neighbours flagged level read as ground at the centre's height (mask
+/// 1), whatever the map holds for them; the centre itself and unflagged
+/// cells are encoded as without the flags.
+#[test]
+fn level_neighbours_read_as_the_centres_height() {
+    let enc = hexnav::core::capability::PatchEncoding {
+        size: 3,
+        height_scale_m: 0.1,
+        clip: 5.0,
+    };
+    let mut map = hexnav::core::grid::Grid::filled(3, 3, 0.2f32);
+    let (centre, east, north) = (
+        hexnav::core::grid::Cell::new(1, 1),
+        hexnav::core::grid::Cell::new(1, 2),
+        hexnav::core::grid::Cell::new(2, 1),
+    );
+    map[east] = 0.5;
+    map[north] = f32::NAN;
+    let len = enc.input_len();
+    let (mut plain, mut level) = (vec![0.0; len], vec![0.0; len]);
+    enc.encode(&map, centre, &mut plain);
+    let mut flags = vec![false; 9];
+    flags[map.index(east)] = true;
+    flags[map.index(north)] = true;
+    flags[map.index(centre)] = true;
+    enc.encode_level(&map, centre, &flags, &mut level);
+    let (e, n) = (enc.index_of(centre, east), enc.index_of(centre, north));
+    assert!((plain[e] - 3.0).abs() < 1e-5, "{plain:?}");
+    assert_eq!((plain[n], plain[9 + n]), (5.0, 0.0), "no ground: a wall");
+    assert_eq!((level[e], level[9 + e]), (0.0, 1.0));
+    assert_eq!((level[n], level[9 + n]), (0.0, 1.0));
+    for i in (0..9).filter(|&i| i != e && i != n) {
+        assert_eq!((plain[i], plain[9 + i]), (level[i], level[9 + i]), "{i}");
+    }
 }

@@ -279,3 +279,106 @@ fn stalls_that_leave_no_path_are_forgotten_and_planned_again() {
         "it kept trying: {forgot:?} vs {kept:?}"
     );
 }
+
+/// A robot that stalls standing on a cell boundary, its odometry noise
+/// moving it across and back every message: each flip gives the plan a new
+/// first step (from the other cell), and neither is ever commanded for the
+/// whole stall timeout. It is still found stalled, with both steps blamed.
+#[test]
+fn a_stall_on_a_cell_boundary_is_still_a_stall() {
+    let mut nav = navigator();
+    let mut recording = demo::recording(6.0, 1_000_000_000);
+    let mut flip = false;
+    for (_, _, msg) in recording.iter_mut() {
+        if let DemoMessage::Odometry(o) = msg {
+            // x = 0 is the boundary between two cells; 8 mm apart is far
+            // less than the 5 cm that counts as moving.
+            o.pose.pose.position.x = if flip { 0.004 } else { -0.004 };
+            flip = !flip;
+        }
+    }
+    let mut first_cells = std::collections::BTreeSet::new();
+    for (t, _, msg) in &recording {
+        for out in feed(&mut nav, *t, msg) {
+            if let Output::Skipped { kind, reason } = out {
+                panic!("skipped {kind:?}: {reason}");
+            }
+        }
+        if let Some(p) = nav.current_plan() {
+            if let Some(&c) = p.path_cells.first() {
+                first_cells.insert((p.origin.0 + c.col as i64, p.origin.1 + c.row as i64));
+            }
+        }
+    }
+    assert!(
+        first_cells.len() >= 2,
+        "the plan started from {first_cells:?}"
+    );
+    let stalls = nav.counters().stalls;
+    // 1.5 s windows over about 5.5 s of walking: a stall in each, with
+    // both cells' steps blamed in the first.
+    assert!(stalls >= 2, "{:?}", nav.counters());
+}
+
+/// A global cell of a path, and whether the plan knew it.
+type PathCell = ((i64, i64), bool);
+
+/// A robot that never moves stalls on its first step, the high step into
+/// a cell its lidar never saw: with `planner.refuse_unknown_after_stall`
+/// no later path enters that cell (while it stays unknown), from any side;
+/// without, the cell is only closed to the step that stalled.
+#[test]
+fn a_stall_into_an_unknown_cell_refuses_the_cell() {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("params/capability-hexapod.safetensors");
+    let model = CapabilityModel::from_safetensors(&std::fs::read(path).unwrap()).unwrap();
+    let recording = demo::recording(20.0, 1_000_000_000);
+    let run = |refuse: bool| {
+        let mut params = Params::default();
+        params.planner.refuse_unknown_after_stall = refuse;
+        params.planner.forget_stalls_on_no_path = false;
+        // The cells around the robot unseen, as a real lidar's blind ring.
+        params.filters.min_range_m = 1.0;
+        let mut nav = Navigator::new(params, model.clone()).unwrap();
+        // The global cells of each plan's path, and which were unknown,
+        // with the stalls found before it was planned.
+        let mut paths: Vec<(usize, Vec<PathCell>)> = Vec::new();
+        let mut planned = 0;
+        for (t, _, msg) in &recording {
+            feed(&mut nav, *t, msg);
+            if let Some(p) = nav.current_plan() {
+                if p.planned_ns != planned {
+                    planned = p.planned_ns;
+                    let cells = p
+                        .path_cells
+                        .iter()
+                        .map(|c| {
+                            let g = (p.origin.0 + c.col as i64, p.origin.1 + c.row as i64);
+                            (g, p.unknown[p.map.index(*c)])
+                        })
+                        .collect();
+                    paths.push((nav.counters().stalls, cells));
+                }
+            }
+        }
+        (nav.counters(), paths)
+    };
+    for refuse in [true, false] {
+        let (counters, paths) = run(refuse);
+        assert!(counters.stalls > 0, "{counters:?}");
+        let (_, first) = paths.first().expect("a plan");
+        let (target, unknown) = first[1];
+        assert!(unknown, "the first step goes into the blind ring");
+        // Plans after the first stall (on that first step: the robot never
+        // moved).
+        let later = paths
+            .iter()
+            .filter(|(stalls, p)| *stalls > 0 && p.iter().any(|&(g, u)| g == target && u))
+            .count();
+        if refuse {
+            assert_eq!(later, 0, "{target:?} entered again");
+        } else {
+            assert!(later > 0, "without refusing, {target:?} stays on paths");
+        }
+    }
+}

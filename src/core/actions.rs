@@ -252,4 +252,12 @@ impl ActionSet {
             .max()
             .unwrap_or(0)
     }
+
+    /// The highest climb of any action [m] (0 for none).
+    pub fn max_climb(&self) -> f32 {
+        self.actions
+            .iter()
+            .map(|a| a.max_climb_m)
+            .fold(0.0f32, f32::max)
+    }
 }

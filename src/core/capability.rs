@@ -55,6 +55,15 @@ impl PatchEncoding {
     /// too high to climb) and mask 0; if the centre has no ground the whole
     /// mask is 0.
     pub fn encode(&self, map: &HeightMap, cell: Cell, out: &mut [f32]) {
+        self.encode_level(map, cell, &[], out);
+    }
+
+    /// [`encode`](Self::encode), except that the neighbours flagged in
+    /// `level` (row-major, one flag a cell; empty = none) read as ground
+    /// level with the centre, whatever their height: cells nobody has seen,
+    /// whose own steps the caller decides, so that what a seen cell's
+    /// kernel says does not hang on the height they were filled with.
+    pub fn encode_level(&self, map: &HeightMap, cell: Cell, level: &[bool], out: &mut [f32]) {
         let f = self.size;
         let r = self.radius() as i32;
         let (values, mask) = out.split_at_mut(f * f);
@@ -64,7 +73,14 @@ impl PatchEncoding {
                 let k = i * f + j;
                 let h = cell
                     .offset(i as i32 - r, j as i32 - r, map.rows(), map.cols())
-                    .map(|c| map[c])
+                    .map(|c| {
+                        let unseen = c != cell && level.get(map.index(c)).copied().unwrap_or(false);
+                        if unseen {
+                            centre
+                        } else {
+                            map[c]
+                        }
+                    })
                     .filter(|h| h.is_finite() && centre.is_finite());
                 match h {
                     Some(h) => {

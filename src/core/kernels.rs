@@ -448,7 +448,7 @@ impl Kernels {
         options: KernelOptions,
         cache: &mut PatchCache,
     ) -> Self {
-        Self::from_model_except(map, model, max_climb_m, options, cache, &[])
+        Self::from_model_except(map, model, max_climb_m, options, cache, &[], &[])
     }
 
     /// [`from_model`](Self::from_model), except that the cells flagged in
@@ -456,7 +456,9 @@ impl Kernels {
     /// that share one kernel in which no action moves, and their patches are
     /// neither encoded nor evaluated: for cells whose every action the
     /// caller overrides (unknown ground, say), the module's answer would be
-    /// thrown away.
+    /// thrown away. The cells flagged in `level` read as level with the
+    /// centre of every other cell's patch ([`encode_level`](crate::core::capability::PatchEncoding::encode_level)).
+    #[allow(clippy::too_many_arguments)]
     pub fn from_model_except(
         map: &HeightMap,
         model: &CapabilityModel,
@@ -464,6 +466,7 @@ impl Kernels {
         options: KernelOptions,
         cache: &mut PatchCache,
         placeholder: &[bool],
+        level: &[bool],
     ) -> Self {
         let encoding = model.encoding(max_climb_m);
         let radius = encoding.radius();
@@ -493,7 +496,7 @@ impl Kernels {
                 placeholders.push(cell);
                 continue;
             }
-            encoding.encode(map, cell, &mut scratch);
+            encoding.encode_level(map, cell, level, &mut scratch);
             let h = patch_hash(&scratch);
             let next = cache.index.len() as u32;
             let slot = *cache.index.entry(h).or_insert(next);

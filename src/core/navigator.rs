@@ -40,9 +40,8 @@ use crate::params::Params;
 /// riser's edge would otherwise give the cell the other side's height).
 const STAND_MARGIN_M: f64 = 0.03;
 
-/// A planned step counts as progressing while the base gets this much
-/// closer to its cell's centre within `planner.stall_timeout_s` [m] (more
-/// than a slipping foot moves it).
+/// The robot counts as walking while its base moves this far within
+/// `planner.stall_timeout_s` [m] (more than a slipping foot moves it).
 const STALL_PROGRESS_M: f64 = 0.05;
 
 /// True if a stall stepping from `from` to `to` with a gait climbing
@@ -63,6 +62,35 @@ pub fn stall_disproves_target(
 /// cell guessed at `guess_m` (NaN = no guess) drops more than `limit_m`.
 pub fn steps_off_ledge(from_m: f32, guess_m: f32, limit_m: f32) -> bool {
     guess_m.is_finite() && from_m - guess_m > limit_m + CLIMB_TOLERANCE_M
+}
+
+/// The robot's progress along a plan since it last moved.
+#[derive(Debug, Clone)]
+struct Walking {
+    /// When the base was last [`STALL_PROGRESS_M`] from `anchor` [ns].
+    since_ns: u64,
+    /// The last odometry seen [ns].
+    last_ns: u64,
+    /// Where the base was then (odom frame) [m].
+    anchor: (f64, f64),
+    /// The first steps commanded since.
+    tried: Vec<TriedStep>,
+}
+
+/// A first step commanded while the robot did not move.
+#[derive(Debug, Clone)]
+struct TriedStep {
+    /// Its global cell.
+    from: (i64, i64),
+    /// Its action.
+    action: usize,
+    /// For how long it was the step commanded [ns].
+    commanded_ns: u64,
+    /// The global target cell a stall on it proves the map wrong about.
+    disproves: Option<(i64, i64)>,
+    /// The global target cell, if the map did not know it (a stall on the
+    /// high step into it refuses it).
+    unknown_target: Option<(i64, i64)>,
 }
 
 /// One input, borrowed from the caller.
@@ -228,14 +256,16 @@ pub struct Navigator {
     /// Raised by the caller when a plan in flight is no longer wanted.
     cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     counters: Counters,
-    /// The step being walked: global cell, action, since when it last made
-    /// progress [ns], and its best distance to the step's cell centre [m].
-    walking: Option<((i64, i64), usize, u64, f64)>,
+    /// The robot's progress along the plan (see [`Navigator::check_stall`]).
+    walking: Option<Walking>,
     /// Steps that stalled: (global cell, action).
     failed: std::collections::BTreeSet<((i64, i64), usize)>,
     /// Global cells whose lidar height stalls proved wrong, and how many
     /// times (distrusted from `planner.distrust_after_stalls`).
     disproved: std::collections::BTreeMap<(i64, i64), u32>,
+    /// Unknown global cells a high step into stalled: no step enters them
+    /// while they stay unknown.
+    refused: std::collections::BTreeSet<(i64, i64)>,
     last_raster: RasterStats,
 }
 
@@ -380,6 +410,7 @@ impl Navigator {
             walking: None,
             failed: std::collections::BTreeSet::new(),
             disproved: std::collections::BTreeMap::new(),
+            refused: std::collections::BTreeSet::new(),
             last_raster: RasterStats::default(),
         })
     }
@@ -805,7 +836,11 @@ impl Navigator {
     /// empty (the lidar never sees there), so its cell, and without
     /// `planner.allow_unknown` the unknown cells of the body's footprint,
     /// get the height of the ground under the base (once any cell around
-    /// the robot is known).
+    /// the robot is known). A height of the robot's own cell further from
+    /// the ground under the base than the highest step climbs is wrong (the
+    /// robot stands there): a wall's face smeared into the cell by drift,
+    /// seen from a cell boundary the base never stood well inside. It too
+    /// takes the ground under the base.
     fn start_cell(&self, map: &mut HeightMap, robot: &Isometry3<f64>) -> Option<Cell> {
         let grid = self.grid.as_ref()?;
         let v = robot.translation.vector;
@@ -837,6 +872,10 @@ impl Navigator {
         }
         if !map[cell].is_finite() && !any_known {
             return None;
+        }
+        let ground = self.ground_under(robot);
+        if (map[cell] - ground).abs() > self.actions.max_climb() + CLIMB_TOLERANCE_M {
+            map[cell] = ground;
         }
         if any_known {
             // The feet stand on the ground under the base; the cells around
@@ -992,12 +1031,7 @@ impl Navigator {
         // Guesses at the unseen feet of ledges: the lowest ground the robot
         // can reach through seen cells, near each unknown cell.
         let drops = if p.allow_unknown && p.drop_estimate_m > 0.0 {
-            let climb = self
-                .actions
-                .actions
-                .iter()
-                .map(|a| a.max_climb_m)
-                .fold(0.0f32, f32::max);
+            let climb = self.actions.max_climb();
             let reach = super::grid::reachable_known(&map, start, climb + CLIMB_TOLERANCE_M);
             let radius = (p.drop_estimate_m / grid.resolution() + 1e-9).floor() as usize;
             let mut guesses = super::grid::lowest_nearby(&map, &reach, radius);
@@ -1063,6 +1097,7 @@ impl Navigator {
             self.kernel_options,
             &mut self.cache,
             &placeholder,
+            if p.allow_unknown { &unknown } else { &[] },
         );
         self.override_kernels(&mut kernels, &map, &unknown, &drops, origin, goal_cell);
         let warm = self.plan.as_ref().and_then(|p| {
@@ -1115,13 +1150,16 @@ impl Navigator {
             }
             Err(PlanError::NoPath { .. })
                 if self.params.planner.forget_stalls_on_no_path
-                    && !(self.failed.is_empty() && self.disproved.is_empty()) =>
+                    && !(self.failed.is_empty()
+                        && self.disproved.is_empty()
+                        && self.refused.is_empty()) =>
             {
                 // Recovery (as Nav2 clears its costmap): what the stalls
                 // taught may be what walls the robot in (a step that failed
                 // once on a foot's placement); forget it and plan again.
                 self.failed.clear();
                 self.disproved.clear();
+                self.refused.clear();
                 self.counters.stall_resets += 1;
                 self.replan(now_ns, goal, robot, out);
             }
@@ -1189,11 +1227,7 @@ impl Navigator {
             .iter()
             .map(|a| a.max_climb_m)
             .fold(f32::INFINITY, f32::min);
-        let climb = actions
-            .actions
-            .iter()
-            .map(|a| a.max_climb_m)
-            .fold(0.0f32, f32::max);
+        let climb = actions.max_climb();
         // Inflation: cells too close to a wall for the body.
         let res = self.params.grid.resolution_m;
         let r = self.params.planner.inflation_m;
@@ -1231,6 +1265,16 @@ impl Navigator {
         }
         let is_inflated = |c: Cell| inflated[c.row * cols + c.col] && c != goal;
         let allow_unknown = self.params.planner.allow_unknown;
+        // Unknown cells a high step into stalled: entered by no step.
+        let mut refused = vec![false; map.len()];
+        for &(gx, gy) in &self.refused {
+            let (c, r) = (gx - origin.0, gy - origin.1);
+            if c >= 0 && r >= 0 && (c as usize) < cols && (r as usize) < rows {
+                let i = r as usize * cols + c as usize;
+                refused[i] = unknown[i];
+            }
+        }
+        let is_refused = |c: Cell| refused[c.row * cols + c.col] && c != goal;
         // Cells whose 3 x 3 neighbourhood holds an unknown or inflated cell,
         // a failed step or (with enforce) a step beyond the lowest limit.
         let marked: Vec<bool> = (0..map.len())
@@ -1278,7 +1322,7 @@ impl Navigator {
             let clear = (-1..=1).all(|dr| {
                 (-1..=1).all(|dc| {
                     c.offset(dr, dc, rows, cols)
-                        .is_some_and(|o| !is_inflated(o))
+                        .is_some_and(|o| !is_inflated(o) && !is_refused(o))
                 })
             });
             clear.then_some(0)
@@ -1289,7 +1333,7 @@ impl Navigator {
             }
             let act = actions.actions.get(a)?;
             let to = c.offset(act.drow, act.dcol, rows, cols)?;
-            if is_inflated(to) {
+            if is_inflated(to) || is_refused(to) {
                 return Some(None);
             }
             let within = (map[to] - map[c]).abs() <= act.max_climb_m + CLIMB_TOLERANCE_M;
@@ -1312,10 +1356,14 @@ impl Navigator {
         });
     }
 
-    /// While the robot walks a plan: if it has stayed in its cell with the
-    /// same first step for `planner.stall_timeout_s`, that step (cell and
+    /// While the robot walks a plan: if its base has not moved
+    /// [`STALL_PROGRESS_M`] for `planner.stall_timeout_s`, the first steps
+    /// it was commanded meanwhile for a tripod cycle or more (cell and
     /// action, and the same direction with every gait that clears no more)
-    /// is marked failing and the next step replans.
+    /// are marked failing and the next step replans. Every step of the
+    /// window is blamed, not only the last: a robot standing on a cell
+    /// boundary flips between two cells' steps as odometry noise moves it
+    /// across, and neither may ever be commanded for the whole timeout.
     fn check_stall(&mut self, now_ns: u64) {
         let timeout = self.params.planner.stall_timeout_s;
         if timeout <= 0.0
@@ -1337,72 +1385,100 @@ impl Navigator {
             return;
         };
         let v = robot.translation.vector;
-        if grid.cell_of(v.x, v.y) != Some(cell) {
-            return; // moved on: follow() takes it from here
-        }
+        let at = (v.x, v.y);
+        let walking = match self.walking.as_mut() {
+            Some(w) if (at.0 - w.anchor.0).hypot(at.1 - w.anchor.1) < STALL_PROGRESS_M => w,
+            _ => {
+                // Progress (or a first plan): a new window from here.
+                self.walking = Some(Walking {
+                    since_ns: now_ns,
+                    last_ns: now_ns,
+                    anchor: at,
+                    tried: Vec::new(),
+                });
+                return;
+            }
+        };
+        let dt = now_ns.saturating_sub(walking.last_ns);
+        walking.last_ns = now_ns;
+        // The step commanded since the last odometry: the plan's first,
+        // whichever cell odometry now puts the robot in.
         let global = (
             plan.origin.0 + cell.col as i64,
             plan.origin.1 + cell.row as i64,
         );
-        // Progress: the distance to the step's cell centre, which must
-        // shrink by STALL_PROGRESS_M within the timeout.
-        let target = self
-            .actions
-            .actions
-            .get(action)
-            .and_then(|act| cell.offset(act.drow, act.dcol, grid.size(), grid.size()));
-        let left = target.map_or(0.0, |t| {
-            let (x, y) = grid.cell_centre(t);
-            (x - v.x).hypot(y - v.y)
-        });
-        match self.walking {
-            Some((g, a, _, best))
-                if g == global && a == action && left < best - STALL_PROGRESS_M =>
-            {
-                self.walking = Some((global, action, now_ns, left));
+        match walking
+            .tried
+            .iter_mut()
+            .find(|t| t.from == global && t.action == action)
+        {
+            Some(t) => t.commanded_ns += dt,
+            None => {
+                // The map said the step was within the gait's limit: a
+                // stall on it proves the map wrong about the target.
+                let target = self.actions.actions.get(action).and_then(|act| {
+                    Some((
+                        act,
+                        cell.offset(act.drow, act.dcol, grid.size(), grid.size())?,
+                    ))
+                });
+                let disproves = target.and_then(|(act, t)| {
+                    stall_disproves_target(&plan.map, &plan.unknown, cell, t, act.max_climb_m)
+                        .then(|| (plan.origin.0 + t.col as i64, plan.origin.1 + t.row as i64))
+                });
+                let unknown_target = target.and_then(|(_, t)| {
+                    plan.unknown[plan.map.index(t)]
+                        .then(|| (plan.origin.0 + t.col as i64, plan.origin.1 + t.row as i64))
+                });
+                walking.tried.push(TriedStep {
+                    from: global,
+                    action,
+                    commanded_ns: dt,
+                    disproves,
+                    unknown_target,
+                });
             }
-            Some((g, a, since, _)) if g == global && a == action => {
-                if now_ns.saturating_sub(since) as f64 / 1e9 >= timeout {
-                    // A gait that clears no more than the one that stalled
-                    // cannot make that step either.
-                    if let Some(stalled) = self.actions.actions.get(action) {
-                        for (a, other) in self.actions.actions.iter().enumerate() {
-                            if other.drow == stalled.drow
-                                && other.dcol == stalled.dcol
-                                && other.max_climb_m <= stalled.max_climb_m
-                            {
-                                self.failed.insert((global, a));
-                            }
-                        }
-                    }
-                    self.failed.insert((global, action));
-                    // The map said the step was within the gait's limit:
-                    // it is wrong about the target cell.
-                    if self.params.planner.distrust_after_stalls > 0 {
-                        if let (Some(t), Some(act)) = (target, self.actions.actions.get(action)) {
-                            if stall_disproves_target(
-                                &plan.map,
-                                &plan.unknown,
-                                cell,
-                                t,
-                                act.max_climb_m,
-                            ) {
-                                let g =
-                                    (plan.origin.0 + t.col as i64, plan.origin.1 + t.row as i64);
-                                *self.disproved.entry(g).or_insert(0) += 1;
-                            }
-                        }
-                    }
-                    self.counters.stalls += 1;
-                    self.walking = None;
-                    self.dirty = true;
-                    // Replan now, whatever the period.
-                    if let Some(p) = self.plan.as_mut() {
-                        p.planned_ns = 0;
+        }
+        if (now_ns.saturating_sub(walking.since_ns) as f64) < timeout * 1e9 {
+            return;
+        }
+        let cycle_ns = (self.params.gaits.cycle_s * 1e9) as u64;
+        let tried = std::mem::take(&mut walking.tried);
+        self.walking = None;
+        let mut blamed = false;
+        for step in tried.iter().filter(|t| t.commanded_ns >= cycle_ns) {
+            blamed = true;
+            // A gait that clears no more than the one that stalled cannot
+            // make that step either.
+            if let Some(stalled) = self.actions.actions.get(step.action) {
+                for (a, other) in self.actions.actions.iter().enumerate() {
+                    if other.drow == stalled.drow
+                        && other.dcol == stalled.dcol
+                        && other.max_climb_m <= stalled.max_climb_m
+                    {
+                        self.failed.insert((step.from, a));
                     }
                 }
             }
-            _ => self.walking = Some((global, action, now_ns, left)),
+            self.failed.insert((step.from, step.action));
+            if self.params.planner.distrust_after_stalls > 0 {
+                if let Some(g) = step.disproves {
+                    *self.disproved.entry(g).or_insert(0) += 1;
+                }
+            }
+            if self.params.planner.refuse_unknown_after_stall {
+                if let Some(g) = step.unknown_target {
+                    self.refused.insert(g);
+                }
+            }
+            self.counters.stalls += 1;
+        }
+        if blamed {
+            self.dirty = true;
+            // Replan now, whatever the period.
+            if let Some(p) = self.plan.as_mut() {
+                p.planned_ns = 0;
+            }
         }
     }
 
@@ -1617,6 +1693,35 @@ impl Navigator {
 mod tests {
     use super::*;
     use crate::core::grid::Grid;
+
+    /// The robot's own cell: a lidar height further from the ground under
+    /// the base than the highest step climbs is replaced by that ground; a
+    /// nearer one (a kerb the base straddles) is kept.
+    #[test]
+    fn the_robots_cell_stands_at_the_ground_under_it_when_the_map_is_far_off() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("params/capability-hexapod.safetensors");
+        let model = CapabilityModel::from_safetensors(&std::fs::read(path).unwrap()).unwrap();
+        let mut nav = Navigator::new(Params::default(), model).unwrap();
+        let robot = isometry_from_xyz_rpy([0.1, 0.1, 0.15], [0.0, 0.0, 0.0]);
+        let mut odom = Odometry::default();
+        odom.header.frame_id = "odom".into();
+        odom.child_frame_id = "base_link".into();
+        odom.pose.pose = pose_from_isometry(&robot);
+        nav.handle(1_000_000_000, Input::Odometry(&odom));
+        let n = nav.grid().expect("a grid from odometry").size();
+        let cell = nav.grid().unwrap().cell_of(0.1, 0.1).unwrap();
+        for (lidar, expected) in [(0.9f32, 0.0f32), (-0.5, 0.0), (0.2, 0.2), (0.0, 0.0)] {
+            let mut map = Grid::filled(n, n, 0.0f32);
+            map[cell] = lidar;
+            assert_eq!(nav.start_cell(&mut map, &robot), Some(cell));
+            assert!(
+                (map[cell] - expected).abs() < 1e-6,
+                "{lidar}: {}",
+                map[cell]
+            );
+        }
+    }
 
     #[test]
     fn a_warm_start_follows_the_window_and_needs_the_same_goal() {

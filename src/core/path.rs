@@ -22,8 +22,8 @@ pub enum RolloutError {
     /// The policy has no action at a cell (no way to the goal from there).
     #[error("dead end at {0}: no way to the goal from there")]
     DeadEnd(Cell),
-    /// The policy's most likely outcome is to stay put.
-    #[error("stuck at {0}: the chosen action most likely fails")]
+    /// The policy's action never moves from there.
+    #[error("stuck at {0}: the chosen action never moves")]
     Stuck(Cell),
     /// The policy revisits a cell.
     #[error("loop at {0}")]
@@ -31,7 +31,9 @@ pub enum RolloutError {
 }
 
 /// Follows the argmax policy from `start`, taking each action's most likely
-/// outcome under the kernels, until the goal.
+/// outcome under the kernels other than staying put (an action that may
+/// fail is tried again until it moves: value iteration priced that in),
+/// until the goal.
 pub fn rollout(
     kernels: &Kernels,
     values: &ValueMap,
@@ -53,7 +55,7 @@ pub fn rollout(
             kernels
                 .outcomes(cur, a)
                 .into_iter()
-                .filter(|&(c, _)| c == cur || kernels.is_state(c)),
+                .filter(|&(c, _)| c != cur && kernels.is_state(c)),
         )
         .unwrap_or(cur);
         if next == cur {
@@ -69,4 +71,45 @@ pub fn rollout(
         cur = next;
     }
     Ok(Path { cells, actions })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::actions::Mechanism;
+    use crate::core::env::{maze, Dynamics};
+    use crate::core::planner::plan;
+    use crate::core::value_iteration::ViOptions;
+
+    /// A corridor whose every step moves with probability 0.4 (and slips
+    /// in place otherwise): the path still leads along it to the goal,
+    /// where taking the most likely outcome, staying, would call it stuck.
+    #[test]
+    fn an_action_that_may_fail_is_followed_where_it_moves() {
+        let (mz, _) = maze::from_ascii("S....G\n").unwrap();
+        let mut dynamics = Dynamics::maze(Mechanism::News);
+        dynamics.slip = 0.6;
+        let k = Kernels::from_dynamics(&mz.heights(), &dynamics);
+        let east = dynamics
+            .actions
+            .actions
+            .iter()
+            .position(|a| (a.drow, a.dcol) == (0, 1))
+            .unwrap();
+        let mut outcomes = k.outcomes(Cell::new(0, 0), east);
+        outcomes.sort_by(|a, b| a.1.total_cmp(&b.1));
+        assert_eq!(outcomes.len(), 2);
+        assert_eq!(outcomes[1].0, Cell::new(0, 0), "staying is the most likely");
+        let p = plan(
+            &k,
+            Cell::new(0, 0),
+            Cell::new(0, 5),
+            ViOptions::default(),
+            None,
+        )
+        .unwrap();
+        let cells: Vec<Cell> = (0..6).map(|c| Cell::new(0, c)).collect();
+        assert_eq!(p.path.cells, cells);
+        assert!(p.path.actions.iter().all(|&a| a == east));
+    }
 }

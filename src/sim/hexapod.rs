@@ -169,12 +169,7 @@ impl Hexapod {
     /// A hexapod standing at `start`.
     pub fn new(params: HexapodParams, start: Pose2) -> Self {
         let dynamics = true_dynamics();
-        let high_climb_m = dynamics
-            .actions
-            .actions
-            .iter()
-            .map(|a| a.max_climb_m)
-            .fold(0.0f32, f32::max);
+        let high_climb_m = dynamics.actions.max_climb();
         Self {
             params,
             dynamics,
