@@ -10,11 +10,14 @@ use hexnav::demo::{self, DemoMessage};
 use hexnav::msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
 use hexnav::params::Params;
 
-fn navigator() -> Navigator {
+fn model() -> CapabilityModel {
     let path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("params/capability-hexapod.safetensors");
-    let model = CapabilityModel::from_safetensors(&std::fs::read(path).unwrap()).unwrap();
-    Navigator::new(Params::default(), model).unwrap()
+    CapabilityModel::from_safetensors(&std::fs::read(path).unwrap()).unwrap()
+}
+
+fn navigator() -> Navigator {
+    Navigator::new(Params::default(), model()).unwrap()
 }
 
 fn feed(nav: &mut Navigator, now: u64, msg: &DemoMessage) -> Vec<Output> {
@@ -249,9 +252,7 @@ fn a_raised_cancel_flag_gives_the_plan_up_and_the_next_input_plans() {
 /// without that it stops with no path.
 #[test]
 fn stalls_that_leave_no_path_are_forgotten_and_planned_again() {
-    let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("params/capability-hexapod.safetensors");
-    let model = CapabilityModel::from_safetensors(&std::fs::read(path).unwrap()).unwrap();
+    let model = model();
     let recording = demo::recording(40.0, 1_000_000_000);
     let run = |forget: bool| {
         let mut params = Params::default();
@@ -329,9 +330,7 @@ type PathCell = ((i64, i64), bool);
 /// without, the cell is only closed to the step that stalled.
 #[test]
 fn a_stall_into_an_unknown_cell_refuses_the_cell() {
-    let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("params/capability-hexapod.safetensors");
-    let model = CapabilityModel::from_safetensors(&std::fs::read(path).unwrap()).unwrap();
+    let model = model();
     let recording = demo::recording(20.0, 1_000_000_000);
     let run = |refuse: bool| {
         let mut params = Params::default();

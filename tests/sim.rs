@@ -16,14 +16,15 @@ use hexnav::sim::world::{true_dynamics, World};
 mod common;
 use common::{hexnav, text};
 
-/// Worlds finished for seeds 0 and 1 (README, simulator results); random
-/// is not yet, nor uneven for every seed.
+/// Every world (README, simulator results: each finishes seeds 0-4; CI
+/// runs seeds 0 and 1).
 const CLOSED_LOOP_WORLDS: &[&str] = &[
     "stairs",
     "uneven",
     "u_turn",
     "narrow",
     "left_turn",
+    "random",
     "real_map",
 ];
 

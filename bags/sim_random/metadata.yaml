@@ -5,7 +5,7 @@ rosbag2_bagfile_information:
     nanoseconds: 8000004000
   starting_time:
     nanoseconds_since_epoch: 1700000000000000000
-  message_count: 1337
+  message_count: 1334
   topics_with_message_count:
   - topic_metadata:
       name: /points
@@ -153,7 +153,7 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 28
+    message_count: 27
   - topic_metadata:
       name: /hexnav/gait_plan
       type: hexnav_msgs/msg/GaitPlan
@@ -174,7 +174,7 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 28
+    message_count: 27
   - topic_metadata:
       name: /hexnav/height_map
       type: grid_map_msgs/msg/GridMap
@@ -216,7 +216,7 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 28
+    message_count: 27
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -227,4 +227,4 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 1700000000000000000
     duration:
       nanoseconds: 8000004000
-    message_count: 1337
+    message_count: 1334
