@@ -55,7 +55,7 @@ hexnav:
       inflation_m: 0.28             # cells with their centre this close to a wall (a cell higher than the highest step) cannot be entered [m]
       stall_timeout_s: 1.5          # a robot whose base has not moved 5 cm in this long has stalled: each first step it was commanded meanwhile (for a cycle or more) is marked failing there, with the weaker gaits, and replanned around; 0 = never [s]
       distrust_after_stalls: 1      # stalls on steps the map shows within the gait's limit into one cell before its lidar height is not trusted (planned as unknown until the robot stands in it: drift smears a ledge's top past its edge, in the ledge's shadow); 0 = never [stalls]
-      forget_stalls_on_no_path: true   # when no path is left, forget the failed steps and distrusted cells and plan again (as Nav2's recovery clears its costmap) [bool]
+      forget_stalls_on_no_path: true   # when no path is left, forget the failed steps and distrusted and refused cells and plan again (as Nav2's recovery clears its costmap) [bool]
     timeouts:
       odom_s: 0.5                   # odometry older than this behind the newest input: stop [s]
       cloud_s: 1.0                  # no cloud for this long: stop [s]
@@ -63,7 +63,7 @@ hexnav:
       step_length_m: [0.1, 0.2, 0.3]  # horizontal distance per tripod cycle [m]
       step_height_m: [0.3, 0.2, 0.1]  # foot lift [m]
       rise_m: [0.3, 0.2, 0.1]         # body rise per cycle [m]
-      cycle_s: 0.5                    # one tripod cycle's duration, for topics.cmd_vel [s]
+      cycle_s: 0.5                    # one tripod cycle's duration, for topics.cmd_vel and the stall check (a step commanded this long in a stall is blamed) [s]
     lidar:                          # base_from_lidar when /tf_static has none
       xyz_m: [0.0, 0.0, 0.3]        # lidar origin in the base frame [m]
       rpy_rad: [0.0, 0.0, 0.0]      # lidar roll, pitch, yaw in the base frame [rad]

@@ -245,7 +245,7 @@ pub struct PlannerParams {
     pub allow_unknown: bool,
     /// With `allow_unknown`: a stall on the high step into an unknown cell
     /// refuses that cell to every step while it stays unknown (not only to
-    /// the step that stalled), as a stall on seen ground distrusts its
+    /// the step that stalled; not a cell the base stands at the edge of), as a stall on seen ground distrusts its
     /// height: unseen ground the high step cannot enter from one side is
     /// most often a slope or a drop the body does not fit on from any.
     pub refuse_unknown_after_stall: bool,
@@ -279,7 +279,7 @@ pub struct PlannerParams {
     /// also be the body or a slip. 0 = never [stalls].
     pub distrust_after_stalls: u32,
     /// When no path is left and stalls have marked steps failing (or cells
-    /// distrusted), forget them all and plan again, once per replan (as
+    /// distrusted or refused), forget them all and plan again, once per replan (as
     /// Nav2's recovery clears its costmap): a step that failed on a foot's
     /// placement may be the robot's only way out [bool].
     pub forget_stalls_on_no_path: bool,
@@ -349,7 +349,8 @@ pub struct GaitTable {
     /// Body rise per cycle [m].
     pub rise_m: Vec<f64>,
     /// Duration of one tripod cycle [s] (turns a command into a velocity
-    /// on `topics.cmd_vel`).
+    /// on `topics.cmd_vel`; a step commanded this long in a stall is blamed
+    /// for it).
     pub cycle_s: f64,
 }
 

@@ -316,8 +316,8 @@ fn a_stall_on_a_cell_boundary_is_still_a_stall() {
         "the plan started from {first_cells:?}"
     );
     let stalls = nav.counters().stalls;
-    // 1.5 s windows over about 5.5 s of walking: a stall in each, with
-    // both cells' steps blamed in the first.
+    // Each blamed step counts: the first 1.5 s window alone blames the
+    // steps from both cells.
     assert!(stalls >= 2, "{:?}", nav.counters());
 }
 
@@ -370,6 +370,10 @@ fn a_stall_into_an_unknown_cell_refuses_the_cell() {
         assert!(unknown, "the first step goes into the blind ring");
         // Plans after the first stall (on that first step: the robot never
         // moved).
+        assert!(
+            paths.iter().any(|(stalls, _)| *stalls > 0),
+            "no plan after the first stall"
+        );
         let later = paths
             .iter()
             .filter(|(stalls, p)| *stalls > 0 && p.iter().any(|&(g, u)| g == target && u))
@@ -380,4 +384,18 @@ fn a_stall_into_an_unknown_cell_refuses_the_cell() {
             assert!(later > 0, "without refusing, {target:?} stays on paths");
         }
     }
+}
+
+/// A stall timeout shorter than a tripod cycle: no step is commanded for a
+/// whole cycle within it, so the longest commanded is blamed, and a robot
+/// that never moves is still found stalled.
+#[test]
+fn a_stall_timeout_shorter_than_a_cycle_still_finds_stalls() {
+    let mut params = Params::default();
+    params.planner.stall_timeout_s = 0.3;
+    let mut nav = Navigator::new(params, model()).unwrap();
+    for (t, _, msg) in demo::recording(4.0, 1_000_000_000) {
+        feed(&mut nav, t, &msg);
+    }
+    assert!(nav.counters().stalls > 0, "{:?}", nav.counters());
 }

@@ -67,7 +67,7 @@ pub fn steps_off_ledge(from_m: f32, guess_m: f32, limit_m: f32) -> bool {
 /// The robot's progress along a plan since it last moved.
 #[derive(Debug, Clone)]
 struct Walking {
-    /// When the base was last [`STALL_PROGRESS_M`] from `anchor` [ns].
+    /// When the window opened: the base was at `anchor` [ns].
     since_ns: u64,
     /// The last odometry seen [ns].
     last_ns: u64,
@@ -1028,6 +1028,12 @@ impl Navigator {
         let layers = (p.inpaint_m / grid.resolution()).floor() as usize;
         super::grid::inpaint_lowest(&mut map, layers);
         let unknown: Vec<bool> = map.as_slice().iter().map(|h| h.is_nan()).collect();
+        // Refused cells seen since are judged by what was seen.
+        let n = map.rows() as i64;
+        self.refused.retain(|&(gx, gy)| {
+            let (c, r) = (gx - origin.0, gy - origin.1);
+            !(c >= 0 && r >= 0 && c < n && r < n) || unknown[(r * n + c) as usize]
+        });
         // Guesses at the unseen feet of ledges: the lowest ground the robot
         // can reach through seen cells, near each unknown cell.
         let drops = if p.allow_unknown && p.drop_estimate_m > 0.0 {
@@ -1407,46 +1413,66 @@ impl Navigator {
             plan.origin.0 + cell.col as i64,
             plan.origin.1 + cell.row as i64,
         );
+        // What a stall on it would prove, from the plan commanding it now.
+        let (rows, cols) = (plan.map.rows(), plan.map.cols());
+        let target = self
+            .actions
+            .actions
+            .get(action)
+            .and_then(|act| Some((act, cell.offset(act.drow, act.dcol, rows, cols)?)));
+        let to_global = |t: Cell| (plan.origin.0 + t.col as i64, plan.origin.1 + t.row as i64);
+        // The map said the step was within the gait's limit: a stall on it
+        // proves the map wrong about the target.
+        let disproves = target.and_then(|(act, t)| {
+            stall_disproves_target(&plan.map, &plan.unknown, cell, t, act.max_climb_m)
+                .then(|| to_global(t))
+        });
+        // An unseen target, unless the base stands at its edge (half in it).
+        let unknown_target = target.and_then(|(_, t)| {
+            let (x, y) = grid.cell_centre(t);
+            let half = grid.resolution() / 2.0;
+            let gap = ((v.x - x).abs() - half)
+                .max(0.0)
+                .hypot(((v.y - y).abs() - half).max(0.0));
+            (plan.unknown[plan.map.index(t)] && gap > STALL_PROGRESS_M).then(|| to_global(t))
+        });
         match walking
             .tried
             .iter_mut()
             .find(|t| t.from == global && t.action == action)
         {
-            Some(t) => t.commanded_ns += dt,
-            None => {
-                // The map said the step was within the gait's limit: a
-                // stall on it proves the map wrong about the target.
-                let target = self.actions.actions.get(action).and_then(|act| {
-                    Some((
-                        act,
-                        cell.offset(act.drow, act.dcol, grid.size(), grid.size())?,
-                    ))
-                });
-                let disproves = target.and_then(|(act, t)| {
-                    stall_disproves_target(&plan.map, &plan.unknown, cell, t, act.max_climb_m)
-                        .then(|| (plan.origin.0 + t.col as i64, plan.origin.1 + t.row as i64))
-                });
-                let unknown_target = target.and_then(|(_, t)| {
-                    plan.unknown[plan.map.index(t)]
-                        .then(|| (plan.origin.0 + t.col as i64, plan.origin.1 + t.row as i64))
-                });
-                walking.tried.push(TriedStep {
-                    from: global,
-                    action,
-                    commanded_ns: dt,
-                    disproves,
-                    unknown_target,
-                });
+            Some(t) => {
+                t.commanded_ns += dt;
+                t.disproves = disproves;
+                t.unknown_target = unknown_target;
             }
+            None => walking.tried.push(TriedStep {
+                from: global,
+                action,
+                commanded_ns: dt,
+                disproves,
+                unknown_target,
+            }),
         }
         if (now_ns.saturating_sub(walking.since_ns) as f64) < timeout * 1e9 {
             return;
         }
-        let cycle_ns = (self.params.gaits.cycle_s * 1e9) as u64;
+        // Steps commanded for a tripod cycle or more; if the first step
+        // changed so often that none was, the longest commanded.
+        let longest = walking
+            .tried
+            .iter()
+            .map(|t| t.commanded_ns)
+            .max()
+            .unwrap_or(0);
+        let cycle_ns = ((self.params.gaits.cycle_s * 1e9) as u64).min(longest);
         let tried = std::mem::take(&mut walking.tried);
         self.walking = None;
         let mut blamed = false;
-        for step in tried.iter().filter(|t| t.commanded_ns >= cycle_ns) {
+        for step in tried
+            .iter()
+            .filter(|t| t.commanded_ns > 0 && t.commanded_ns >= cycle_ns)
+        {
             blamed = true;
             // A gait that clears no more than the one that stalled cannot
             // make that step either.
