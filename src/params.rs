@@ -245,7 +245,7 @@ pub struct PlannerParams {
     pub allow_unknown: bool,
     /// With `allow_unknown`: a stall on the high step into an unknown cell
     /// refuses that cell to every step while it stays unknown (not only to
-    /// the step that stalled; not a cell the base stands at the edge of), as a stall on seen ground distrusts its
+    /// the step that stalled), as a stall on seen ground distrusts its
     /// height: unseen ground the high step cannot enter from one side is
     /// most often a slope or a drop the body does not fit on from any.
     pub refuse_unknown_after_stall: bool,

@@ -1378,7 +1378,7 @@ impl Navigator {
             self.walking = None;
             return;
         }
-        let (Some(plan), Some(grid)) = (self.plan.as_ref(), self.grid.as_ref()) else {
+        let (Some(plan), Some(_)) = (self.plan.as_ref(), self.grid.as_ref()) else {
             self.walking = None;
             return;
         };
@@ -1427,15 +1427,9 @@ impl Navigator {
             stall_disproves_target(&plan.map, &plan.unknown, cell, t, act.max_climb_m)
                 .then(|| to_global(t))
         });
-        // An unseen target, unless the base stands at its edge (half in it).
-        let unknown_target = target.and_then(|(_, t)| {
-            let (x, y) = grid.cell_centre(t);
-            let half = grid.resolution() / 2.0;
-            let gap = ((v.x - x).abs() - half)
-                .max(0.0)
-                .hypot(((v.y - y).abs() - half).max(0.0));
-            (plan.unknown[plan.map.index(t)] && gap > STALL_PROGRESS_M).then(|| to_global(t))
-        });
+        // An unseen target: a stall on the high step into it refuses it.
+        let unknown_target =
+            target.and_then(|(_, t)| plan.unknown[plan.map.index(t)].then(|| to_global(t)));
         match walking
             .tried
             .iter_mut()
