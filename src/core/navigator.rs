@@ -1028,12 +1028,6 @@ impl Navigator {
         let layers = (p.inpaint_m / grid.resolution()).floor() as usize;
         super::grid::inpaint_lowest(&mut map, layers);
         let unknown: Vec<bool> = map.as_slice().iter().map(|h| h.is_nan()).collect();
-        // Refused cells seen since are judged by what was seen.
-        let n = map.rows() as i64;
-        self.refused.retain(|&(gx, gy)| {
-            let (c, r) = (gx - origin.0, gy - origin.1);
-            !(c >= 0 && r >= 0 && c < n && r < n) || unknown[(r * n + c) as usize]
-        });
         // Guesses at the unseen feet of ledges: the lowest ground the robot
         // can reach through seen cells, near each unknown cell.
         let drops = if p.allow_unknown && p.drop_estimate_m > 0.0 {
