@@ -1358,9 +1358,10 @@ impl Navigator {
 
     /// While the robot walks a plan: if its base has not moved
     /// [`STALL_PROGRESS_M`] for `planner.stall_timeout_s`, the first steps
-    /// it was commanded meanwhile for a tripod cycle or more (cell and
-    /// action, and the same direction with every gait that clears no more)
-    /// are marked failing and the next step replans. Every step of the
+    /// it was commanded meanwhile for a tripod cycle or more (or, if none
+    /// was, the longest commanded; cell and action, and the same direction
+    /// with every gait that clears no more) are marked failing and the next
+    /// step replans. Every step of the
     /// window is blamed, not only the last: a robot standing on a cell
     /// boundary flips between two cells' steps as odometry noise moves it
     /// across, and neither may ever be commanded for the whole timeout.
