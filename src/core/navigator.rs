@@ -64,6 +64,20 @@ pub fn steps_off_ledge(from_m: f32, guess_m: f32, limit_m: f32) -> bool {
     guess_m.is_finite() && from_m - guess_m > limit_m + CLIMB_TOLERANCE_M
 }
 
+/// The global index (x, y) of `cell` in a window whose cell (0, 0) is
+/// global `origin`.
+fn global_cell(origin: (i64, i64), cell: Cell) -> (i64, i64) {
+    (origin.0 + cell.col as i64, origin.1 + cell.row as i64)
+}
+
+/// The cell of global `(gx, gy)` in a `rows x cols` window whose cell
+/// (0, 0) is global `origin`, if inside it.
+fn window_cell(origin: (i64, i64), (gx, gy): (i64, i64), rows: usize, cols: usize) -> Option<Cell> {
+    let (c, r) = (gx - origin.0, gy - origin.1);
+    (c >= 0 && r >= 0 && (c as usize) < cols && (r as usize) < rows)
+        .then(|| Cell::new(r as usize, c as usize))
+}
+
 /// The robot's progress along a plan since it last moved.
 #[derive(Debug, Clone)]
 struct Walking {
@@ -880,7 +894,6 @@ impl Navigator {
         if any_known {
             // The feet stand on the ground under the base; the cells around
             // may be a corridor's walls.
-            let h = self.ground_under(robot);
             for dr in -foot..=foot {
                 for dc in -foot..=foot {
                     if let Some(c) = cell.offset(dr, dc, map.rows(), map.cols()) {
@@ -895,7 +908,7 @@ impl Navigator {
                         // on a bump), crossed on the high step.
                         let fill = c == cell || (inside && !self.params.planner.allow_unknown);
                         if fill && !map[c].is_finite() {
-                            map[c] = h;
+                            map[c] = ground;
                         }
                     }
                 }
@@ -1003,11 +1016,8 @@ impl Navigator {
             .disproved
             .iter()
             .filter(|&(_, &n)| after > 0 && n >= after);
-        for (&(gx, gy), _) in distrusted {
-            let (c, r) = (gx - origin.0, gy - origin.1);
-            let n = map.rows() as i64;
-            if c >= 0 && r >= 0 && c < n && r < n {
-                let cell = Cell::new(r as usize, c as usize);
+        for (&g, _) in distrusted {
+            if let Some(cell) = window_cell(origin, g, map.rows(), map.cols()) {
                 if !grid.at(cell).stood.is_finite() {
                     map[cell] = f32::NAN;
                 }
@@ -1214,11 +1224,7 @@ impl Navigator {
         let failed: std::collections::BTreeSet<(Cell, usize)> = self
             .failed
             .iter()
-            .filter_map(|&((gx, gy), a)| {
-                let (c, r) = (gx - origin.0, gy - origin.1);
-                (c >= 0 && r >= 0 && (c as usize) < cols && (r as usize) < rows)
-                    .then(|| (Cell::new(r as usize, c as usize), a))
-            })
+            .filter_map(|&(g, a)| Some((window_cell(origin, g, rows, cols)?, a)))
             .collect();
         let high = 0;
         let enforce = self.params.planner.enforce_climb_limits;
@@ -1267,10 +1273,9 @@ impl Navigator {
         let allow_unknown = self.params.planner.allow_unknown;
         // Unknown cells a high step into stalled: entered by no step.
         let mut refused = vec![false; map.len()];
-        for &(gx, gy) in &self.refused {
-            let (c, r) = (gx - origin.0, gy - origin.1);
-            if c >= 0 && r >= 0 && (c as usize) < cols && (r as usize) < rows {
-                let i = r as usize * cols + c as usize;
+        for &g in &self.refused {
+            if let Some(c) = window_cell(origin, g, rows, cols) {
+                let i = c.row * cols + c.col;
                 refused[i] = unknown[i];
             }
         }
@@ -1361,10 +1366,10 @@ impl Navigator {
     /// it was commanded meanwhile for a tripod cycle or more (or, if none
     /// was, the longest commanded; cell and action, and the same direction
     /// with every gait that clears no more) are marked failing and the next
-    /// step replans. Every step of the
-    /// window is blamed, not only the last: a robot standing on a cell
-    /// boundary flips between two cells' steps as odometry noise moves it
-    /// across, and neither may ever be commanded for the whole timeout.
+    /// step replans. Every step of the window is blamed, not only the last:
+    /// a robot standing on a cell boundary flips between two cells' steps
+    /// as odometry noise moves it across, and neither may ever be commanded
+    /// for the whole timeout.
     fn check_stall(&mut self, now_ns: u64) {
         let timeout = self.params.planner.stall_timeout_s;
         if timeout <= 0.0
@@ -1373,7 +1378,7 @@ impl Navigator {
             self.walking = None;
             return;
         }
-        let (Some(plan), Some(_)) = (self.plan.as_ref(), self.grid.as_ref()) else {
+        let Some(plan) = self.plan.as_ref() else {
             self.walking = None;
             return;
         };
@@ -1404,10 +1409,7 @@ impl Navigator {
         walking.last_ns = now_ns;
         // The step commanded since the last odometry: the plan's first,
         // whichever cell odometry now puts the robot in.
-        let global = (
-            plan.origin.0 + cell.col as i64,
-            plan.origin.1 + cell.row as i64,
-        );
+        let global = global_cell(plan.origin, cell);
         // What a stall on it would prove, from the plan commanding it now.
         let (rows, cols) = (plan.map.rows(), plan.map.cols());
         let target = self
@@ -1415,7 +1417,7 @@ impl Navigator {
             .actions
             .get(action)
             .and_then(|act| Some((act, cell.offset(act.drow, act.dcol, rows, cols)?)));
-        let to_global = |t: Cell| (plan.origin.0 + t.col as i64, plan.origin.1 + t.row as i64);
+        let to_global = |t: Cell| global_cell(plan.origin, t);
         // The map said the step was within the gait's limit: a stall on it
         // proves the map wrong about the target.
         let disproves = target.and_then(|(act, t)| {
