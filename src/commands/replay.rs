@@ -62,6 +62,11 @@ pub struct ReplayArgs {
     /// makes smaller files).
     #[arg(long, value_enum, default_value = "lz4")]
     pub compression: CompressionName,
+    /// Report every plan's planning time as 0 ms in /hexnav/status, so the
+    /// output bag depends on the input bag and the parameters only: the same
+    /// replay gives the same bytes (for regression comparisons).
+    #[arg(long)]
+    pub deterministic: bool,
 }
 
 /// `--compression` values.
@@ -180,10 +185,12 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<()> {
     let wall = Instant::now();
     let params = load_params(args.params.as_deref(), &args.overrides)?;
     let (weights, model) = load_hexapod_model(&params)?;
-    let clock = Instant::now();
-    let mut nav = Navigator::new(params, model)
-        .with_context(|| format!("weights {}", weights.display()))?
-        .with_timer(move || clock.elapsed().as_nanos() as u64);
+    let mut nav =
+        Navigator::new(params, model).with_context(|| format!("weights {}", weights.display()))?;
+    if !args.deterministic {
+        let clock = Instant::now();
+        nav = nav.with_timer(move || clock.elapsed().as_nanos() as u64);
+    }
 
     let reader =
         BagReader::open(&args.bag).with_context(|| format!("opening {}", args.bag.display()))?;
