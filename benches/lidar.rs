@@ -16,8 +16,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use hexnav::core::grid::{Cell, Grid};
-use hexnav::core::transforms::isometry_from_xyz_rpy;
 use hexnav::msgs::builtin_interfaces::Time;
+use hexnav::nav::transforms::isometry_from_xyz_rpy;
 use hexnav::sim::lidar::{LidarModel, RaycastMethod, Raycaster};
 use hexnav::sim::terrain::Terrain;
 

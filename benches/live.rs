@@ -32,7 +32,7 @@ use hexnav::msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
 use hexnav::msgs::nav_msgs::Odometry;
 use hexnav::msgs::sensor_msgs::PointCloud2;
 use hexnav::msgs::tf2_msgs::TFMessage;
-use hexnav::params::Params;
+use hexnav::nav::params::Params;
 use hexnav::ros::dds::{self, Domain};
 use hexnav::ros::node::{self, NodeConfig};
 use hexnav::sim::closed_loop::{Sim, SimMessage, SimParams};

@@ -13,7 +13,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
-use hexnav::core::pointcloud::{datatype, CloudLayout, FieldDesc};
+use hexnav::msgs::pointcloud::{datatype, CloudLayout, FieldDesc};
 
 /// An owned PointCloud2-like cloud; `layout()` borrows it.
 struct Cloud {
@@ -146,16 +146,16 @@ fn decode(c: &mut Criterion) {
 /// above the base, rotated a little, so every point goes through the full
 /// transform and all three filters.
 fn rasterise(c: &mut Criterion) {
-    let params = hexnav::params::Params::default();
+    let params = hexnav::nav::params::Params::default();
     let odom_from_base =
-        hexnav::core::transforms::isometry_from_xyz_rpy([3.0, -2.0, 0.4], [0.0, 0.0, 0.3]);
+        hexnav::nav::transforms::isometry_from_xyz_rpy([3.0, -2.0, 0.4], [0.0, 0.0, 0.3]);
     let base_from_lidar =
-        hexnav::core::transforms::isometry_from_xyz_rpy([0.1, 0.0, 0.3], [0.0, 0.05, 0.0]);
+        hexnav::nav::transforms::isometry_from_xyz_rpy([0.1, 0.0, 0.3], [0.0, 0.05, 0.0]);
     let mut group = c.benchmark_group("rasterise");
     for cloud in clouds() {
         group.throughput(Throughput::Elements(cloud.points()));
-        let mut grid = hexnav::core::height_grid::HeightGrid::new(200, 0.2, 64, (3.0, -2.0));
-        let with_rays = hexnav::core::height_grid::Rasteriser::new(
+        let mut grid = hexnav::nav::height_grid::HeightGrid::new(200, 0.2, 64, (3.0, -2.0));
+        let with_rays = hexnav::nav::height_grid::Rasteriser::new(
             &odom_from_base,
             &base_from_lidar,
             &params.filters,
@@ -170,7 +170,7 @@ fn rasterise(c: &mut Criterion) {
         ] {
             group.bench_with_input(BenchmarkId::new(name, cloud.name), &cloud, |b, cloud| {
                 b.iter(|| {
-                    let mut stats = hexnav::core::height_grid::RasterStats::default();
+                    let mut stats = hexnav::nav::height_grid::RasterStats::default();
                     black_box(cloud.layout())
                         .for_each_point(|p| raster.add(&mut grid, p, &mut stats))
                         .expect("valid layout");

@@ -11,8 +11,8 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 use hexnav::bag::{BagReader, BagWriter, Compression, WriteOptions};
 use hexnav::core::capability::CapabilityModel;
-use hexnav::core::navigator::Navigator;
-use hexnav::params::Params;
+use hexnav::nav::navigator::Navigator;
+use hexnav::nav::params::Params;
 use hexnav::replay::{replay, ReplayOptions};
 
 fn bench(c: &mut Criterion) {

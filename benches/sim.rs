@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 use hexnav::core::capability::CapabilityModel;
-use hexnav::params::Params;
+use hexnav::nav::params::Params;
 use hexnav::sim::closed_loop::{Sim, SimParams};
 use hexnav::sim::world::World;
 

@@ -9,7 +9,6 @@
 use std::path::Path;
 
 use crate::bag::{BagWriter, FinishedBag, OfferedQos, WriteError, WriteOptions};
-use crate::core::transforms::{isometry_from_xyz_rpy, pose_from_isometry, transform_from_isometry};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::geometry_msgs::{PoseStamped, TransformStamped};
 use crate::msgs::nav_msgs::Odometry;
@@ -17,6 +16,7 @@ use crate::msgs::sensor_msgs::{PointCloud2, PointField};
 use crate::msgs::std_msgs::Header;
 use crate::msgs::tf2_msgs::TFMessage;
 use crate::msgs::{encode, RosMessage};
+use crate::nav::transforms::{isometry_from_xyz_rpy, pose_from_isometry, transform_from_isometry};
 
 /// Height of the wall [m] (no gait climbs it).
 pub const WALL_M: f64 = 1.0;

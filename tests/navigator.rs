@@ -5,10 +5,10 @@
 use std::path::PathBuf;
 
 use hexnav::core::capability::CapabilityModel;
-use hexnav::core::navigator::{Input, Navigator, Output};
 use hexnav::demo::{self, DemoMessage};
 use hexnav::msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
-use hexnav::params::Params;
+use hexnav::nav::navigator::{Input, Navigator, Output};
+use hexnav::nav::params::Params;
 
 fn model() -> CapabilityModel {
     let path =
@@ -145,7 +145,7 @@ fn stale_odometry_or_clouds_stop_the_robot_with_the_reason() {
     );
     assert_eq!(nav.state(), NavigatorStatus::STALE_INPUT);
     // Nothing new is stale: no new stop.
-    let out = nav.handle(last + 5_000_000_000, hexnav::core::navigator::Input::Tick);
+    let out = nav.handle(last + 5_000_000_000, hexnav::nav::navigator::Input::Tick);
     assert!(last_status(&out).is_none());
 }
 
@@ -195,7 +195,7 @@ fn bad_odometry_and_goal_frames_are_skipped() {
     assert!(out.iter().any(|o| matches!(
         o,
         Output::Skipped {
-            kind: hexnav::core::navigator::SkipKind::BadOdometry,
+            kind: hexnav::nav::navigator::SkipKind::BadOdometry,
             ..
         }
     )));
@@ -207,7 +207,7 @@ fn bad_odometry_and_goal_frames_are_skipped() {
     assert!(out.iter().any(|o| matches!(
         o,
         Output::Skipped {
-            kind: hexnav::core::navigator::SkipKind::OdometryStampBackwards,
+            kind: hexnav::nav::navigator::SkipKind::OdometryStampBackwards,
             ..
         }
     )));

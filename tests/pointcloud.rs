@@ -13,11 +13,11 @@ use std::sync::OnceLock;
 
 use proptest::prelude::*;
 
-use hexnav::core::pointcloud::{
-    datatype, CloudError, CloudLayout, DecodeStats, FieldDesc, MAX_POINTS,
-};
 use hexnav::formats::pcd::{parse_pcd, PcdEncoding};
 use hexnav::formats::FormatError;
+use hexnav::msgs::pointcloud::{
+    datatype, CloudError, CloudLayout, DecodeStats, FieldDesc, MAX_POINTS,
+};
 
 fn shared_data(file: &str) -> Vec<u8> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -1645,7 +1645,7 @@ fn node_topics_resolve_as_rcl_and_the_crate_resolve_them() {
         for ns in ["/", "/robot1"] {
             assert_eq!(
                 resolve(name, ns, "hexnav"),
-                hexnav::ros::names::resolve(name, ns, "hexnav").unwrap(),
+                hexnav::nav::names::resolve(name, ns, "hexnav").unwrap(),
                 "{key:?} in {ns}"
             );
         }

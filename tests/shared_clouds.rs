@@ -6,8 +6,8 @@
 use std::path::PathBuf;
 
 use hexnav::bag::BagReader;
-use hexnav::core::pointcloud::CloudLayout;
 use hexnav::msgs::decode;
+use hexnav::msgs::pointcloud::CloudLayout;
 use hexnav::msgs::sensor_msgs::PointCloud2;
 
 fn clouds(bag: &str, topic: &str) -> Vec<PointCloud2> {

@@ -9,7 +9,7 @@ use hexnav::bag::BagReader;
 use hexnav::core::capability::CapabilityModel;
 use hexnav::msgs::decode;
 use hexnav::msgs::hexnav_msgs::GaitPlan;
-use hexnav::params::Params;
+use hexnav::nav::params::Params;
 use hexnav::sim::closed_loop::{Outcome, Sim, SimParams};
 use hexnav::sim::world::{true_dynamics, World};
 

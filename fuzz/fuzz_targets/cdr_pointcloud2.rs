@@ -17,7 +17,7 @@ fuzz_target!(|data: &[u8]| {
     let back = hexnav::msgs::decode::<Msg>(&again).expect("re-encoded message decodes");
     assert_eq!(hexnav::msgs::encode(&back), again, "encoding is stable");
     // A decoded cloud goes on to the point decoder, as the Navigator does.
-    if let Ok(decoder) = hexnav::core::pointcloud::CloudLayout::of(&msg).decoder() {
+    if let Ok(decoder) = hexnav::msgs::pointcloud::CloudLayout::of(&msg).decoder() {
         let stats = decoder.for_each_point(|p| assert!(p.iter().all(|v| v.is_finite())));
         assert!(stats.points + stats.non_finite <= decoder.len());
     }

@@ -8,7 +8,7 @@
 
 #![no_main]
 
-use hexnav::core::pointcloud::{CloudLayout, FieldDesc};
+use hexnav::msgs::pointcloud::{CloudLayout, FieldDesc};
 use libfuzzer_sys::arbitrary::{Result, Unstructured};
 use libfuzzer_sys::fuzz_target;
 

@@ -1,26 +1,37 @@
 //! Subcommands: the only layer that knows clap, anyhow, files and clocks.
 
 mod demo_bag;
+#[cfg(feature = "train")]
 mod eval;
+#[cfg(feature = "train")]
 mod imitation;
+#[cfg(feature = "train")]
 mod learning_curves;
+#[cfg(feature = "train")]
 mod plan;
+#[cfg(feature = "node")]
 mod play;
+#[cfg(feature = "train")]
 mod plot_curves;
 mod replay;
+#[cfg(feature = "node")]
 mod run;
+#[cfg(feature = "sim")]
 mod sim;
+#[cfg(feature = "train")]
 mod train;
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 
+#[cfg(feature = "train")]
 use hexnav::core::actions::Mechanism;
 use hexnav::core::capability::{CapabilityError, CapabilityModel};
 use hexnav::core::path::RolloutError;
 use hexnav::core::planner::PlanError;
+#[cfg(any(feature = "sim", feature = "train"))]
 use hexnav::formats::FormatError;
 
 /// hexnav: plan for a hexapod robot with a Capability Iteration Network.
@@ -46,30 +57,39 @@ const EXIT_CODES: &str = "Exit codes: 0 ok, 1 other error (e.g. cannot write out
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Train the capability module alone (supervised, on random-policy transitions).
+    #[cfg(feature = "train")]
     Train(train::TrainArgs),
     /// CIN and VIN trained end to end on the same mazes over several seeds:
     /// learning curves, their plot and a summary (the paper's Fig. 4).
+    #[cfg(feature = "train")]
     LearningCurves(learning_curves::LearningCurvesArgs),
     /// Plot learning-curve CSVs: mean and min-max band over seeds per model.
+    #[cfg(feature = "train")]
     PlotCurves(plot_curves::PlotCurvesArgs),
     /// Reproduce the paper's benchmark tables (%Opt, %Suc) on fresh or GPPN test sets.
+    #[cfg(feature = "train")]
     Eval(eval::EvalArgs),
     /// Plan on one map and print the result as JSON.
+    #[cfg(feature = "train")]
     Plan(plan::PlanArgs),
     /// Write the synthetic wall-and-step recording (a demo and test bag).
     DemoBag(demo_bag::DemoBagArgs),
     /// Replay a recorded bag through the Navigator; record what it publishes.
     Replay(replay::ReplayArgs),
     /// Run a world in closed loop (lidar, odometry, Navigator, hexapod) and record it.
+    #[cfg(feature = "sim")]
     Sim(sim::SimArgs),
     /// Run as a ROS 2 node over DDS (beside a robot stack; --ros-args as ros2 run).
+    #[cfg(feature = "node")]
     Run(run::RunArgs),
     /// Publish a bag's messages over DDS in real time, like `ros2 bag play`.
+    #[cfg(feature = "node")]
     Play(play::PlayArgs),
 }
 
 /// Benchmark environment names on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[cfg(feature = "train")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum EnvName {
     /// GPPN mazes.
     Maze,
@@ -80,7 +100,8 @@ pub enum EnvName {
 }
 
 /// Maze mechanisms on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[cfg(feature = "train")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum MechanismName {
     /// N, E, W, S.
     News,
@@ -88,6 +109,7 @@ pub enum MechanismName {
     Moore,
 }
 
+#[cfg(feature = "train")]
 impl From<MechanismName> for Mechanism {
     fn from(m: MechanismName) -> Self {
         match m {
@@ -100,15 +122,23 @@ impl From<MechanismName> for Mechanism {
 /// Runs the parsed command.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        #[cfg(feature = "train")]
         Command::Train(args) => train::run(args, cli.quiet),
+        #[cfg(feature = "train")]
         Command::Eval(args) => eval::run(args, cli.quiet),
+        #[cfg(feature = "train")]
         Command::LearningCurves(args) => learning_curves::run(args, cli.quiet),
+        #[cfg(feature = "train")]
         Command::PlotCurves(args) => plot_curves::run(args),
+        #[cfg(feature = "train")]
         Command::Plan(args) => plan::run(args),
         Command::Replay(args) => replay::run(args, cli.quiet),
         Command::DemoBag(args) => demo_bag::run(args),
+        #[cfg(feature = "sim")]
         Command::Sim(args) => sim::run(args, cli.quiet),
+        #[cfg(feature = "node")]
         Command::Run(args) => run::run(args),
+        #[cfg(feature = "node")]
         Command::Play(args) => play::run(args),
     }
 }
@@ -173,7 +203,11 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
         if cause.is::<UsageError>() {
             return 2;
         }
-        if cause.is::<FormatError>() || cause.is::<InputError>() {
+        #[cfg(any(feature = "sim", feature = "train"))]
+        if cause.is::<FormatError>() {
+            return 3;
+        }
+        if cause.is::<InputError>() {
             return 3;
         }
         if cause.is::<std::io::Error>() {

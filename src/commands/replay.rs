@@ -9,8 +9,8 @@ use clap::Args;
 
 use hexnav::bag::{BagReader, BagWriter, Compression, WriteOptions};
 use hexnav::core::actions::ActionSet;
-use hexnav::core::navigator::Navigator;
-use hexnav::params::Params;
+use hexnav::nav::navigator::Navigator;
+use hexnav::nav::params::Params;
 use hexnav::replay::{replay, ReplayOptions, Summary};
 
 use super::{emit, InputError, UsageError};

@@ -6,10 +6,10 @@ use std::time::Duration;
 use anyhow::Context;
 use clap::Args;
 
-use hexnav::params::Params;
+use hexnav::nav::names::{normalise_namespace, validate_node_name};
+use hexnav::nav::params::Params;
 use hexnav::ros::args::RosArgs;
 use hexnav::ros::dds::Domain;
-use hexnav::ros::names::{normalise_namespace, validate_node_name};
 use hexnav::ros::node::{self, NodeConfig};
 
 use super::replay::load_hexapod_model;

@@ -272,11 +272,23 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     }
 }
 
+/// Without the `node` feature there is no DDS to be a robot on.
+#[cfg(not(feature = "node"))]
+fn live(
+    _args: &SimArgs,
+    _sim: &mut Sim,
+    _topics: &hexnav::nav::params::Topics,
+    _sink: impl FnMut(&Sim, Vec<hexnav::sim::closed_loop::Stamped>),
+) -> anyhow::Result<SimSummary> {
+    Err(UsageError("--live needs a hexnav built with the `node` feature".into()).into())
+}
+
 /// Runs the simulator as a robot over DDS until it ends or Ctrl-C.
+#[cfg(feature = "node")]
 fn live(
     args: &SimArgs,
     sim: &mut Sim,
-    topics: &hexnav::params::Topics,
+    topics: &hexnav::nav::params::Topics,
     sink: impl FnMut(&Sim, Vec<hexnav::sim::closed_loop::Stamped>),
 ) -> anyhow::Result<SimSummary> {
     if !(args.rate.is_finite() && args.rate > 0.0) {
@@ -297,7 +309,7 @@ fn live(
             domain.id,
             topics.points
         );
-        let result = hexnav::ros::live_sim::run(
+        let result = hexnav::live_sim::run(
             sim,
             &mut node,
             topics,

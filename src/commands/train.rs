@@ -219,10 +219,9 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
     let recorded_report = match bag_stats {
         None => serde_json::Value::Null,
         Some(stats) => {
-            let compare = args
-                .compare
-                .clone()
-                .unwrap_or_else(|| super::replay::weights_path(&hexnav::params::Params::default()));
+            let compare = args.compare.clone().unwrap_or_else(|| {
+                super::replay::weights_path(&hexnav::nav::params::Params::default())
+            });
             let actions = hexnav::core::actions::ActionSet::hexapod(HEXAPOD_RESOLUTION_M);
             let resolution = Some(HEXAPOD_RESOLUTION_M);
             let baseline = match super::load_model(&compare, "hexapod", &actions, resolution) {

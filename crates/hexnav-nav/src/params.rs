@@ -1,0 +1,775 @@
+//! The node's parameters: one typed struct with its defaults in one place,
+//! read from a ROS 2 parameter file (`hexnav: ros__parameters: ...`) and
+//! checked by [`Params::validate`].
+//!
+//! `params/hexnav.yaml` holds every key with its default and unit; a file may
+//! give any subset (missing keys keep their defaults, unknown keys are an
+//! error, so a typo is never silently ignored).
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// A parameter file or value that cannot be used.
+#[derive(Debug, Error)]
+pub enum ParamsError {
+    /// The YAML does not parse or does not match the parameter layout.
+    #[error("parameter file: {0}")]
+    Yaml(String),
+    /// The file has no `ros__parameters` block for this node.
+    #[error("parameter file has no `{node}: ros__parameters:` (nor `/**:`) block")]
+    NoNodeBlock {
+        /// The node name looked for.
+        node: String,
+    },
+    /// A value is out of range.
+    #[error("parameter {name}: {problem}")]
+    Invalid {
+        /// Dotted parameter name, as `ros2 param` shows it.
+        name: String,
+        /// What is wrong.
+        problem: String,
+    },
+}
+
+/// Topic names (relative names are resolved against the node's namespace by
+/// the live node; replay uses them as written).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Topics {
+    /// Lidar point cloud (sensor_msgs/PointCloud2).
+    pub points: String,
+    /// Odometry (nav_msgs/Odometry).
+    pub odom: String,
+    /// Goal pose (geometry_msgs/PoseStamped, RViz "2D Goal Pose").
+    pub goal: String,
+    /// Transforms (tf2_msgs/TFMessage).
+    pub tf: String,
+    /// Static transforms (tf2_msgs/TFMessage).
+    pub tf_static: String,
+    /// Planned path (nav_msgs/Path).
+    pub path: String,
+    /// Triangle-gait commands (hexnav_msgs/GaitPlan).
+    pub gait_plan: String,
+    /// Height and value map (grid_map_msgs/GridMap).
+    pub height_map: String,
+    /// Navigator status (hexnav_msgs/NavigatorStatus).
+    pub status: String,
+    /// Velocity commands from the first gait command (geometry_msgs/Twist),
+    /// for gait controllers that take velocities; empty = not published.
+    pub cmd_vel: String,
+}
+
+impl Topics {
+    /// The names as node `hexnav` in namespace `/` resolves them (`points`
+    /// -> `/points`, `~/path` -> `/hexnav/path`): the topics of a bag that
+    /// replay reads and the simulator records. The names are valid after
+    /// [`Params::validate`].
+    pub fn in_root_namespace(&self) -> Topics {
+        self.map_names(|n| crate::names::resolve(n, "/", "hexnav"))
+            .unwrap_or_else(|_| self.clone())
+    }
+
+    /// Every topic name mapped through `f` (a name resolution), the empty
+    /// `cmd_vel` (off) kept empty.
+    pub fn map_names<E>(&self, f: impl Fn(&str) -> Result<String, E>) -> Result<Topics, E> {
+        Ok(Topics {
+            points: f(&self.points)?,
+            odom: f(&self.odom)?,
+            goal: f(&self.goal)?,
+            tf: f(&self.tf)?,
+            tf_static: f(&self.tf_static)?,
+            path: f(&self.path)?,
+            gait_plan: f(&self.gait_plan)?,
+            height_map: f(&self.height_map)?,
+            status: f(&self.status)?,
+            cmd_vel: if self.cmd_vel.is_empty() {
+                String::new()
+            } else {
+                f(&self.cmd_vel)?
+            },
+        })
+    }
+}
+
+impl Default for Topics {
+    fn default() -> Self {
+        Self {
+            points: "points".into(),
+            odom: "odom".into(),
+            goal: "goal_pose".into(),
+            tf: "/tf".into(),
+            tf_static: "/tf_static".into(),
+            path: "~/path".into(),
+            gait_plan: "~/gait_plan".into(),
+            height_map: "~/height_map".into(),
+            status: "~/status".into(),
+            cmd_vel: String::new(),
+        }
+    }
+}
+
+/// Coordinate frames (REP-105).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Frames {
+    /// The world-fixed frame the grid and plans live in.
+    pub odom: String,
+    /// The robot body frame.
+    pub base: String,
+}
+
+impl Default for Frames {
+    fn default() -> Self {
+        Self {
+            odom: "odom".into(),
+            base: "base_link".into(),
+        }
+    }
+}
+
+/// The rolling height grid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GridParams {
+    /// Cells along x and y (the window is square) [cells].
+    pub size_cells: usize,
+    /// Cell edge [m].
+    pub resolution_m: f64,
+    /// Points a cell needs before its height counts as known [points].
+    pub min_points: u32,
+    /// Temporal fusion: a cell's mean weighs at most this many points, so
+    /// newer clouds keep moving it (grid_map-style fusion) [points].
+    pub max_fused_points: u32,
+    /// The window recentres on the robot once it is this far from the centre [m].
+    pub recentre_distance_m: f64,
+    /// A cell's height: `mean` of its points (the paper's), or
+    /// `visible_max`, its highest point no higher than the lowest lidar
+    /// ray that passed over it (steps and walls do not bleed into the
+    /// cells beside them).
+    pub height_estimate: String,
+    /// Cells the base has stood in take their ground from odometry (base z
+    /// minus `planner.base_height_m`) instead of the lidar's points: the
+    /// lidar barely sees the ground beside the body, and a riser's face
+    /// points land in the cell before it.
+    pub ground_from_odom: bool,
+}
+
+impl Default for GridParams {
+    fn default() -> Self {
+        Self {
+            size_cells: 200,
+            resolution_m: 0.2,
+            min_points: 1,
+            max_fused_points: 64,
+            recentre_distance_m: 1.0,
+            height_estimate: "visible_max".into(),
+            ground_from_odom: true,
+        }
+    }
+}
+
+/// Which lidar points are kept.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Filters {
+    /// Points closer to the lidar than this are dropped [m].
+    pub min_range_m: f64,
+    /// Points farther from the lidar than this are dropped [m].
+    pub max_range_m: f64,
+    /// The robot's own body, in the base frame: points inside
+    /// `[x_min, x_max, y_min, y_max, z_min, z_max]` are dropped [m].
+    pub body_box_m: [f64; 6],
+    /// Points whose height relative to the base is outside `[low, high]`
+    /// are dropped (overhangs, ceilings, deep holes) [m].
+    pub height_band_m: [f64; 2],
+}
+
+impl Default for Filters {
+    fn default() -> Self {
+        Self {
+            min_range_m: 0.3,
+            max_range_m: 30.0,
+            body_box_m: [-0.35, 0.35, -0.3, 0.3, -0.4, 0.3],
+            height_band_m: [-3.0, 1.5],
+        }
+    }
+}
+
+/// The CIN planner.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlannerParams {
+    /// Capability weights (safetensors), relative to the working directory.
+    pub weights: String,
+    /// Value-iteration sweep cap K [sweeps].
+    pub max_sweeps: usize,
+    /// Early stop once no value changes by more than this [value units].
+    pub epsilon: f64,
+    /// Discount (1.0: undiscounted; see the README on f32 and gamma < 1).
+    pub gamma: f64,
+    /// Reward at the goal, r_p.
+    pub goal_reward: f64,
+    /// Living cost per tripod cycle, r_n (negative).
+    pub living_cost: f64,
+    /// Drop kernel probabilities below this [probability].
+    pub prune_below: f64,
+    /// Average the capability module over the square's 8 symmetries:
+    /// `off`, `uncertain` (only patches with an uncertain outcome) or `all`
+    /// (8x the network time on new patches).
+    pub symmetrise: String,
+    /// Replan at most this often while data arrives; 0 = on every cloud [s].
+    pub replan_period_s: f64,
+    /// The goal counts as reached within this horizontal distance [m].
+    pub goal_tolerance_m: f64,
+    /// Heights are rounded to this before planning, as the capability
+    /// module was trained (also makes unchanged patches hit the cache) [m].
+    pub height_quantum_m: f64,
+    /// Unknown cells within this of the robot are planned over at the
+    /// height of the ground under it (as elevation_mapping initialises the
+    /// area around a legged robot's feet): a lidar cannot see the ground
+    /// close around itself, nor round a corner until it is there.
+    /// 0 = plan over seen cells only [m].
+    pub fill_unknown_m: f64,
+    /// Height of the base frame above the ground under the feet [m].
+    pub base_height_m: f64,
+    /// Then unknown cells within this of known ground are planned over at
+    /// the lowest known height next to them, layer by layer (the gaps
+    /// between a sparse lidar's rings; walls do not spread into them).
+    /// 0 = off [m].
+    pub inpaint_m: f64,
+    /// Plan over the cells still unknown after that as rough ground only
+    /// the highest step crosses (slow but sure, as Nav2's `allow_unknown`
+    /// plans through unknown space): a 16-beam lidar sees little far ahead
+    /// and nothing of a step down until past it; the plan corrects itself
+    /// as the cells are seen.
+    pub allow_unknown: bool,
+    /// With `allow_unknown`: a stall on the high step into an unknown cell
+    /// refuses that cell to every step while it stays unknown (not only to
+    /// the step that stalled), as a stall on seen ground distrusts its
+    /// height: unseen ground the high step cannot enter from one side is
+    /// most often a slope or a drop the body does not fit on from any.
+    pub refuse_unknown_after_stall: bool,
+    /// With `allow_unknown`: each unknown cell within this of a cell where
+    /// a step stalled, and of ground the robot can reach through seen
+    /// cells (moves within the highest step), is estimated at the lowest
+    /// such ground, and a step from a known cell down into it by more
+    /// than the gait's climb limit never succeeds (the unseen foot of a
+    /// ledge the robot stands on, in the lidar's blind ring). The cell
+    /// stays unknown otherwise: climbs into it and its neighbours' walls
+    /// are not judged by the guess, and walls never spread into it.
+    /// 0 = off [m].
+    pub drop_estimate_m: f64,
+    /// A move the planning map shows beyond its gait's climb limit never
+    /// succeeds, whatever the capability module predicts: a safety net for
+    /// the module's errors within a few centimetres of a limit.
+    pub enforce_climb_limits: bool,
+    /// A robot whose base has not moved 5 cm in this long while walking its
+    /// plan has stalled (a step beyond its gait, or a body that did not
+    /// fit): every first step it was commanded meanwhile for a tripod cycle
+    /// or more is marked as failing at its cell, with the same direction's
+    /// weaker gaits, and the Navigator replans without them (like Nav2's
+    /// progress checker). 0 = never [s].
+    pub stall_timeout_s: f64,
+    /// A stall on a step whose cells the planning map shows within the
+    /// gait's climb limit of each other proves the map wrong there; after
+    /// this many such stalls into a cell, its lidar height is not trusted
+    /// (it is planned as unknown until the robot stands in it). Odometry
+    /// drift smears a ledge's top over the cell beyond its edge, which the
+    /// ledge's own shadow keeps the lidar from correcting; one stall may
+    /// also be the body or a slip. 0 = never [stalls].
+    pub distrust_after_stalls: u32,
+    /// When no path is left and stalls have marked steps failing (or cells
+    /// distrusted or refused), forget them all and plan again, once per replan (as
+    /// Nav2's recovery clears its costmap): a step that failed on a foot's
+    /// placement may be the robot's only way out [bool].
+    pub forget_stalls_on_no_path: bool,
+    /// Cells whose centre is within this of a wall (a cell more than the
+    /// highest step above them) cannot be entered: the body needs room, as
+    /// Nav2's inflation layer keeps it [m].
+    pub inflation_m: f64,
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        Self {
+            weights: "params/capability-hexapod.safetensors".into(),
+            max_sweeps: 100_000,
+            epsilon: 1e-3,
+            gamma: 1.0,
+            goal_reward: 10.0,
+            living_cost: -0.5,
+            prune_below: 0.02,
+            symmetrise: "off".into(),
+            replan_period_s: 1.0,
+            goal_tolerance_m: 0.3,
+            height_quantum_m: 0.01,
+            fill_unknown_m: 0.0,
+            base_height_m: 0.15,
+            inpaint_m: 0.0,
+            allow_unknown: true,
+            refuse_unknown_after_stall: true,
+            drop_estimate_m: 0.8,
+            enforce_climb_limits: true,
+            stall_timeout_s: 1.5,
+            distrust_after_stalls: 1,
+            forget_stalls_on_no_path: true,
+            inflation_m: 0.28,
+        }
+    }
+}
+
+/// When inputs count as stale.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Timeouts {
+    /// Odometry older than this (behind the newest input) stops the robot [s].
+    pub odom_s: f64,
+    /// No cloud for this long stops the robot [s].
+    pub cloud_s: f64,
+}
+
+impl Default for Timeouts {
+    fn default() -> Self {
+        Self {
+            odom_s: 0.5,
+            cloud_s: 1.0,
+        }
+    }
+}
+
+/// The triangle gaits, one entry per gait, in the order the capability
+/// weights use (index = `GaitCommand.gait`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GaitTable {
+    /// Horizontal distance per tripod cycle [m].
+    pub step_length_m: Vec<f64>,
+    /// Foot lift [m].
+    pub step_height_m: Vec<f64>,
+    /// Body rise per cycle [m].
+    pub rise_m: Vec<f64>,
+    /// Duration of one tripod cycle [s] (turns a command into a velocity
+    /// on `topics.cmd_vel`; a step commanded this long in a stall is blamed
+    /// for it).
+    pub cycle_s: f64,
+}
+
+impl Default for GaitTable {
+    fn default() -> Self {
+        // The paper's gaits (hexnav_core::actions::HEXAPOD_GAITS).
+        Self {
+            step_length_m: vec![0.1, 0.2, 0.3],
+            step_height_m: vec![0.3, 0.2, 0.1],
+            rise_m: vec![0.3, 0.2, 0.1],
+            cycle_s: 0.5,
+        }
+    }
+}
+
+/// `base_from_lidar` when no transform arrives on `/tf_static` or `/tf`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LidarExtrinsic {
+    /// Lidar origin in the base frame [m].
+    pub xyz_m: [f64; 3],
+    /// Lidar orientation in the base frame: roll, pitch, yaw [rad].
+    pub rpy_rad: [f64; 3],
+}
+
+impl Default for LidarExtrinsic {
+    fn default() -> Self {
+        Self {
+            xyz_m: [0.0, 0.0, 0.3],
+            rpy_rad: [0.0, 0.0, 0.0],
+        }
+    }
+}
+
+/// Every parameter of the node.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Params {
+    /// Topic names.
+    pub topics: Topics,
+    /// Frames.
+    pub frames: Frames,
+    /// The height grid.
+    pub grid: GridParams,
+    /// Point filters.
+    pub filters: Filters,
+    /// The planner.
+    pub planner: PlannerParams,
+    /// Staleness limits.
+    pub timeouts: Timeouts,
+    /// The gait table.
+    pub gaits: GaitTable,
+    /// Fallback lidar mounting.
+    pub lidar: LidarExtrinsic,
+}
+
+fn invalid(name: &str, problem: impl Into<String>) -> ParamsError {
+    ParamsError::Invalid {
+        name: name.into(),
+        problem: problem.into(),
+    }
+}
+
+fn positive(name: &str, v: f64) -> Result<(), ParamsError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(name, format!("must be a positive number, got {v}")))
+    }
+}
+
+fn non_negative(name: &str, v: f64) -> Result<(), ParamsError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(name, format!("must be >= 0, got {v}")))
+    }
+}
+
+impl Params {
+    /// Parses a ROS 2 parameter file for node `node` (`node:` or `/node:` or
+    /// `/**:` at the top, then `ros__parameters:`); values in the node's own
+    /// block override the wildcard block. Validates the result.
+    pub fn from_ros_yaml(text: &str, node: &str) -> Result<Self, ParamsError> {
+        Self::from_ros_yaml_with(text, node, &[])
+    }
+
+    /// [`from_ros_yaml`](Self::from_ros_yaml), then `overrides` of dotted
+    /// names (`grid.size_cells`) with YAML values (`100`, `[0.1, 0.2]`), as
+    /// `--ros-args -p name:=value` gives them.
+    pub fn from_ros_yaml_with(
+        text: &str,
+        node: &str,
+        overrides: &[(String, String)],
+    ) -> Result<Self, ParamsError> {
+        Self::from_ros_files(&[text], node, overrides).map(|(p, _)| p)
+    }
+
+    /// [`from_ros_yaml_with`](Self::from_ros_yaml_with) over several
+    /// parameter files (`--params-file` may be given more than once; a
+    /// later file wins). ROS 2's own `use_sim_time` may be in them or in
+    /// the overrides: it is returned beside the parameters.
+    pub fn from_ros_files(
+        texts: &[&str],
+        node: &str,
+        overrides: &[(String, String)],
+    ) -> Result<(Self, Option<bool>), ParamsError> {
+        let node = node.trim_start_matches('/');
+        let mut merged = serde_yaml_ng::Value::Mapping(Default::default());
+        let mut found = false;
+        for text in texts {
+            let doc: serde_yaml_ng::Value =
+                serde_yaml_ng::from_str(text).map_err(|e| ParamsError::Yaml(e.to_string()))?;
+            let top = doc
+                .as_mapping()
+                .ok_or_else(|| ParamsError::Yaml("the top level must be a mapping".into()))?;
+            // The wildcard first, then the node's own block on top of it.
+            for wanted in ["**", node] {
+                for (key, value) in top {
+                    let Some(key) = key.as_str() else { continue };
+                    let key = key.trim_start_matches('/');
+                    let matches =
+                        key == wanted || (wanted != "**" && key.ends_with(&format!("/{wanted}")));
+                    if !matches {
+                        continue;
+                    }
+                    let Some(block) = value.get("ros__parameters") else {
+                        continue;
+                    };
+                    merge(&mut merged, block);
+                    found = true;
+                }
+            }
+        }
+        if !found {
+            return Err(ParamsError::NoNodeBlock { node: node.into() });
+        }
+        for (name, value) in overrides {
+            let value: serde_yaml_ng::Value = serde_yaml_ng::from_str(value)
+                .map_err(|e| invalid(name, format!("value {value:?} is not YAML: {e}")))?;
+            let mut nested = value;
+            for part in name.split('.').rev() {
+                if part.is_empty() {
+                    return Err(invalid(name, "empty name component"));
+                }
+                let mut m = serde_yaml_ng::Mapping::new();
+                m.insert(part.into(), nested);
+                nested = serde_yaml_ng::Value::Mapping(m);
+            }
+            merge(&mut merged, &nested);
+        }
+        let use_sim_time = match merged
+            .as_mapping_mut()
+            .and_then(|m| m.remove("use_sim_time"))
+        {
+            None => None,
+            Some(serde_yaml_ng::Value::Bool(b)) => Some(b),
+            Some(other) => {
+                return Err(invalid(
+                    "use_sim_time",
+                    format!("must be true or false, got {other:?}"),
+                ))
+            }
+        };
+        let params: Params =
+            serde_yaml_ng::from_value(merged).map_err(|e| ParamsError::Yaml(e.to_string()))?;
+        params.validate()?;
+        Ok((params, use_sim_time))
+    }
+
+    /// Checks every value; the error names the parameter and the problem.
+    pub fn validate(&self) -> Result<(), ParamsError> {
+        for (name, topic) in [
+            ("topics.points", &self.topics.points),
+            ("topics.odom", &self.topics.odom),
+            ("topics.goal", &self.topics.goal),
+            ("topics.tf", &self.topics.tf),
+            ("topics.tf_static", &self.topics.tf_static),
+            ("topics.path", &self.topics.path),
+            ("topics.gait_plan", &self.topics.gait_plan),
+            ("topics.height_map", &self.topics.height_map),
+            ("topics.status", &self.topics.status),
+        ] {
+            check_topic(name, topic)?;
+        }
+        if !self.topics.cmd_vel.is_empty() {
+            check_topic("topics.cmd_vel", &self.topics.cmd_vel)?;
+        }
+        for (name, frame) in [
+            ("frames.odom", &self.frames.odom),
+            ("frames.base", &self.frames.base),
+        ] {
+            if frame.trim().is_empty() {
+                return Err(invalid(name, "must not be empty"));
+            }
+        }
+        let g = &self.grid;
+        if !(8..=4096).contains(&g.size_cells) {
+            return Err(invalid(
+                "grid.size_cells",
+                format!("must be in 8..=4096, got {}", g.size_cells),
+            ));
+        }
+        positive("grid.resolution_m", g.resolution_m)?;
+        if g.min_points == 0 {
+            return Err(invalid("grid.min_points", "must be at least 1"));
+        }
+        if g.max_fused_points == 0 {
+            return Err(invalid("grid.max_fused_points", "must be at least 1"));
+        }
+        non_negative("grid.recentre_distance_m", g.recentre_distance_m)?;
+        let f = &self.filters;
+        non_negative("filters.min_range_m", f.min_range_m)?;
+        positive("filters.max_range_m", f.max_range_m)?;
+        if f.min_range_m >= f.max_range_m {
+            return Err(invalid(
+                "filters.min_range_m",
+                format!("must be below filters.max_range_m ({})", f.max_range_m),
+            ));
+        }
+        let b = f.body_box_m;
+        if b.iter().any(|v| !v.is_finite()) || b[0] > b[1] || b[2] > b[3] || b[4] > b[5] {
+            return Err(invalid(
+                "filters.body_box_m",
+                "must be finite [x_min, x_max, y_min, y_max, z_min, z_max] with min <= max",
+            ));
+        }
+        let hb = f.height_band_m;
+        if hb.iter().any(|v| !v.is_finite()) || hb[0] >= hb[1] {
+            return Err(invalid(
+                "filters.height_band_m",
+                "must be finite [low, high] with low < high",
+            ));
+        }
+        let p = &self.planner;
+        if p.weights.trim().is_empty() {
+            return Err(invalid("planner.weights", "must name a weight file"));
+        }
+        if p.max_sweeps == 0 {
+            return Err(invalid("planner.max_sweeps", "must be at least 1"));
+        }
+        positive("planner.epsilon", p.epsilon)?;
+        if !(p.gamma > 0.0 && p.gamma <= 1.0) {
+            return Err(invalid(
+                "planner.gamma",
+                format!("must be in (0, 1], got {}", p.gamma),
+            ));
+        }
+        positive("planner.goal_reward", p.goal_reward)?;
+        if !(p.living_cost.is_finite() && p.living_cost < 0.0) {
+            return Err(invalid(
+                "planner.living_cost",
+                format!("must be negative, got {}", p.living_cost),
+            ));
+        }
+        if !(p.prune_below.is_finite() && (0.0..1.0).contains(&p.prune_below)) {
+            return Err(invalid(
+                "planner.prune_below",
+                format!("must be in [0, 1), got {}", p.prune_below),
+            ));
+        }
+        if !["mean", "visible_max"].contains(&self.grid.height_estimate.as_str()) {
+            return Err(invalid(
+                "grid.height_estimate",
+                format!(
+                    "must be mean or visible_max, got {:?}",
+                    self.grid.height_estimate
+                ),
+            ));
+        }
+        if !["off", "uncertain", "all"].contains(&p.symmetrise.as_str()) {
+            return Err(invalid(
+                "planner.symmetrise",
+                format!("must be off, uncertain or all, got {:?}", p.symmetrise),
+            ));
+        }
+        non_negative("planner.replan_period_s", p.replan_period_s)?;
+        non_negative("planner.goal_tolerance_m", p.goal_tolerance_m)?;
+        non_negative("planner.height_quantum_m", p.height_quantum_m)?;
+        non_negative("planner.fill_unknown_m", p.fill_unknown_m)?;
+        non_negative("planner.base_height_m", p.base_height_m)?;
+        non_negative("planner.inpaint_m", p.inpaint_m)?;
+        non_negative("planner.drop_estimate_m", p.drop_estimate_m)?;
+        non_negative("planner.stall_timeout_s", p.stall_timeout_s)?;
+        non_negative("planner.inflation_m", p.inflation_m)?;
+        positive("timeouts.odom_s", self.timeouts.odom_s)?;
+        positive("timeouts.cloud_s", self.timeouts.cloud_s)?;
+        let t = &self.gaits;
+        if t.step_length_m.is_empty()
+            || t.step_length_m.len() != t.step_height_m.len()
+            || t.step_length_m.len() != t.rise_m.len()
+        {
+            return Err(invalid(
+                "gaits",
+                "step_length_m, step_height_m and rise_m must be non-empty and of equal length",
+            ));
+        }
+        for (i, v) in t.step_length_m.iter().enumerate() {
+            positive(&format!("gaits.step_length_m[{i}]"), *v)?;
+        }
+        for (i, v) in t.step_height_m.iter().chain(&t.rise_m).enumerate() {
+            non_negative(&format!("gaits[{i}] height"), *v)?;
+        }
+        positive("gaits.cycle_s", t.cycle_s)?;
+        if self
+            .lidar
+            .xyz_m
+            .iter()
+            .chain(&self.lidar.rpy_rad)
+            .any(|v| !v.is_finite())
+        {
+            return Err(invalid("lidar", "xyz_m and rpy_rad must be finite"));
+        }
+        Ok(())
+    }
+}
+
+/// ROS 2 topic name rules (the subset that matters: non-empty, no spaces,
+/// `[A-Za-z0-9_/~{}]`, no `//`, not ending in `/`).
+fn check_topic(name: &str, topic: &str) -> Result<(), ParamsError> {
+    crate::names::resolve(topic, "/", "hexnav")
+        .map(|_| ())
+        .map_err(|e| {
+            invalid(
+                name,
+                format!("{topic:?} is not a valid ROS topic name: {}", e.problem),
+            )
+        })
+}
+
+/// Deep-merges mapping `over` into `base`.
+fn merge(base: &mut serde_yaml_ng::Value, over: &serde_yaml_ng::Value) {
+    match (base, over) {
+        (serde_yaml_ng::Value::Mapping(b), serde_yaml_ng::Value::Mapping(o)) => {
+            for (k, v) in o {
+                match b.get_mut(k) {
+                    Some(existing) if existing.is_mapping() && v.is_mapping() => merge(existing, v),
+                    _ => {
+                        b.insert(k.clone(), v.clone());
+                    }
+                }
+            }
+        }
+        (b, o) => *b = o.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bundled_file_is_the_defaults() {
+        let text = include_str!("../../../params/hexnav.yaml");
+        assert_eq!(
+            Params::from_ros_yaml(text, "hexnav").unwrap(),
+            Params::default()
+        );
+    }
+
+    #[test]
+    fn partial_file_overrides_and_wildcard_applies() {
+        let text = "/**:\n  ros__parameters:\n    grid:\n      size_cells: 100\nhexnav:\n  ros__parameters:\n    planner:\n      gamma: 0.99\n";
+        let p = Params::from_ros_yaml(text, "hexnav").unwrap();
+        assert_eq!(p.grid.size_cells, 100);
+        assert_eq!(p.planner.gamma, 0.99);
+        assert_eq!(p.grid.resolution_m, 0.2);
+    }
+
+    #[test]
+    fn bad_values_are_refused_with_the_parameter_name() {
+        for (yaml, name) in [
+            ("grid: {resolution_m: -1}", "grid.resolution_m"),
+            ("planner: {gamma: 1.5}", "planner.gamma"),
+            ("planner: {living_cost: 0.5}", "planner.living_cost"),
+            (
+                "planner: {drop_estimate_m: -0.2}",
+                "planner.drop_estimate_m",
+            ),
+            ("topics: {points: 'a b'}", "topics.points"),
+            ("filters: {min_range_m: 40}", "filters.min_range_m"),
+            (
+                "gaits: {step_length_m: [0.1], step_height_m: [0.3, 0.2], rise_m: [0.3]}",
+                "gaits",
+            ),
+        ] {
+            let text = format!("hexnav:\n  ros__parameters: {{{yaml}}}\n");
+            match Params::from_ros_yaml(&text, "hexnav") {
+                Err(ParamsError::Invalid { name: n, .. }) => assert_eq!(n, name, "{yaml}"),
+                other => panic!("{yaml}: {other:?}"),
+            }
+        }
+        let over = Params::from_ros_yaml_with(
+            "hexnav:\n  ros__parameters: {}\n",
+            "hexnav",
+            &[
+                ("grid.size_cells".into(), "64".into()),
+                ("topics.points".into(), "/velodyne_points".into()),
+            ],
+        )
+        .unwrap();
+        assert_eq!(
+            (over.grid.size_cells, over.topics.points.as_str()),
+            (64, "/velodyne_points")
+        );
+        assert!(Params::from_ros_yaml_with(
+            "hexnav:\n  ros__parameters: {}\n",
+            "hexnav",
+            &[("grid.size_cell".into(), "64".into())]
+        )
+        .is_err());
+        let typo = "hexnav:\n  ros__parameters:\n    grid: {size_cell: 3}\n";
+        assert!(matches!(
+            Params::from_ros_yaml(typo, "hexnav"),
+            Err(ParamsError::Yaml(_))
+        ));
+        assert!(matches!(
+            Params::from_ros_yaml("other:\n  ros__parameters: {}\n", "hexnav"),
+            Err(ParamsError::NoNodeBlock { .. })
+        ));
+    }
+}

@@ -1,0 +1,393 @@
+//! Bag replay: feed a recording's input topics to the [`Navigator`] in
+//! log-time order and write what it publishes (and, optionally, the inputs)
+//! into an output bag. The `hexnav replay` command is a thin shell around
+//! [`replay`]; benchmarks and tests call it directly.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+mod queue;
+
+use hexnav_bag::{BagError, BagMessage, BagReader, BagWriter, OfferedQos, TopicId, WriteError};
+use hexnav_msgs::builtin_interfaces::Time;
+use hexnav_msgs::geometry_msgs::PoseStamped;
+use hexnav_msgs::grid_map_msgs::GridMap;
+use hexnav_msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
+use hexnav_msgs::nav_msgs::{Odometry, Path as PathMsg};
+use hexnav_msgs::sensor_msgs::PointCloud2;
+use hexnav_msgs::std_msgs::Header;
+use hexnav_msgs::tf2_msgs::TFMessage;
+use hexnav_msgs::{decode, encode, RosMessage, WireError};
+use hexnav_nav::navigator::{Input, Navigator, Output};
+use hexnav_nav::report::{note_skip, percentile, SkipEntry};
+
+/// Why a replay stopped (skipped input is not an error: see [`Summary::skipped`]).
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// The input bag could not be read at all.
+    #[error(transparent)]
+    Read(#[from] BagError),
+    /// The output bag could not be written.
+    #[error(transparent)]
+    Write(#[from] WriteError),
+}
+
+/// What one replay did.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Summary {
+    /// The input bag.
+    pub bag: String,
+    /// The output bag.
+    pub out: String,
+    /// Messages read from the input.
+    pub messages_read: u64,
+    /// Clouds fused into the height grid.
+    pub clouds: usize,
+    /// Plans computed.
+    pub plans: usize,
+    /// Path updates from an existing policy as the robot moved.
+    pub follows: usize,
+    /// Median planning time [ms].
+    pub planning_ms_p50: Option<f64>,
+    /// 99th percentile planning time [ms].
+    pub planning_ms_p99: Option<f64>,
+    /// Longest planning time [ms].
+    pub planning_ms_max: Option<f64>,
+    /// Bag time covered [s].
+    pub bag_seconds: f64,
+    /// Wall time taken [s] (filled in by the caller).
+    pub wall_seconds: f64,
+    /// The Navigator's final state.
+    pub final_state: String,
+    /// Its final status reason.
+    pub final_reason: String,
+    /// True if the final state is "reached".
+    pub goal_reached: bool,
+    /// Distance to the goal at the end [m].
+    pub distance_to_goal_m: Option<f64>,
+    /// Skipped inputs by kind.
+    pub skipped: BTreeMap<String, SkipEntry>,
+}
+
+impl Summary {
+    /// Total skipped inputs.
+    pub fn skipped_total(&self) -> usize {
+        self.skipped.values().map(|e| e.count).sum()
+    }
+
+    fn skip(&mut self, kind: &str, reason: String) {
+        if note_skip(&mut self.skipped, kind, || reason.clone()) {
+            tracing::warn!("skipping input ({kind}): {reason}");
+        }
+    }
+}
+
+/// An input message, decoded on the reader thread.
+enum Decoded {
+    Cloud(PointCloud2),
+    Odometry(Box<Odometry>),
+    Goal(PoseStamped),
+    Transforms(TFMessage, bool),
+    Skip(&'static str, String),
+    NotInput,
+}
+
+fn decode_input(
+    msg: &BagMessage,
+    expected: &[(&str, &str)],
+    (points, odom, goal, tf_static): &(String, String, String, String),
+) -> Decoded {
+    let name = msg.topic.name.as_str();
+    let Some(&(_, want)) = expected.iter().find(|(n, _)| *n == name) else {
+        return Decoded::NotInput;
+    };
+    if msg.topic.type_name != want {
+        return Decoded::Skip(
+            "input topic of another type",
+            format!("{name} has type {:?}, expected {want}", msg.topic.type_name),
+        );
+    }
+    if !msg.topic.message_encoding.is_cdr() {
+        return Decoded::Skip(
+            "input not CDR",
+            format!("{name} is encoded as {}", msg.topic.message_encoding.name()),
+        );
+    }
+    let decoded: Result<Decoded, WireError> = if name == points {
+        decode::<PointCloud2>(&msg.data).map(Decoded::Cloud)
+    } else if name == odom {
+        decode::<Odometry>(&msg.data).map(|m| Decoded::Odometry(Box::new(m)))
+    } else if name == goal {
+        decode::<PoseStamped>(&msg.data).map(Decoded::Goal)
+    } else {
+        let is_static = name == tf_static;
+        decode::<TFMessage>(&msg.data).map(|m| Decoded::Transforms(m, is_static))
+    };
+    decoded.unwrap_or_else(|e| Decoded::Skip("undecodable message", format!("{name}: {e}")))
+}
+
+/// Bytes each queue between the replay's stages may hold.
+const QUEUE_BYTES: usize = 64 << 20;
+
+/// Work for the writing stage.
+enum WriteJob {
+    /// Copy an input message through.
+    Copy(BagMessage),
+    /// Write one of hexnav's outputs, stamped `now`.
+    Write {
+        topic: TopicId,
+        now: u64,
+        data: Vec<u8>,
+    },
+}
+
+struct OutTopics {
+    path: TopicId,
+    gait: TopicId,
+    map: TopicId,
+    status: TopicId,
+    /// Only when a goal is given on the command line.
+    goal: Option<TopicId>,
+}
+
+/// What to replay and how.
+#[derive(Debug, Clone, Default)]
+pub struct ReplayOptions {
+    /// A goal `(x, y)` in the odom frame, given at the bag's first message.
+    pub goal: Option<(f64, f64)>,
+    /// Copy the input messages into the output.
+    pub copy_inputs: bool,
+}
+
+/// Replays `reader` through `nav`, writing outputs to `writer` (not
+/// finished: the caller finishes it). `progress` is called once per message.
+pub fn replay(
+    reader: &BagReader,
+    writer: &mut BagWriter,
+    nav: &mut Navigator,
+    options: &ReplayOptions,
+    mut progress: impl FnMut(),
+) -> Result<Summary, ReplayError> {
+    let params = nav.params().clone();
+    let t = &params.topics.in_root_namespace();
+    let topics = OutTopics {
+        path: writer.add_topic(
+            &t.path,
+            PathMsg::TYPE_NAME,
+            &PathMsg::schema_text(),
+            &OfferedQos::reliable(10),
+        )?,
+        gait: writer.add_topic(
+            &t.gait_plan,
+            GaitPlan::TYPE_NAME,
+            &GaitPlan::schema_text(),
+            &OfferedQos::latched(),
+        )?,
+        map: writer.add_topic(
+            &t.height_map,
+            GridMap::TYPE_NAME,
+            &GridMap::schema_text(),
+            &OfferedQos::latched(),
+        )?,
+        status: writer.add_topic(
+            &t.status,
+            NavigatorStatus::TYPE_NAME,
+            &NavigatorStatus::schema_text(),
+            &OfferedQos::reliable(10),
+        )?,
+        goal: options
+            .goal
+            .map(|_| {
+                writer.add_topic(
+                    &t.goal,
+                    PoseStamped::TYPE_NAME,
+                    &PoseStamped::schema_text(),
+                    &OfferedQos::reliable(1),
+                )
+            })
+            .transpose()?,
+    };
+    let expected = [
+        (t.points.as_str(), PointCloud2::TYPE_NAME),
+        (t.odom.as_str(), Odometry::TYPE_NAME),
+        (t.goal.as_str(), PoseStamped::TYPE_NAME),
+        (t.tf.as_str(), TFMessage::TYPE_NAME),
+        (t.tf_static.as_str(), TFMessage::TYPE_NAME),
+    ];
+    let mut summary = Summary::default();
+    let mut planning_ms: Vec<f64> = Vec::new();
+    let mut first_ns: Option<u64> = None;
+    let mut last_ns = 0u64;
+    let mut last_status: Option<NavigatorStatus> = None;
+
+    // Three stages, each on its own thread: reading, decompressing and
+    // decoding; the Navigator; and writing (copying and compressing). The
+    // queues between them hold up to QUEUE_BYTES each, enough to ride out a
+    // replan without stalling the reader.
+    let mut goal_pending = options.goal;
+    let messages = reader.messages()?;
+    let copy_inputs = options.copy_inputs;
+    let names = (
+        t.points.clone(),
+        t.odom.clone(),
+        t.goal.clone(),
+        t.tf_static.clone(),
+    );
+    let written = std::thread::scope(|scope| -> Result<(), WriteError> {
+        let (decoded_tx, decoded_rx) = queue::bounded::<(BagMessage, Decoded)>(QUEUE_BYTES);
+        let decoder = scope.spawn(move || {
+            let mut messages = messages;
+            for msg in messages.by_ref() {
+                let decoded = decode_input(&msg, &expected, &names);
+                // A decoded cloud holds a second copy of the payload.
+                let mut bytes = msg.data.len() + 64;
+                if matches!(decoded, Decoded::Cloud(_)) {
+                    bytes += msg.data.len();
+                }
+                let msg = if copy_inputs {
+                    msg
+                } else {
+                    BagMessage {
+                        data: Vec::new(),
+                        ..msg
+                    }
+                };
+                if decoded_tx.send((msg, decoded), bytes).is_err() {
+                    break;
+                }
+            }
+            messages.damage().to_vec()
+        });
+        let (write_tx, write_rx) = queue::bounded::<WriteJob>(QUEUE_BYTES);
+        let writing = scope.spawn(move || -> Result<(), WriteError> {
+            for job in write_rx {
+                match job {
+                    WriteJob::Copy(msg) => writer.copy_message(&msg)?,
+                    WriteJob::Write { topic, now, data } => writer.write(topic, now, now, &data)?,
+                }
+            }
+            Ok(())
+        });
+        let mut send = |job: WriteJob| -> bool {
+            let bytes = match &job {
+                WriteJob::Copy(msg) => msg.data.len(),
+                WriteJob::Write { data, .. } => data.len(),
+            } + 64;
+            write_tx.send(job, bytes).is_ok()
+        };
+        let mut handle_outputs = |send: &mut dyn FnMut(WriteJob) -> bool,
+                                  now: u64,
+                                  outputs: Vec<Output>,
+                                  planned: bool,
+                                  summary: &mut Summary|
+         -> bool {
+            for o in outputs {
+                let (topic, data) = match o {
+                    Output::Path(m) => (topics.path, encode(&m)),
+                    Output::GaitPlan(m) => (topics.gait, encode(&m)),
+                    Output::HeightMap(m) => (topics.map, encode(&m)),
+                    Output::Status(m) => {
+                        let data = encode(&m);
+                        if planned {
+                            planning_ms.push(m.planning_time_ms as f64);
+                        }
+                        last_status = Some(m);
+                        (topics.status, data)
+                    }
+                    Output::Skipped { kind, reason } => {
+                        summary.skip(kind.name(), reason);
+                        continue;
+                    }
+                };
+                if !send(WriteJob::Write { topic, now, data }) {
+                    return false;
+                }
+            }
+            true
+        };
+        for (msg, decoded) in decoded_rx {
+            summary.messages_read += 1;
+            progress();
+            let now = msg.log_time_ns;
+            first_ns.get_or_insert(now);
+            last_ns = last_ns.max(now);
+            // A failed send means the writer stopped on an error, returned below.
+            if copy_inputs && !send(WriteJob::Copy(msg)) {
+                break;
+            }
+            if let Some((x, y)) = goal_pending.take() {
+                let mut goal = PoseStamped {
+                    header: Header::new(Time::from_nanos(now), params.frames.odom.clone()),
+                    ..PoseStamped::default()
+                };
+                goal.pose.position.x = x;
+                goal.pose.position.y = y;
+                let data = encode(&goal);
+                let before = nav.counters().plans;
+                let outputs = nav.handle(now, Input::Goal(&goal));
+                let planned = nav.counters().plans > before;
+                let goal_sent = topics
+                    .goal
+                    .is_none_or(|topic| send(WriteJob::Write { topic, now, data }));
+                if !goal_sent || !handle_outputs(&mut send, now, outputs, planned, &mut summary) {
+                    break;
+                }
+            }
+            let before = nav.counters().plans;
+            let outputs = match &decoded {
+                Decoded::Cloud(m) => nav.handle(now, Input::Cloud(m)),
+                Decoded::Odometry(m) => nav.handle(now, Input::Odometry(m)),
+                Decoded::Goal(m) => nav.handle(now, Input::Goal(m)),
+                Decoded::Transforms(m, is_static) => nav.handle(
+                    now,
+                    Input::Transforms {
+                        msg: m,
+                        is_static: *is_static,
+                    },
+                ),
+                Decoded::Skip(kind, reason) => {
+                    summary.skip(kind, reason.clone());
+                    continue;
+                }
+                Decoded::NotInput => continue,
+            };
+            let planned = nav.counters().plans > before;
+            if !handle_outputs(&mut send, now, outputs, planned, &mut summary) {
+                break;
+            }
+        }
+        drop(write_tx);
+        let written = writing
+            .join()
+            .unwrap_or_else(|e| std::panic::resume_unwind(e));
+        let damage = decoder
+            .join()
+            .unwrap_or_else(|e| std::panic::resume_unwind(e));
+        for d in damage {
+            summary.skip("damaged bag", d.to_string());
+        }
+        written
+    });
+    written?;
+
+    let counters = nav.counters();
+    summary.clouds = counters.clouds;
+    summary.plans = counters.plans;
+    summary.follows = counters.follows;
+    planning_ms.sort_by(f64::total_cmp);
+    summary.planning_ms_p50 = percentile(&planning_ms, 0.5);
+    summary.planning_ms_p99 = percentile(&planning_ms, 0.99);
+    summary.planning_ms_max = planning_ms.last().copied();
+    summary.bag_seconds = first_ns.map_or(0.0, |f| (last_ns - f) as f64 / 1e9);
+    summary.final_state = NavigatorStatus::state_name(nav.state()).into();
+    if let Some(s) = &last_status {
+        summary.final_reason = s.reason.clone();
+        summary.distance_to_goal_m = s
+            .distance_to_goal_m
+            .is_finite()
+            .then_some(s.distance_to_goal_m as f64);
+    }
+    summary.goal_reached = nav.state() == NavigatorStatus::REACHED;
+    Ok(summary)
+}

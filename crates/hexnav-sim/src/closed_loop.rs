@@ -1,0 +1,605 @@
+//! The closed loop: the world, the lidar, odometry and the hexapod around
+//! one [`Navigator`], driven through the same door the live node and replay
+//! use. Each [`Sim::step`] advances one odometry period and returns every
+//! message of that period, stamped, in the order the Navigator saw them:
+//! recorded in that order, a bag replays to the same plans.
+//!
+//! Frames: `world` (the true frame; `odom` coincides with it at t = 0 and
+//! drifts from it as the robot walks), `odom`, `base_link`, the lidar's.
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::hexapod::{gauss, CycleRecord, Hexapod, HexapodParams, HexapodStats, Pose2};
+use super::lidar::{Lidar, LidarError, LidarModel, RaycastMethod, Raycaster};
+use super::world::{World, WorldError};
+use hexnav_core::capability::{CapabilityError, CapabilityModel};
+use hexnav_msgs::builtin_interfaces::Time;
+use hexnav_msgs::geometry_msgs::{PoseStamped, TransformStamped};
+use hexnav_msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
+use hexnav_msgs::nav_msgs::{Odometry, Path};
+use hexnav_msgs::sensor_msgs::PointCloud2;
+use hexnav_msgs::std_msgs::Header;
+use hexnav_msgs::tf2_msgs::TFMessage;
+use hexnav_nav::navigator::{Input, Navigator, Output};
+use hexnav_nav::params::Params;
+use hexnav_nav::transforms::{isometry_from_xyz_rpy, pose_from_isometry, transform_from_isometry};
+
+/// Bag time of the simulation's t = 0 [ns] (2023-11-14, so stamps look
+/// like a recording's).
+pub const START_NS: u64 = 1_700_000_000_000_000_000;
+
+/// The true-pose topic.
+pub const GROUND_TRUTH_TOPIC: &str = "/sim/ground_truth";
+
+/// The lidar's frame.
+pub const LIDAR_FRAME: &str = "lidar";
+
+/// The world frame of the ground truth.
+pub const WORLD_FRAME: &str = "world";
+
+/// Everything the simulation adds to the Navigator's parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimParams {
+    /// The robot.
+    pub hexapod: HexapodParams,
+    /// The lidar.
+    pub lidar: LidarModel,
+    /// Odometry (and /tf, ground truth) rate [Hz].
+    pub odom_rate_hz: f64,
+    /// Odometry position drift, standard deviation per metre walked [m/m].
+    pub drift_per_m: f64,
+    /// Odometry heading drift, standard deviation per metre walked [rad/m].
+    pub yaw_drift_per_m: f64,
+    /// Odometry position noise per message, standard deviation [m].
+    pub odom_noise_m: f64,
+    /// End a run this long after the Navigator last said "no path" with
+    /// nothing else since [s].
+    pub no_path_timeout_s: f64,
+    /// How rays are cast (`dda`, the fast exact march, or `parry`, the
+    /// reference).
+    pub raycast: RaycastMethod,
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        Self {
+            hexapod: HexapodParams::default(),
+            lidar: LidarModel::default(),
+            odom_rate_hz: 50.0,
+            drift_per_m: 0.005,
+            yaw_drift_per_m: 0.002,
+            odom_noise_m: 0.002,
+            no_path_timeout_s: 5.0,
+            raycast: RaycastMethod::Dda,
+        }
+    }
+}
+
+/// Why a simulation cannot start.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The world's start or goal is unusable.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// The lidar model is unusable.
+    #[error("lidar: {0}")]
+    Lidar(#[from] LidarError),
+    /// The capability weights do not fit the parameters.
+    #[error(transparent)]
+    Capability(#[from] CapabilityError),
+    /// A simulation parameter is unusable.
+    #[error("simulation parameter {0}")]
+    Param(String),
+}
+
+/// One message of the run.
+#[derive(Debug, Clone)]
+pub enum SimMessage {
+    /// `/points` (lidar frame).
+    Cloud(PointCloud2),
+    /// `/odom`.
+    Odometry(Box<Odometry>),
+    /// `/tf`: odom -> base_link.
+    Tf(TFMessage),
+    /// `/tf_static`: base_link -> lidar.
+    TfStatic(TFMessage),
+    /// `/goal_pose`.
+    Goal(PoseStamped),
+    /// `/sim/ground_truth`: world -> base_link.
+    GroundTruth(Box<Odometry>),
+    /// Something the Navigator published.
+    Nav(Output),
+}
+
+/// A message and its bag log time.
+#[derive(Debug, Clone)]
+pub struct Stamped {
+    /// Log time [ns].
+    pub log_time_ns: u64,
+    /// The message.
+    pub message: SimMessage,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The Navigator reported the goal reached.
+    Reached,
+    /// The time limit passed first.
+    TimeLimit,
+    /// The Navigator found no path for `no_path_timeout_s`.
+    NoPath,
+}
+
+/// What a run did.
+#[derive(Debug, Clone, Serialize)]
+pub struct SimSummary {
+    /// The world.
+    pub world: String,
+    /// The seed.
+    pub seed: u64,
+    /// How it ended (`None` while running).
+    pub outcome: Option<Outcome>,
+    /// True if the goal was reached.
+    pub reached: bool,
+    /// Simulated time [s].
+    pub sim_time_s: f64,
+    /// The world's time limit [s].
+    pub time_limit_s: f64,
+    /// True distance from the goal at the end [m].
+    pub distance_to_goal_m: f64,
+    /// The robot's totals (distance walked, cycles, stalls, slips).
+    pub robot: HexapodStats,
+    /// Plans computed.
+    pub replans: usize,
+    /// Path updates from the policy as the robot moved.
+    pub follows: usize,
+    /// Clouds fused.
+    pub clouds: usize,
+    /// The Navigator's last status reason.
+    pub final_reason: String,
+    /// The Navigator's last state.
+    pub final_state: String,
+    /// Tripod cycles of the best path under the true dynamics.
+    pub optimal_cycles: Option<f64>,
+}
+
+/// The closed loop.
+pub struct Sim {
+    world: World,
+    params: SimParams,
+    seed: u64,
+    /// The Navigator in the loop; `None` when it is outside (over DDS).
+    nav: Option<Navigator>,
+    robot: Hexapod,
+    lidar: Lidar,
+    caster: Raycaster,
+    base_from_lidar: Isometry3<f64>,
+    rng: ChaCha8Rng,
+    lidar_rng: ChaCha8Rng,
+    tick: u64,
+    ticks_per_scan: u64,
+    period_ns: u64,
+    /// Odometry drift (x, y, yaw) and the true position it was last updated at.
+    drift: Pose2,
+    last_xy: (f64, f64),
+    outcome: Option<Outcome>,
+    no_path_since_s: Option<f64>,
+    last_status: Option<NavigatorStatus>,
+    trajectory: Vec<(f64, f64)>,
+    cycles: Vec<CycleRecord>,
+    last_path: Vec<(f64, f64)>,
+    frames: (String, String, String),
+}
+
+impl Sim {
+    /// A run of `world` with `seed`, the Navigator planning with `nav_params`
+    /// and the capability `model`.
+    pub fn new(
+        world: World,
+        params: SimParams,
+        nav_params: Params,
+        model: CapabilityModel,
+        seed: u64,
+    ) -> Result<Self, SimError> {
+        Self::build(world, params, nav_params, Some(model), seed)
+    }
+
+    /// A run whose Navigator is outside the simulator (`hexnav sim --live`:
+    /// a `hexnav run` over DDS). [`step`](Self::step) returns the sensor
+    /// messages; the caller hands back what the node publishes with
+    /// [`set_plan`](Self::set_plan) and [`set_status`](Self::set_status).
+    /// `nav_params` give the frames and the lidar mounting.
+    pub fn new_external(
+        world: World,
+        params: SimParams,
+        nav_params: Params,
+        seed: u64,
+    ) -> Result<Self, SimError> {
+        Self::build(world, params, nav_params, None, seed)
+    }
+
+    fn build(
+        world: World,
+        params: SimParams,
+        nav_params: Params,
+        model: Option<CapabilityModel>,
+        seed: u64,
+    ) -> Result<Self, SimError> {
+        world.validate()?;
+        params.hexapod.validate().map_err(SimError::Param)?;
+        if !(params.odom_rate_hz.is_finite() && params.odom_rate_hz >= 1.0) {
+            return Err(SimError::Param(format!(
+                "odom_rate_hz must be >= 1, not {}",
+                params.odom_rate_hz
+            )));
+        }
+        for (name, v) in [
+            ("drift_per_m", params.drift_per_m),
+            ("yaw_drift_per_m", params.yaw_drift_per_m),
+            ("odom_noise_m", params.odom_noise_m),
+            ("no_path_timeout_s", params.no_path_timeout_s),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SimError::Param(format!("{name} must be >= 0, not {v}")));
+            }
+        }
+        let lidar = params.lidar.validate()?;
+        let caster = Raycaster::new(params.raycast, &world.terrain)?;
+        let ratio = params.odom_rate_hz / params.lidar.rate_hz;
+        let ticks_per_scan = ratio.round().max(1.0) as u64;
+        let period_ns = (1e9 / params.odom_rate_hz).round() as u64;
+        let base_from_lidar =
+            isometry_from_xyz_rpy(nav_params.lidar.xyz_m, nav_params.lidar.rpy_rad);
+        let frames = (
+            nav_params.frames.odom.clone(),
+            nav_params.frames.base.clone(),
+            LIDAR_FRAME.to_string(),
+        );
+        let nav = match model {
+            Some(model) => Some(Navigator::new(nav_params, model)?),
+            None => None,
+        };
+        let start = Pose2 {
+            x: world.start.0,
+            y: world.start.1,
+            yaw: world.start.2,
+        };
+        let robot = Hexapod::new(params.hexapod.clone(), start);
+        Ok(Self {
+            last_xy: (start.x, start.y),
+            trajectory: vec![(start.x, start.y)],
+            world,
+            params,
+            seed,
+            nav,
+            robot,
+            lidar,
+            caster,
+            base_from_lidar,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            lidar_rng: ChaCha8Rng::seed_from_u64(seed ^ 0x11da_5eed),
+            tick: 0,
+            ticks_per_scan,
+            period_ns,
+            drift: Pose2 {
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.0,
+            },
+            outcome: None,
+            no_path_since_s: None,
+            last_status: None,
+            cycles: Vec::new(),
+            last_path: Vec::new(),
+            frames,
+        })
+    }
+
+    /// The world.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The Navigator in the loop (`None` for an external one).
+    pub fn navigator(&self) -> Option<&Navigator> {
+        self.nav.as_ref()
+    }
+
+    /// A gait plan from an external Navigator: the robot walks it from now.
+    pub fn set_plan(&mut self, plan: &GaitPlan) {
+        self.robot.set_plan(plan);
+    }
+
+    /// A path from an external Navigator (for the picture).
+    pub fn set_path(&mut self, path: &Path) {
+        self.last_path = path
+            .poses
+            .iter()
+            .map(|p| (p.pose.position.x, p.pose.position.y))
+            .collect();
+    }
+
+    /// A status from an external Navigator: "reached" and "no path" end the
+    /// run as the Navigator's own would.
+    pub fn set_status(&mut self, status: &NavigatorStatus) {
+        self.last_status = Some(status.clone());
+    }
+
+    fn nav_state(&self) -> u8 {
+        match &self.nav {
+            Some(n) => n.state(),
+            None => self
+                .last_status
+                .as_ref()
+                .map_or(NavigatorStatus::IDLE, |s| s.state),
+        }
+    }
+
+    /// How the run ended, once it has.
+    pub fn outcome(&self) -> Option<Outcome> {
+        self.outcome
+    }
+
+    /// Simulated time [s].
+    pub fn time_s(&self) -> f64 {
+        (self.tick * self.period_ns) as f64 / 1e9
+    }
+
+    /// The true trajectory so far (x, y per odometry period).
+    pub fn trajectory(&self) -> &[(f64, f64)] {
+        &self.trajectory
+    }
+
+    /// Every tripod cycle so far.
+    pub fn cycles(&self) -> &[CycleRecord] {
+        &self.cycles
+    }
+
+    /// The last published path (odom frame x, y).
+    pub fn last_path(&self) -> &[(f64, f64)] {
+        &self.last_path
+    }
+
+    /// The run so far.
+    pub fn summary(&self) -> SimSummary {
+        let t = self.time_s();
+        let p = self.robot.pose_at(t);
+        let counters = self.nav.as_ref().map(|n| n.counters()).unwrap_or_default();
+        SimSummary {
+            world: self.world.name.clone(),
+            seed: self.seed,
+            outcome: self.outcome,
+            reached: self.outcome == Some(Outcome::Reached),
+            sim_time_s: t,
+            time_limit_s: self.world.time_limit_s,
+            distance_to_goal_m: (p.x - self.world.goal.0).hypot(p.y - self.world.goal.1),
+            robot: self.robot.stats(),
+            replans: counters.plans,
+            follows: counters.follows,
+            clouds: counters.clouds,
+            final_reason: self
+                .last_status
+                .as_ref()
+                .map(|s| s.reason.clone())
+                .unwrap_or_default(),
+            final_state: hexnav_msgs::hexnav_msgs::NavigatorStatus::state_name(self.nav_state())
+                .into(),
+            optimal_cycles: self.world.optimal_cycles(),
+        }
+    }
+
+    /// Hands one input to the Navigator, gives the robot any new plan, and
+    /// returns the outputs stamped `now`.
+    fn feed(&mut self, now: u64, input: Input<'_>) -> Vec<Stamped> {
+        let mut out = Vec::new();
+        let Some(nav) = self.nav.as_mut() else {
+            return out;
+        };
+        for o in nav.handle(now, input) {
+            match &o {
+                Output::GaitPlan(plan) => self.robot.set_plan(plan),
+                Output::Path(path) => {
+                    self.last_path = path
+                        .poses
+                        .iter()
+                        .map(|p| (p.pose.position.x, p.pose.position.y))
+                        .collect();
+                }
+                Output::Status(s) => self.last_status = Some(s.clone()),
+                _ => {}
+            }
+            out.push(Stamped {
+                log_time_ns: now,
+                message: SimMessage::Nav(o),
+            });
+        }
+        out
+    }
+
+    fn world_from_base(&self, t_s: f64) -> Isometry3<f64> {
+        let p = self.robot.pose_at(t_s);
+        let z = self.robot.base_z(&self.world.terrain, t_s);
+        Isometry3::from_parts(
+            Translation3::new(p.x, p.y, z),
+            UnitQuaternion::from_euler_angles(0.0, 0.0, p.yaw),
+        )
+    }
+
+    /// Advances one odometry period and returns its messages in log-time
+    /// order. Does nothing once the run has ended.
+    pub fn step(&mut self) -> Vec<Stamped> {
+        let mut out = Vec::new();
+        if self.outcome.is_some() {
+            return out;
+        }
+        let t_ns = self.tick * self.period_ns;
+        let t_s = t_ns as f64 / 1e9;
+        let now = START_NS + t_ns;
+        let stamp = Time::from_nanos(now);
+        let (odom_frame, base_frame, lidar_frame) = self.frames.clone();
+        if self.tick == 0 {
+            let tf = TFMessage {
+                transforms: vec![TransformStamped {
+                    header: Header::new(stamp, base_frame.clone()),
+                    child_frame_id: lidar_frame.clone(),
+                    transform: transform_from_isometry(&self.base_from_lidar),
+                }],
+            };
+            let outputs = self.feed(
+                now,
+                Input::Transforms {
+                    msg: &tf,
+                    is_static: true,
+                },
+            );
+            out.push(Stamped {
+                log_time_ns: now,
+                message: SimMessage::TfStatic(tf),
+            });
+            out.extend(outputs);
+        }
+        let cycles = self.robot.advance(t_s, &self.world.terrain, &mut self.rng);
+        self.cycles.extend(cycles);
+        let world_from_base = self.world_from_base(t_s);
+        let p = self.robot.pose_at(t_s);
+        self.trajectory.push((p.x, p.y));
+
+        // Odometry: the true pose, drifting with distance walked, plus noise.
+        let walked = (p.x - self.last_xy.0).hypot(p.y - self.last_xy.1);
+        self.last_xy = (p.x, p.y);
+        let sp = &self.params;
+        self.drift.x += gauss(&mut self.rng) * sp.drift_per_m * walked;
+        self.drift.y += gauss(&mut self.rng) * sp.drift_per_m * walked;
+        self.drift.yaw += gauss(&mut self.rng) * sp.yaw_drift_per_m * walked;
+        let (nx, ny) = (
+            gauss(&mut self.rng) * sp.odom_noise_m,
+            gauss(&mut self.rng) * sp.odom_noise_m,
+        );
+        let t = world_from_base.translation.vector;
+        let odom_from_base = Isometry3::from_parts(
+            Translation3::new(t.x + self.drift.x + nx, t.y + self.drift.y + ny, t.z),
+            UnitQuaternion::from_euler_angles(0.0, 0.0, p.yaw + self.drift.yaw),
+        );
+        let velocity = {
+            let q = self.robot.pose_at(t_s + 1e-3);
+            ((q.x - p.x) / 1e-3, (q.y - p.y) / 1e-3)
+        };
+        let odometry = |frame: &str, pose: &Isometry3<f64>| {
+            let mut m = Odometry {
+                header: Header::new(stamp, frame),
+                child_frame_id: base_frame.clone(),
+                ..Odometry::default()
+            };
+            m.pose.pose = pose_from_isometry(pose);
+            // Velocity in the body frame.
+            let (c, s) = (p.yaw.cos(), p.yaw.sin());
+            m.twist.twist.linear.x = c * velocity.0 + s * velocity.1;
+            m.twist.twist.linear.y = -s * velocity.0 + c * velocity.1;
+            for i in [0, 7, 14, 21, 28, 35] {
+                m.pose.covariance[i] = 1e-4;
+                m.twist.covariance[i] = 1e-3;
+            }
+            m
+        };
+        let odom = odometry(&odom_frame, &odom_from_base);
+        let outputs = self.feed(now, Input::Odometry(&odom));
+        out.push(Stamped {
+            log_time_ns: now,
+            message: SimMessage::Odometry(Box::new(odom)),
+        });
+        out.extend(outputs);
+        let tf = TFMessage {
+            transforms: vec![TransformStamped {
+                header: Header::new(stamp, odom_frame.clone()),
+                child_frame_id: base_frame.clone(),
+                transform: transform_from_isometry(&odom_from_base),
+            }],
+        };
+        let now_tf = now + 1_000;
+        let outputs = self.feed(
+            now_tf,
+            Input::Transforms {
+                msg: &tf,
+                is_static: false,
+            },
+        );
+        out.push(Stamped {
+            log_time_ns: now_tf,
+            message: SimMessage::Tf(tf),
+        });
+        out.extend(outputs);
+        if self.tick == 0 {
+            let mut goal = PoseStamped {
+                header: Header::new(stamp, odom_frame.clone()),
+                ..PoseStamped::default()
+            };
+            goal.pose.position.x = self.world.goal.0;
+            goal.pose.position.y = self.world.goal.1;
+            let now_goal = now + 2_000;
+            let outputs = self.feed(now_goal, Input::Goal(&goal));
+            out.push(Stamped {
+                log_time_ns: now_goal,
+                message: SimMessage::Goal(goal),
+            });
+            out.extend(outputs);
+        }
+        if self.tick % self.ticks_per_scan == self.ticks_per_scan - 1 {
+            let world_from_lidar = world_from_base * self.base_from_lidar;
+            let (cloud, _) = self.lidar.scan_with(
+                &self.caster,
+                &self.world.terrain,
+                &world_from_lidar,
+                stamp,
+                &lidar_frame,
+                &mut self.lidar_rng,
+            );
+            let now_cloud = now + 3_000;
+            let outputs = self.feed(now_cloud, Input::Cloud(&cloud));
+            out.push(Stamped {
+                log_time_ns: now_cloud,
+                message: SimMessage::Cloud(cloud),
+            });
+            out.extend(outputs);
+        }
+        let truth = odometry(WORLD_FRAME, &world_from_base);
+        out.push(Stamped {
+            log_time_ns: now + 4_000,
+            message: SimMessage::GroundTruth(Box::new(truth)),
+        });
+        self.tick += 1;
+        self.judge(t_s);
+        out
+    }
+
+    fn judge(&mut self, t_s: f64) {
+        let state = self.nav_state();
+        if state == NavigatorStatus::REACHED {
+            self.outcome = Some(Outcome::Reached);
+        } else if state == NavigatorStatus::NO_PATH {
+            let since = *self.no_path_since_s.get_or_insert(t_s);
+            if t_s - since >= self.params.no_path_timeout_s {
+                self.outcome = Some(Outcome::NoPath);
+            }
+        } else {
+            self.no_path_since_s = None;
+        }
+        if self.outcome.is_none() && t_s >= self.world.time_limit_s {
+            self.outcome = Some(Outcome::TimeLimit);
+        }
+    }
+
+    /// Runs to the end, handing each period's messages to `sink`.
+    pub fn run(&mut self, mut sink: impl FnMut(&Sim, Vec<Stamped>)) -> SimSummary {
+        while self.outcome.is_none() {
+            let messages = self.step();
+            sink(self, messages);
+        }
+        self.summary()
+    }
+}

@@ -1,0 +1,74 @@
+//! Writing a run into a rosbag2 bag: the sensor inputs, the goal, what
+//! hexnav published, and the true pose, each on its usual topic with its
+//! usual QoS.
+
+use super::closed_loop::{SimMessage, Stamped, GROUND_TRUTH_TOPIC};
+use hexnav_bag::{BagWriter, OfferedQos, TopicId, WriteError};
+use hexnav_msgs::geometry_msgs::PoseStamped;
+use hexnav_msgs::grid_map_msgs::GridMap;
+use hexnav_msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
+use hexnav_msgs::nav_msgs::{Odometry, Path};
+use hexnav_msgs::sensor_msgs::PointCloud2;
+use hexnav_msgs::tf2_msgs::TFMessage;
+use hexnav_msgs::{encode, RosMessage};
+use hexnav_nav::navigator::Output;
+use hexnav_nav::params::Topics;
+
+/// The topics of a run in one bag.
+pub struct Recorder {
+    points: TopicId,
+    odom: TopicId,
+    tf: TopicId,
+    tf_static: TopicId,
+    goal: TopicId,
+    truth: TopicId,
+    path: TopicId,
+    gait: TopicId,
+    map: TopicId,
+    status: TopicId,
+}
+
+impl Recorder {
+    /// Registers the run's topics (names from `topics`) on `writer`.
+    pub fn new(writer: &mut BagWriter, topics: &Topics) -> Result<Self, WriteError> {
+        fn add<M: RosMessage>(
+            w: &mut BagWriter,
+            name: &str,
+            qos: OfferedQos,
+        ) -> Result<TopicId, WriteError> {
+            w.add_topic(name, M::TYPE_NAME, &M::schema_text(), &qos)
+        }
+        let w = writer;
+        Ok(Self {
+            points: add::<PointCloud2>(w, &topics.points, OfferedQos::sensor_data())?,
+            odom: add::<Odometry>(w, &topics.odom, OfferedQos::reliable(10))?,
+            tf: add::<TFMessage>(w, &topics.tf, OfferedQos::reliable(100))?,
+            tf_static: add::<TFMessage>(w, &topics.tf_static, OfferedQos::latched())?,
+            goal: add::<PoseStamped>(w, &topics.goal, OfferedQos::reliable(1))?,
+            truth: add::<Odometry>(w, GROUND_TRUTH_TOPIC, OfferedQos::reliable(10))?,
+            path: add::<Path>(w, &topics.path, OfferedQos::reliable(10))?,
+            gait: add::<GaitPlan>(w, &topics.gait_plan, OfferedQos::latched())?,
+            map: add::<GridMap>(w, &topics.height_map, OfferedQos::latched())?,
+            status: add::<NavigatorStatus>(w, &topics.status, OfferedQos::reliable(10))?,
+        })
+    }
+
+    /// Writes one message (skipped-input reports are not messages: none).
+    pub fn write(&self, writer: &mut BagWriter, m: &Stamped) -> Result<(), WriteError> {
+        let t = m.log_time_ns;
+        let (topic, data) = match &m.message {
+            SimMessage::Cloud(c) => (self.points, encode(c)),
+            SimMessage::Odometry(o) => (self.odom, encode(o.as_ref())),
+            SimMessage::Tf(tf) => (self.tf, encode(tf)),
+            SimMessage::TfStatic(tf) => (self.tf_static, encode(tf)),
+            SimMessage::Goal(g) => (self.goal, encode(g)),
+            SimMessage::GroundTruth(o) => (self.truth, encode(o.as_ref())),
+            SimMessage::Nav(Output::Path(p)) => (self.path, encode(p)),
+            SimMessage::Nav(Output::GaitPlan(p)) => (self.gait, encode(p)),
+            SimMessage::Nav(Output::HeightMap(p)) => (self.map, encode(p)),
+            SimMessage::Nav(Output::Status(p)) => (self.status, encode(p)),
+            SimMessage::Nav(Output::Skipped { .. }) => return Ok(()),
+        };
+        writer.write(topic, t, t, &data)
+    }
+}

@@ -1,0 +1,356 @@
+//! The paper's hexapod method on recordings: the capability module learns
+//! from walks, not from the grid model. Each step of a recorded walk gives
+//! one transition: the map hexnav planned on (`/hexnav/height_map`), the
+//! cell the robot was in (`/odom`), the action it was commanded (the first
+//! command of `/hexnav/gait_plan`), and the cell it actually went to, or
+//! that it stayed.
+//!
+//! A step starts when the robot enters a cell (or a new plan changes its
+//! action) and ends when it enters another cell: that cell is the outcome.
+//! If it is still in its cell after the action's cycles plus a margin, the
+//! outcome is "stayed" and the next step starts. A plan with another action
+//! for the robot's cell starts the step again with that action.
+
+use std::path::Path;
+use std::rc::Rc;
+
+use hexnav_bag::BagError;
+use hexnav_bag::BagReader;
+use hexnav_core::capability::PatchEncoding;
+use hexnav_core::env::Dynamics;
+use hexnav_core::grid::{Cell, Grid, HeightMap};
+use hexnav_msgs::decode;
+use hexnav_msgs::grid_map_msgs::GridMap;
+use hexnav_msgs::hexnav_msgs::GaitPlan;
+use hexnav_msgs::nav_msgs::Odometry;
+use hexnav_nav::gait;
+use hexnav_nav::height_grid::well_inside;
+use hexnav_nav::params::Topics;
+
+use super::supervised::Sample;
+
+/// How recorded walks are cut into transitions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FromBagsOptions {
+    /// The recording's topics (hexnav's defaults unless remapped).
+    pub topics: Topics,
+    /// Duration of one tripod cycle of the recorded robot [s].
+    pub cycle_s: f64,
+    /// Cycles past an action's own before the robot counts as stalled.
+    pub stall_margin_cycles: f64,
+    /// A cell change counts once the base is this far inside the new cell
+    /// [m] (odometry noise at a cell edge is not a step).
+    pub enter_margin_m: f64,
+}
+
+impl Default for FromBagsOptions {
+    fn default() -> Self {
+        Self {
+            topics: Topics::default(),
+            cycle_s: 0.5,
+            stall_margin_cycles: 2.0,
+            enter_margin_m: 0.03,
+        }
+    }
+}
+
+/// What was found in the recordings.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct FromBagsStats {
+    /// Transitions where the robot entered the commanded cell.
+    pub moved: usize,
+    /// Transitions where it stayed (stalled).
+    pub stayed: usize,
+    /// Transitions where it entered another neighbour.
+    pub other: usize,
+    /// Steps cut short by a plan with another first step (restarted with
+    /// the new action).
+    pub replanned: usize,
+    /// Steps that ended more than one cell away (a jump in odometry).
+    pub jumped: usize,
+    /// Steps from a cell outside the map or without a height.
+    pub off_map: usize,
+    /// Messages that did not decode (counted, skipped).
+    pub bad_messages: usize,
+    /// Height maps that could not be used (size, layout).
+    pub bad_maps: usize,
+}
+
+impl FromBagsStats {
+    /// All transitions kept.
+    pub fn transitions(&self) -> usize {
+        self.moved + self.stayed + self.other
+    }
+
+    fn add(&mut self, o: &FromBagsStats) {
+        self.moved += o.moved;
+        self.stayed += o.stayed;
+        self.other += o.other;
+        self.replanned += o.replanned;
+        self.jumped += o.jumped;
+        self.off_map += o.off_map;
+        self.bad_messages += o.bad_messages;
+        self.bad_maps += o.bad_maps;
+    }
+}
+
+/// A published map: planning heights (NaN unknown) and the global index of
+/// its cell (0, 0).
+#[derive(Debug, Clone)]
+struct MapFrame {
+    heights: HeightMap,
+    origin: (i64, i64),
+    resolution: f64,
+}
+
+impl MapFrame {
+    /// The window of a hexnav `GridMap` (`elevation` layer, no circular
+    /// offset); `None` if it is not one.
+    fn of(msg: &GridMap) -> Option<Self> {
+        let res = msg.info.resolution;
+        if !(res.is_finite() && res > 0.0)
+            || msg.outer_start_index != 0
+            || msg.inner_start_index != 0
+        {
+            return None;
+        }
+        let n = (msg.info.length_x / res).round();
+        if !(1.0..=4096.0).contains(&n) || (msg.info.length_y / res).round() != n {
+            return None;
+        }
+        let n = n as usize;
+        let layer = msg.layers.iter().position(|l| l == "elevation")?;
+        let data = &msg.data.get(layer)?.data;
+        if data.len() != n * n {
+            return None;
+        }
+        let mut heights = Grid::filled(n, n, f32::NAN);
+        // grid_map index (i, j): i along -x, j along -y, column-major.
+        for j in 0..n {
+            for i in 0..n {
+                heights[Cell::new(n - 1 - j, n - 1 - i)] = data[j * n + i];
+            }
+        }
+        let half = n as f64 * res / 2.0;
+        let origin = (
+            ((msg.info.pose.position.x - half) / res).round() as i64,
+            ((msg.info.pose.position.y - half) / res).round() as i64,
+        );
+        Some(Self {
+            heights,
+            origin,
+            resolution: res,
+        })
+    }
+
+    fn local(&self, global: (i64, i64)) -> Option<Cell> {
+        let (c, r) = (global.0 - self.origin.0, global.1 - self.origin.1);
+        let n = self.heights.rows() as i64;
+        (c >= 0 && r >= 0 && c < n && r < n).then(|| Cell::new(r as usize, c as usize))
+    }
+}
+
+/// A step under way.
+#[derive(Debug, Clone)]
+struct Step {
+    cell: (i64, i64),
+    action: usize,
+    start_ns: u64,
+    /// The map that was current when it started.
+    map: Rc<MapFrame>,
+}
+
+/// Cuts one recording into transitions, appending them to `out`.
+pub fn collect_bag(
+    path: &Path,
+    encoding: &PatchEncoding,
+    dynamics: &Dynamics,
+    options: &FromBagsOptions,
+    out: &mut Vec<Sample>,
+) -> Result<FromBagsStats, BagError> {
+    let reader = BagReader::open(path)?;
+    let actions = &dynamics.actions;
+    let mut stats = FromBagsStats::default();
+    let mut map: Option<Rc<MapFrame>> = None;
+    // The current plan's steps: global cell and action, start first.
+    let mut path: Vec<((i64, i64), usize)> = Vec::new();
+    let mut robot: Option<(i64, i64)> = None;
+    // The cell odometry last put the base in, without the entry margin.
+    let mut raw: Option<(i64, i64)> = None;
+    let mut step: Option<Step> = None;
+    let t = &options.topics.in_root_namespace();
+    let finish = |step: Step, to: (i64, i64), stats: &mut FromBagsStats, out: &mut Vec<Sample>| {
+        let (dc, dr) = (to.0 - step.cell.0, to.1 - step.cell.1);
+        if dc.abs() > 1 || dr.abs() > 1 {
+            stats.jumped += 1;
+            return;
+        }
+        let frame = &step.map;
+        let (Some(from), Some(dest)) = (frame.local(step.cell), frame.local(to)) else {
+            stats.off_map += 1;
+            return;
+        };
+        if !frame.heights[from].is_finite() {
+            stats.off_map += 1;
+            return;
+        }
+        let act = &actions.actions[step.action];
+        if to == step.cell {
+            stats.stayed += 1;
+        } else if (dc, dr) == (act.dcol as i64, act.drow as i64) {
+            stats.moved += 1;
+        } else {
+            stats.other += 1;
+        }
+        let mut input = vec![0.0; encoding.input_len()];
+        encoding.encode(&frame.heights, from, &mut input);
+        out.push(Sample {
+            input,
+            action: step.action,
+            label: encoding.index_of(from, dest),
+            margin: dynamics
+                .margin(&frame.heights, from, step.action)
+                .unwrap_or(f32::INFINITY),
+        });
+    };
+    for msg in reader.messages()? {
+        let name = msg.topic.name.as_str();
+        if name == t.height_map {
+            match decode::<GridMap>(&msg.data) {
+                Ok(m) => match MapFrame::of(&m) {
+                    Some(frame) => map = Some(Rc::new(frame)),
+                    None => stats.bad_maps += 1,
+                },
+                Err(_) => stats.bad_messages += 1,
+            }
+        } else if name == t.gait_plan {
+            let Ok(p) = decode::<GaitPlan>(&msg.data) else {
+                stats.bad_messages += 1;
+                continue;
+            };
+            path = map
+                .as_deref()
+                .map_or(Vec::new(), |m| expand(&p, m.resolution, actions.len()));
+            let first = path.first().copied();
+            if let Some(s) = step.take() {
+                match first {
+                    Some(f) if f == (s.cell, s.action) => step = Some(s),
+                    // hexnav follows the cell odometry puts the robot in
+                    // at once; whether the robot entered it is odometry's
+                    // call (past the margin), so the step goes on.
+                    Some((cell, _)) if Some(cell) == raw && cell != s.cell => step = Some(s),
+                    // Another action for this cell: the step starts again
+                    // with it (the robot walks the newest plan).
+                    _ => stats.replanned += 1,
+                }
+            }
+            if step.is_none() {
+                step = start(&path, robot, msg.log_time_ns, &map);
+            }
+        } else if name == t.odom {
+            let Ok(o) = decode::<Odometry>(&msg.data) else {
+                stats.bad_messages += 1;
+                continue;
+            };
+            let Some(res) = map.as_ref().map(|m| m.resolution) else {
+                continue;
+            };
+            let (x, y) = (o.pose.pose.position.x, o.pose.pose.position.y);
+            if !(x.is_finite() && y.is_finite()) {
+                stats.bad_messages += 1;
+                continue;
+            }
+            let cell = ((x / res).floor() as i64, (y / res).floor() as i64);
+            raw = Some(cell);
+            let entered = match robot {
+                None => true,
+                Some(r) => r != cell && well_inside(x, y, res, options.enter_margin_m),
+            };
+            let now = msg.log_time_ns;
+            if entered {
+                robot = Some(cell);
+                if let Some(s) = step.take() {
+                    let act = &actions.actions[s.action];
+                    let (dc, dr) = (cell.0 - s.cell.0, cell.1 - s.cell.1);
+                    let (ac, ar) = (act.dcol as i64, act.drow as i64);
+                    // A diagonal step passes a side cell on its way.
+                    let side = ac != 0 && ar != 0 && ((dc, dr) == (ac, 0) || (dc, dr) == (0, ar));
+                    if side {
+                        step = Some(s);
+                        continue;
+                    }
+                    finish(s, cell, &mut stats, out);
+                }
+                step = start(&path, robot, now, &map);
+            } else if let Some(s) = step.take() {
+                let act = &actions.actions[s.action];
+                let limit_s = (act.cost as f64).ceil().max(1.0) * options.cycle_s
+                    + options.stall_margin_cycles * options.cycle_s;
+                if now.saturating_sub(s.start_ns) as f64 / 1e9 > limit_s {
+                    let cell = robot.unwrap_or(s.cell);
+                    finish(s, cell, &mut stats, out);
+                    step = start(&path, robot, now, &map);
+                } else {
+                    step = Some(s);
+                }
+            }
+        }
+    }
+    Ok(stats)
+}
+
+/// A plan as (global cell, action) per path cell, its commands expanded
+/// back into one action per move.
+fn expand(plan: &GaitPlan, res: f64, num_actions: usize) -> Vec<((i64, i64), usize)> {
+    let Some(actions) = gait::plan_actions(plan, res) else {
+        return Vec::new();
+    };
+    if actions.iter().any(|&a| a >= num_actions) {
+        return Vec::new();
+    }
+    plan.poses
+        .iter()
+        .zip(actions)
+        .map(|(p, a)| {
+            let cell = (
+                (p.position.x / res).floor() as i64,
+                (p.position.y / res).floor() as i64,
+            );
+            (cell, a)
+        })
+        .collect()
+}
+
+/// A step starts when the robot is in a cell of the plan: that cell's action.
+fn start(
+    path: &[((i64, i64), usize)],
+    robot: Option<(i64, i64)>,
+    now: u64,
+    map: &Option<Rc<MapFrame>>,
+) -> Option<Step> {
+    let robot = robot?;
+    let &(cell, action) = path.iter().find(|(c, _)| *c == robot)?;
+    let map = map.clone()?;
+    Some(Step {
+        cell,
+        action,
+        start_ns: now,
+        map,
+    })
+}
+
+/// Cuts every recording into transitions.
+pub fn collect(
+    bags: &[impl AsRef<Path>],
+    encoding: &PatchEncoding,
+    dynamics: &Dynamics,
+    options: &FromBagsOptions,
+) -> Result<(Vec<Sample>, FromBagsStats), BagError> {
+    let mut samples = Vec::new();
+    let mut stats = FromBagsStats::default();
+    for bag in bags {
+        let s = collect_bag(bag.as_ref(), encoding, dynamics, options, &mut samples)?;
+        stats.add(&s);
+    }
+    Ok((samples, stats))
+}
