@@ -5,7 +5,8 @@
 //! front door: each layer crate under `crates/` is re-exported under its
 //! short name (`hexnav::core` is `hexnav_core`, ...), beside the few parts
 //! that compose layers no crate below may join (the synthetic demo bag, the
-//! pictures, the simulator as a robot over DDS). ARCHITECTURE.md has the
+//! pictures, the simulator as a robot over DDS) and the files built into the
+//! binary ([`bundled`]). ARCHITECTURE.md has the
 //! crate graph.
 
 pub use hexnav_bag as bag;
@@ -22,6 +23,7 @@ pub use hexnav_sim as sim;
 #[cfg(feature = "train")]
 pub use hexnav_train as train;
 
+pub mod bundled;
 pub mod demo;
 #[cfg(all(feature = "node", feature = "sim"))]
 pub mod live_sim;

@@ -11,7 +11,7 @@ fn main() -> std::process::ExitCode {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("hexnav: error: {}", commands::one_line(&err));
-            std::process::ExitCode::from(commands::exit_code(&err))
+            std::process::ExitCode::from(commands::exit::exit_of(&err) as u8)
         }
     }
 }

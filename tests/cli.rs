@@ -431,3 +431,64 @@ fn eval_reads_gppn_and_terrain_datasets_and_writes_policies() {
     assert_eq!(row["env"], "terrain");
     assert_eq!(row["n"], 3);
 }
+
+/// Every exit code `hexnav --help` lists, each reached by a run that fails
+/// (or not) in that way; the table in the help and the cases must agree.
+#[test]
+fn every_exit_code_in_the_help_is_reached_by_its_kind_of_failure() {
+    let help = hexnav(&["--help"]);
+    let text = String::from_utf8_lossy(&help.stdout).replace('\n', " ");
+    let listed = text
+        .split("Exit codes:")
+        .nth(1)
+        .unwrap_or_else(|| panic!("--help lists no exit codes: {text}"));
+    let codes: Vec<i32> = listed
+        .split(',')
+        .filter_map(|row| row.split_whitespace().next()?.parse().ok())
+        .collect();
+    assert_eq!(codes, vec![0, 1, 2, 3, 4, 5], "{listed}");
+
+    let out_dir = scratch("exit-codes");
+    let _ = std::fs::remove_dir_all(&out_dir);
+    let terrain_weights = root().join("params/capability-terrain.safetensors");
+    let unwritable = "/proc/hexnav-cannot-write-here/bag";
+    let cases: Vec<(i32, Vec<String>)> = vec![
+        (0, vec!["demo-bag".into(), out_dir.display().to_string()]),
+        (1, vec!["demo-bag".into(), unwritable.into()]),
+        (2, vec!["plan".into(), "--start".into(), "one,two".into()]),
+        (
+            3,
+            vec![
+                "plan".into(),
+                "--map".into(),
+                "/nonexistent/map.npy".into(),
+                "--start".into(),
+                "0,0".into(),
+                "--goal".into(),
+                "1,1".into(),
+            ],
+        ),
+        (4, vec!["plan".into(), "--start".into(), "0,0".into()]),
+        (
+            5,
+            vec![
+                "plan".into(),
+                "--weights".into(),
+                terrain_weights.display().to_string(),
+            ],
+        ),
+    ];
+    for code in &codes {
+        let (_, args) = cases
+            .iter()
+            .find(|(c, _)| c == code)
+            .unwrap_or_else(|| panic!("no case reaches exit {code}"));
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = hexnav(&refs);
+        assert_eq!(o.status.code(), Some(*code), "{args:?}: {}", stderr(&o));
+        if *code != 0 {
+            assert!(!stderr(&o).contains("panicked"), "{args:?}: {}", stderr(&o));
+        }
+    }
+    let _ = std::fs::remove_dir_all(&out_dir);
+}

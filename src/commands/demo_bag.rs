@@ -27,14 +27,14 @@ pub struct DemoBagArgs {
 /// Runs `hexnav demo-bag`.
 pub fn run(args: DemoBagArgs) -> anyhow::Result<()> {
     if !(args.seconds > 0.0 && args.seconds <= 600.0) {
-        return Err(super::UsageError(format!(
+        return Err(super::CliError::Usage(format!(
             "--seconds must be in (0, 600], got {}",
             args.seconds
         ))
         .into());
     }
     if !(args.spacing >= 0.01 && args.spacing <= 1.0) {
-        return Err(super::UsageError(format!(
+        return Err(super::CliError::Usage(format!(
             "--spacing must be in [0.01, 1], got {}",
             args.spacing
         ))

@@ -21,7 +21,7 @@ use hexnav::core::value_iteration::{value_iteration, Schedule, ViOptions};
 use hexnav::formats;
 use hexnav::train::vin::VinModel;
 
-use super::{emit, EnvName, InputError, MechanismName, UsageError};
+use super::{emit, CliError, EnvName, MechanismName};
 
 /// Value-iteration schedule on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -139,7 +139,7 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
         EnvName::Maze => "maze",
         EnvName::Terrain => "terrain",
         EnvName::Hexapod => {
-            return Err(UsageError(
+            return Err(CliError::Usage(
                 "eval covers the paper's benchmarks: --env maze or terrain".into(),
             )
             .into())
@@ -165,26 +165,28 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
 
     if args.dataset.is_none() {
         if args.sizes.is_empty() || args.sizes.iter().any(|m| !(4..=2000).contains(m)) {
-            return Err(UsageError(format!(
+            return Err(CliError::Usage(format!(
                 "--sizes must be between 4 and 2000, got {:?}",
                 args.sizes
             ))
             .into());
         }
         if !(1..=1_000_000).contains(&args.n) {
-            return Err(
-                UsageError(format!("--n must be between 1 and 1000000, got {}", args.n)).into(),
-            );
+            return Err(CliError::Usage(format!(
+                "--n must be between 1 and 1000000, got {}",
+                args.n
+            ))
+            .into());
         }
         if !(args.max_climb.is_finite() && args.max_climb > 0.0) {
-            return Err(UsageError(format!(
+            return Err(CliError::Usage(format!(
                 "--max-climb must be positive, got {}",
                 args.max_climb
             ))
             .into());
         }
         if args.policies_out.is_some() && args.sizes.len() != 1 {
-            return Err(UsageError(
+            return Err(CliError::Usage(
                 "--policies-out needs one test set: a single --sizes value or --dataset".into(),
             )
             .into());
@@ -194,7 +196,7 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
         .prune
         .filter(|p| !(p.is_finite() && (0.0..1.0).contains(p)))
     {
-        return Err(UsageError(format!("--prune must be in [0, 1), got {p}")).into());
+        return Err(CliError::Usage(format!("--prune must be in [0, 1), got {p}")).into());
     }
 
     let mechanism_label = if args.env == EnvName::Maze {
@@ -206,7 +208,7 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
         emit("| env | mechanism | m | n | %Opt | %Suc | plan ms (median) | kernels |\n|---|---|---|---|---|---|---|---|")?;
     }
     if args.policies_out.is_some() && planners.len() != 1 {
-        return Err(UsageError("--policies-out needs one --weights file".into()).into());
+        return Err(CliError::Usage("--policies-out needs one --weights file".into()).into());
     }
     for planner in &planners {
         let kernels_label = planner.label();
@@ -233,9 +235,11 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
             Some(path) => {
                 let (size, climb, maps) = load_dataset(path, args.env, mechanism)?;
                 if maps.is_empty() {
-                    return Err(
-                        InputError(format!("{}: the test split is empty", path.display())).into(),
-                    );
+                    return Err(CliError::Input(format!(
+                        "{}: the test split is empty",
+                        path.display()
+                    ))
+                    .into());
                 }
                 let n = maps.len();
                 Box::new(std::iter::once(evaluate(
@@ -370,9 +374,9 @@ fn load_planners(
         let bytes = super::read_file(path)?;
         if VinModel::is_vin(&bytes) {
             let vin = VinModel::from_safetensors(&bytes)
-                .map_err(|e| super::WeightsError(format!("{}: {e}", path.display())))?;
+                .map_err(|e| super::CliError::Weights(format!("{}: {e}", path.display())))?;
             if args.env != EnvName::Maze || vin.mechanism != Mechanism::from(args.mechanism) {
-                return Err(super::WeightsError(format!(
+                return Err(super::CliError::Weights(format!(
                     "{}: VIN weights for {} mazes, but the run is {} {}",
                     path.display(),
                     vin.mechanism.name(),
@@ -448,7 +452,7 @@ fn load_dataset(
             let split = data.test;
             let want = if mechanism == Mechanism::News { 4 } else { 8 };
             if split.num_actions != 0 && split.num_actions != want {
-                return Err(InputError(format!(
+                return Err(CliError::Input(format!(
                     "{}: the dataset's policies have {} actions but --mechanism {} has {want}",
                     path.display(),
                     split.num_actions,
@@ -472,9 +476,11 @@ fn load_dataset(
                 .with_context(|| format!("reading {}", path.display()))?;
             let size = data.maps.first().map_or((0, 0), |m| (m.rows(), m.cols()));
             if data.maps.iter().any(|m| (m.rows(), m.cols()) != size) {
-                return Err(
-                    InputError(format!("{}: maps of different shapes", path.display())).into(),
-                );
+                return Err(CliError::Input(format!(
+                    "{}: maps of different shapes",
+                    path.display()
+                ))
+                .into());
             }
             let maps = data
                 .maps

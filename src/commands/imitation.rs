@@ -15,7 +15,7 @@ use hexnav::train::imitation::{
     self, EpochStats, ImitationOptions, ImitationProgress, MazeSet, ModelKind, Trained,
 };
 
-use super::{InputError, UsageError};
+use super::CliError;
 
 /// Models on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -93,7 +93,7 @@ pub fn load_data(args: &ImitationArgs, mechanism: Mechanism) -> anyhow::Result<(
                 .with_context(|| format!("reading {}", path.display()))?;
             let want = if mechanism == Mechanism::News { 4 } else { 8 };
             if data.num_actions() != 0 && data.num_actions() != want {
-                return Err(InputError(format!(
+                return Err(CliError::Input(format!(
                     "{}: the dataset has {} actions but --mechanism {} has {want}",
                     path.display(),
                     data.num_actions(),
@@ -113,7 +113,7 @@ pub fn load_data(args: &ImitationArgs, mechanism: Mechanism) -> anyhow::Result<(
             let train = split(&data.train, &mut tie_rng);
             let valid = split(&data.valid, &mut tie_rng);
             if train.mazes.is_empty() || valid.mazes.is_empty() {
-                return Err(InputError(format!(
+                return Err(CliError::Input(format!(
                     "{}: the train and valid splits must both hold mazes",
                     path.display()
                 ))
@@ -123,10 +123,14 @@ pub fn load_data(args: &ImitationArgs, mechanism: Mechanism) -> anyhow::Result<(
         }
         None => {
             if !(4..=64).contains(&args.size) {
-                return Err(UsageError(format!("--size must be 4..64, got {}", args.size)).into());
+                return Err(
+                    CliError::Usage(format!("--size must be 4..64, got {}", args.size)).into(),
+                );
             }
             if !(1..=1_000_000).contains(&args.mazes) || !(1..=1_000_000).contains(&args.valid) {
-                return Err(UsageError("--mazes and --valid must be 1..1000000".into()).into());
+                return Err(
+                    CliError::Usage("--mazes and --valid must be 1..1000000".into()).into(),
+                );
             }
             // Streams apart from eval's test sets (which mix in 0xE7A1_0000).
             let stream = |tag: u64| {
@@ -156,10 +160,12 @@ pub fn options(
     let mut o = ImitationOptions::new(model);
     o.seed = seed;
     if !(1..=10_000).contains(&args.epochs) {
-        return Err(UsageError(format!("--epochs must be 1..10000, got {}", args.epochs)).into());
+        return Err(
+            CliError::Usage(format!("--epochs must be 1..10000, got {}", args.epochs)).into(),
+        );
     }
     if !(1..=1000).contains(&args.k) {
-        return Err(UsageError(format!("--k must be 1..1000, got {}", args.k)).into());
+        return Err(CliError::Usage(format!("--k must be 1..1000, got {}", args.k)).into());
     }
     o.epochs = args.epochs;
     o.k = args.k;

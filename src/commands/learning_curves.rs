@@ -14,7 +14,7 @@ use hexnav::core::actions::Mechanism;
 use hexnav::plot;
 
 use super::imitation::{ImitationArgs, ModelName, CURVE_HEADER};
-use super::{MechanismName, UsageError};
+use super::{CliError, MechanismName};
 
 /// Train CIN and VIN end to end on the same mazes for several seeds; write
 /// the learning curves (CSV), their plot (PNG), the weights and a summary.
@@ -66,10 +66,10 @@ fn model_name(m: ModelName) -> &'static str {
 
 pub fn run(args: LearningCurvesArgs, quiet: bool) -> anyhow::Result<()> {
     if args.models.is_empty() || args.seeds.is_empty() {
-        return Err(UsageError("--models and --seeds need at least one value".into()).into());
+        return Err(CliError::Usage("--models and --seeds need at least one value".into()).into());
     }
     if !(1..=64).contains(&args.jobs) {
-        return Err(UsageError(format!("--jobs must be 1..64, got {}", args.jobs)).into());
+        return Err(CliError::Usage(format!("--jobs must be 1..64, got {}", args.jobs)).into());
     }
     // Checks the shared flags before any child starts.
     super::imitation::options(
@@ -126,8 +126,7 @@ pub fn run(args: LearningCurvesArgs, quiet: bool) -> anyhow::Result<()> {
     let mut text = format!("{CURVE_HEADER}\n");
     for run in &runs {
         let part = curve_path(&args.out, run);
-        let body = std::fs::read_to_string(&part)
-            .with_context(|| format!("reading {}", part.display()))?;
+        let body = super::read_text(&part)?;
         text.extend(body.lines().skip(1).map(|l| format!("{l}\n")));
     }
     let csv = args.out.join("curves.csv");

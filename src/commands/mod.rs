@@ -3,6 +3,7 @@
 mod demo_bag;
 #[cfg(feature = "train")]
 mod eval;
+pub mod exit;
 #[cfg(feature = "train")]
 mod imitation;
 #[cfg(feature = "train")]
@@ -28,18 +29,16 @@ use clap::{Parser, Subcommand};
 
 #[cfg(feature = "train")]
 use hexnav::core::actions::Mechanism;
-use hexnav::core::capability::{CapabilityError, CapabilityModel};
-use hexnav::core::path::RolloutError;
-use hexnav::core::planner::PlanError;
-#[cfg(any(feature = "sim", feature = "train"))]
-use hexnav::formats::FormatError;
+use hexnav::core::capability::CapabilityModel;
+
+pub use exit::CliError;
 
 /// hexnav: plan for a hexapod robot with a Capability Iteration Network.
 ///
 /// A learned capability module turns each cell's neighbourhood into transition
 /// probabilities; value iteration with a sparse reward plans over them.
 #[derive(Debug, Parser)]
-#[command(name = "hexnav", version, about, long_about = None, after_help = EXIT_CODES)]
+#[command(name = "hexnav", version, about, long_about = None, after_help = exit::help_text())]
 pub struct Cli {
     /// More log output on stderr (-v info, -vv debug).
     #[arg(short, long, global = true, action = clap::ArgAction::Count)]
@@ -50,9 +49,6 @@ pub struct Cli {
     #[command(subcommand)]
     command: Command,
 }
-
-const EXIT_CODES: &str = "Exit codes: 0 ok, 1 other error (e.g. cannot write output), 2 bad command line, \
-3 bad input file, 4 planning failed (start/goal off the map or occupied, no path), 5 weights do not fit the run.";
 
 #[derive(Debug, Subcommand)]
 enum Command {
@@ -171,60 +167,11 @@ pub fn one_line(err: &anyhow::Error) -> String {
         .join(": ")
 }
 
-/// Bad input data: a file that parses but does not fit (exit 3).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct InputError(pub String);
-
-/// A bad command-line value that clap cannot check (exit 2, like clap's own).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct UsageError(pub String);
-
-/// Weights that do not load or do not fit the run (exit 5, like `CapabilityError`).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct WeightsError(pub String);
-
-/// A start or goal that is not on the map (exit 4, like `PlanError`).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct OffMapError(pub String);
-
-/// Exit code for an error, by what kind of thing failed.
-pub fn exit_code(err: &anyhow::Error) -> u8 {
-    for cause in err.chain() {
-        if cause.is::<CapabilityError>() || cause.is::<WeightsError>() {
-            return 5;
-        }
-        if cause.is::<PlanError>() || cause.is::<RolloutError>() || cause.is::<OffMapError>() {
-            return 4;
-        }
-        if cause.is::<UsageError>() {
-            return 2;
-        }
-        #[cfg(any(feature = "sim", feature = "train"))]
-        if cause.is::<FormatError>() {
-            return 3;
-        }
-        if cause.is::<InputError>() {
-            return 3;
-        }
-        if cause.is::<std::io::Error>() {
-            // Reading inputs is wrapped as "reading ..."; anything else is output.
-            return if err.to_string().starts_with("reading") {
-                3
-            } else {
-                1
-            };
-        }
-    }
-    1
-}
-
-/// The bundled parameter directory (`params/` beside Cargo.toml).
+/// Where the defaults name the bundled files (`params/`, relative to the
+/// working directory: a file there wins, else the copy built into the
+/// binary is used; see `hexnav::bundled`).
 pub fn params_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("params")
+    PathBuf::from("params")
 }
 
 /// Prints a line on stdout; a closed pipe (`| head`) ends quietly.
@@ -238,8 +185,28 @@ pub fn emit(line: &str) -> anyhow::Result<()> {
 }
 
 /// Reads a file with its path in the error.
+/// A path that names a bundled file and is not found on disk reads the
+/// bundled copy.
 pub fn read_file(path: &Path) -> anyhow::Result<Vec<u8>> {
-    std::fs::read(path).with_context(|| format!("reading {}", path.display()))
+    match std::fs::read(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => hexnav::bundled::file(path)
+            .map(<[u8]>::to_vec)
+            .ok_or_else(|| read_error(path, e)),
+        other => other.map_err(|source| read_error(path, source)),
+    }
+}
+
+/// Reads a text file with its path in the error.
+pub fn read_text(path: &Path) -> anyhow::Result<String> {
+    std::fs::read_to_string(path).map_err(|source| read_error(path, source))
+}
+
+fn read_error(path: &Path, source: std::io::Error) -> anyhow::Error {
+    CliError::Read {
+        path: path.to_path_buf(),
+        source,
+    }
+    .into()
 }
 
 /// Loads capability weights and checks they fit `environment` and `actions`.

@@ -17,7 +17,7 @@ use hexnav::formats;
 use hexnav::render::{render_plan, RenderOptions};
 
 use super::eval::ScheduleName;
-use super::{emit, EnvName, InputError, MechanismName, OffMapError, UsageError};
+use super::{emit, CliError, EnvName, MechanismName};
 
 /// The bundled default map (a real outdoor lidar map rasterised at 0.2 m).
 const DEFAULT_MAP: &str = "maps/hdl_map2.npy";
@@ -76,7 +76,7 @@ struct LoadedMap {
 
 fn parse_xy(text: &str, what: &str) -> anyhow::Result<(f64, f64)> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    let bad = || UsageError(format!("--{what} must be x,y (two numbers), got {text:?}"));
+    let bad = || CliError::Usage(format!("--{what} must be x,y (two numbers), got {text:?}"));
     if parts.len() != 2 {
         return Err(bad().into());
     }
@@ -109,8 +109,7 @@ fn load_map(path: &Path, resolution_m: f32) -> anyhow::Result<LoadedMap> {
             })
         }
         "yaml" | "yml" => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?;
+            let text = super::read_text(path)?;
             let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
             let map = formats::map_server::parse_map_server(&text, |name: &str| {
                 let p = Path::new(name);
@@ -129,7 +128,7 @@ fn load_map(path: &Path, resolution_m: f32) -> anyhow::Result<LoadedMap> {
                 default_env: EnvName::Maze,
             })
         }
-        _ => Err(InputError(format!(
+        _ => Err(CliError::Input(format!(
             "{}: unknown map type (expected .npy heights or a map_server .yaml)",
             path.display()
         ))
@@ -140,14 +139,14 @@ fn load_map(path: &Path, resolution_m: f32) -> anyhow::Result<LoadedMap> {
 pub fn run(args: PlanArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     if !(args.resolution.is_finite() && args.resolution > 0.0) {
-        return Err(UsageError(format!(
+        return Err(CliError::Usage(format!(
             "--resolution must be positive, got {}",
             args.resolution
         ))
         .into());
     }
     if !(args.max_climb.is_finite() && args.max_climb > 0.0) {
-        return Err(UsageError(format!(
+        return Err(CliError::Usage(format!(
             "--max-climb must be positive, got {}",
             args.max_climb
         ))
@@ -158,10 +157,10 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
             p.clone(),
             args.start
                 .clone()
-                .ok_or_else(|| UsageError("--start is required with --map".into()))?,
+                .ok_or_else(|| CliError::Usage("--start is required with --map".into()))?,
             args.goal
                 .clone()
-                .ok_or_else(|| UsageError("--goal is required with --map".into()))?,
+                .ok_or_else(|| CliError::Usage("--goal is required with --map".into()))?,
         ),
         None => (
             super::params_dir().join(DEFAULT_MAP),
@@ -179,7 +178,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
             )
         } else {
             if x.fract() != 0.0 || y.fract() != 0.0 {
-                return Err(UsageError(format!(
+                return Err(CliError::Usage(format!(
                     "--{what} {x},{y}: cells are whole numbers (use --metres for metres)"
                 ))
                 .into());
@@ -188,7 +187,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
         };
         let (cols, rows) = (map.heights.cols() as f64, map.heights.rows() as f64);
         if cx < 0.0 || cy < 0.0 || cx >= cols || cy >= rows {
-            return Err(OffMapError(format!(
+            return Err(CliError::OffMap(format!(
                 "--{what} {x},{y} is outside the {} x {} cell map",
                 map.heights.cols(),
                 map.heights.rows()

@@ -9,7 +9,7 @@ use clap::Args;
 use hexnav::ros::dds::{self, Domain};
 use hexnav::ros::peer::{play, PlayOptions};
 
-use super::{emit, UsageError};
+use super::{emit, CliError};
 
 /// Publish a recorded bag's messages over DDS in real time, like `ros2 bag play`.
 ///
@@ -48,12 +48,13 @@ pub struct PlayArgs {
 /// Plays the bag.
 pub fn run(args: PlayArgs) -> anyhow::Result<()> {
     if !(args.delay.is_finite() && args.delay >= 0.0) {
-        return Err(UsageError(format!("--delay must be >= 0, not {}", args.delay)).into());
+        return Err(CliError::Usage(format!("--delay must be >= 0, not {}", args.delay)).into());
     }
     if !(args.rate.is_finite() && args.rate > 0.0) {
-        return Err(UsageError(format!("--rate must be > 0, not {}", args.rate)).into());
+        return Err(CliError::Usage(format!("--rate must be > 0, not {}", args.rate)).into());
     }
-    let domain = Domain::from_env(args.localhost_only).map_err(|e| UsageError(e.to_string()))?;
+    let domain =
+        Domain::from_env(args.localhost_only).map_err(|e| CliError::Usage(e.to_string()))?;
     let options = PlayOptions {
         rate: args.rate,
         delay: Duration::from_secs_f64(args.delay),

@@ -7,7 +7,7 @@ use clap::Args;
 
 use hexnav::plot;
 
-use super::InputError;
+use super::CliError;
 
 /// Plot the learning curves that `hexnav train --end-to-end --curve` (or
 /// `hexnav learning-curves`) wrote: validation %Error against epochs on a
@@ -31,9 +31,9 @@ pub fn run(args: PlotCurvesArgs) -> anyhow::Result<()> {
     for path in &args.csv {
         let bytes = super::read_file(path)?;
         let text = String::from_utf8(bytes)
-            .map_err(|_| InputError(format!("{}: not UTF-8 text", path.display())))?;
+            .map_err(|_| CliError::Input(format!("{}: not UTF-8 text", path.display())))?;
         let mut parsed = plot::parse_curves(&text)
-            .map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+            .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
         curves.append(&mut parsed);
     }
     plot::learning_curves_png(&curves, &args.title)

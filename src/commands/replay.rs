@@ -13,7 +13,7 @@ use hexnav::nav::navigator::Navigator;
 use hexnav::nav::params::Params;
 use hexnav::replay::{replay, ReplayOptions, Summary};
 
-use super::{emit, InputError, UsageError};
+use super::{emit, CliError};
 
 /// Replay a rosbag2 recording through the Navigator and record its outputs.
 ///
@@ -99,15 +99,13 @@ pub(super) fn parse_xy(s: &str) -> Result<(f64, f64), String> {
 /// Loads the parameters: the file (or the defaults), then `-p` overrides.
 pub fn load_params(file: Option<&Path>, overrides: &[String]) -> anyhow::Result<Params> {
     let text = match file {
-        Some(path) => {
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?
-        }
+        Some(path) => super::read_text(path)?,
         None => "hexnav:\n  ros__parameters: {}\n".to_string(),
     };
     let mut pairs = Vec::new();
     for o in overrides {
         let Some((name, value)) = o.split_once(":=") else {
-            return Err(UsageError(format!("-p {o:?}: expected NAME:=VALUE")).into());
+            return Err(CliError::Usage(format!("-p {o:?}: expected NAME:=VALUE")).into());
         };
         pairs.push((name.trim().to_string(), value.trim().to_string()));
     }
@@ -137,17 +135,10 @@ pub fn load_hexapod_model(
     Ok((weights, model))
 }
 
-/// The weight file named by the parameters: as given, or relative to the
-/// crate's directory (so the bundled default works from anywhere).
+/// The weight file named by the parameters (the default one is bundled
+/// with the binary: see `hexnav::bundled`).
 pub fn weights_path(params: &Params) -> PathBuf {
-    let given = PathBuf::from(&params.planner.weights);
-    if given.is_relative() && !given.exists() {
-        let bundled = super::params_dir().parent().map(|p| p.join(&given));
-        if let Some(b) = bundled.filter(|b| b.exists()) {
-            return b;
-        }
-    }
-    given
+    PathBuf::from(&params.planner.weights)
 }
 
 fn default_out(bag: &Path) -> PathBuf {
@@ -173,7 +164,7 @@ pub(super) fn clear_out(out: &Path, force: bool, is_default: bool) -> anyhow::Re
         .with_context(|| format!("removing the previous output {}", out.display()))?;
         return Ok(());
     }
-    Err(UsageError(format!(
+    Err(CliError::Usage(format!(
         "{} exists: choose another --out or pass --force",
         out.display()
     ))
@@ -229,7 +220,7 @@ pub fn run(args: ReplayArgs, quiet: bool) -> anyhow::Result<()> {
     }
     let skipped = summary.skipped_total();
     if skipped > 0 {
-        return Err(InputError(format!(
+        return Err(CliError::Input(format!(
             "finished, but skipped {skipped} input(s) (see the summary); the output is complete up to them"
         ))
         .into());

@@ -1,9 +1,7 @@
 //! `hexnav run`: the live ROS 2 node.
 
-use std::path::PathBuf;
 use std::time::Duration;
 
-use anyhow::Context;
 use clap::Args;
 
 use hexnav::nav::names::{normalise_namespace, validate_node_name};
@@ -13,7 +11,7 @@ use hexnav::ros::dds::Domain;
 use hexnav::ros::node::{self, NodeConfig};
 
 use super::replay::load_hexapod_model;
-use super::{emit, UsageError};
+use super::{emit, CliError};
 
 /// Run hexnav as a ROS 2 node beside a robot stack (DDS, no ROS install needed).
 ///
@@ -59,10 +57,6 @@ pub struct RunArgs {
     pub ros_args: Vec<String>,
 }
 
-fn read(path: &PathBuf) -> anyhow::Result<String> {
-    std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))
-}
-
 /// What the command line and the environment say, checked.
 pub struct Startup {
     /// The node's configuration, without the model.
@@ -81,17 +75,18 @@ pub struct Startup {
 
 /// Parses `--ros-args`, the parameter files and the `ROS_*` environment.
 pub fn startup(args: &RunArgs) -> anyhow::Result<Startup> {
-    let ros =
-        RosArgs::parse(args.ros_args.iter().cloned()).map_err(|e| UsageError(e.to_string()))?;
-    let domain = Domain::from_env(args.localhost_only).map_err(|e| UsageError(e.to_string()))?;
+    let ros = RosArgs::parse(args.ros_args.iter().cloned())
+        .map_err(|e| CliError::Usage(e.to_string()))?;
+    let domain =
+        Domain::from_env(args.localhost_only).map_err(|e| CliError::Usage(e.to_string()))?;
     let name = ros.node_name.clone().unwrap_or_else(|| "hexnav".into());
-    validate_node_name(&name).map_err(|e| UsageError(format!("-r __node:=: {e}")))?;
+    validate_node_name(&name).map_err(|e| CliError::Usage(format!("-r __node:=: {e}")))?;
     let namespace = normalise_namespace(ros.namespace.as_deref().unwrap_or("/"))
-        .map_err(|e| UsageError(format!("-r __ns:=: {e}")))?;
+        .map_err(|e| CliError::Usage(format!("-r __ns:=: {e}")))?;
     let texts: Vec<String> = ros
         .params_files
         .iter()
-        .map(read)
+        .map(|p| super::read_text(p))
         .collect::<anyhow::Result<_>>()?;
     let mut texts: Vec<&str> = texts.iter().map(String::as_str).collect();
     let empty = format!("{name}:\n  ros__parameters: {{}}\n");
@@ -99,7 +94,7 @@ pub fn startup(args: &RunArgs) -> anyhow::Result<Startup> {
         texts.push(&empty);
     }
     let (params, sim_time) = Params::from_ros_files(&texts, &name, &ros.params_for(&name))
-        .map_err(|e| UsageError(format!("parameters: {e}")))?;
+        .map_err(|e| CliError::Usage(format!("parameters: {e}")))?;
     Ok(Startup {
         domain,
         name,

@@ -13,9 +13,10 @@ use hexnav::sim::record::Recorder;
 use hexnav::sim::world::{World, WorldError, WORLD_NAMES};
 
 use super::replay::{load_hexapod_model, load_params};
-use super::{emit, InputError, OffMapError, UsageError};
+use super::{emit, CliError};
 
-/// The real outdoor lidar map `real_map` is built from, beside the crate.
+/// The real outdoor lidar map `real_map` is built from (relative to the
+/// working directory: beside a checkout run from its root; else `--map`).
 const REAL_MAP_PCD: &str = "../shared/data/hdl_localization_map2.pcd";
 
 /// Run a world in closed loop: lidar, odometry, the Navigator and the hexapod.
@@ -113,12 +114,10 @@ pub enum RaycastName {
 /// Builds the world from the command line.
 fn world(args: &SimArgs) -> anyhow::Result<World> {
     let map = if args.world == "real_map" {
-        let path = args.map.clone().unwrap_or_else(|| {
-            super::params_dir()
-                .parent()
-                .map(|p| p.join(REAL_MAP_PCD))
-                .unwrap_or_else(|| PathBuf::from(REAL_MAP_PCD))
-        });
+        let path = args
+            .map
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(REAL_MAP_PCD));
         Some((super::read_file(&path)?, path))
     } else {
         None
@@ -127,9 +126,9 @@ fn world(args: &SimArgs) -> anyhow::Result<World> {
         Ok(w) => w,
         Err(e @ (WorldError::Map(_) | WorldError::MapPoints(_) | WorldError::EmptyMap(_))) => {
             let path = map.map(|m| m.1.display().to_string()).unwrap_or_default();
-            return Err(InputError(format!("{path}: {e}")).into());
+            return Err(CliError::Input(format!("{path}: {e}")).into());
         }
-        Err(e) => return Err(UsageError(e.to_string()).into()),
+        Err(e) => return Err(CliError::Usage(e.to_string()).into()),
     };
     if let Some(goal) = args.goal {
         world.goal = goal;
@@ -137,12 +136,12 @@ fn world(args: &SimArgs) -> anyhow::Result<World> {
     }
     if let Some(limit) = args.time_limit {
         if !(limit.is_finite() && limit > 0.0) {
-            return Err(UsageError(format!("--time-limit {limit}: must be > 0")).into());
+            return Err(CliError::Usage(format!("--time-limit {limit}: must be > 0")).into());
         }
         world.time_limit_s = limit;
     }
     if let Err(e) = world.validate() {
-        return Err(OffMapError(e.to_string()).into());
+        return Err(CliError::OffMap(e.to_string()).into());
     }
     Ok(world)
 }
@@ -153,7 +152,7 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     let world = world(&args)?;
     let params = load_params(args.params.as_deref(), &args.overrides)?;
     if (params.grid.resolution_m - world.terrain.resolution()).abs() > 1e-9 {
-        return Err(UsageError(format!(
+        return Err(CliError::Usage(format!(
             "grid.resolution_m must be the worlds' {} m",
             world.terrain.resolution()
         ))
@@ -190,7 +189,7 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     let mut sim = match built {
         Ok(sim) => sim,
         Err(e @ hexnav::sim::closed_loop::SimError::Capability(_)) => return Err(e.into()),
-        Err(e) => return Err(UsageError(e.to_string()).into()),
+        Err(e) => return Err(CliError::Usage(e.to_string()).into()),
     };
 
     let is_default = args.out.is_none();
@@ -261,7 +260,7 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     }
     match summary.outcome {
         Some(Outcome::Reached) => Ok(()),
-        _ => Err(OffMapError(format!(
+        _ => Err(CliError::OffMap(format!(
             "goal not reached ({})",
             match summary.outcome {
                 Some(Outcome::NoPath) => format!("no path: {}", summary.final_reason),
@@ -280,7 +279,7 @@ fn live(
     _topics: &hexnav::nav::params::Topics,
     _sink: impl FnMut(&Sim, Vec<hexnav::sim::closed_loop::Stamped>),
 ) -> anyhow::Result<SimSummary> {
-    Err(UsageError("--live needs a hexnav built with the `node` feature".into()).into())
+    Err(CliError::Usage("--live needs a hexnav built with the `node` feature".into()).into())
 }
 
 /// Runs the simulator as a robot over DDS until it ends or Ctrl-C.
@@ -292,13 +291,13 @@ fn live(
     sink: impl FnMut(&Sim, Vec<hexnav::sim::closed_loop::Stamped>),
 ) -> anyhow::Result<SimSummary> {
     if !(args.rate.is_finite() && args.rate > 0.0) {
-        return Err(UsageError(format!("--rate must be > 0, not {}", args.rate)).into());
+        return Err(CliError::Usage(format!("--rate must be > 0, not {}", args.rate)).into());
     }
     if !(args.wait.is_finite() && args.wait >= 0.0) {
-        return Err(UsageError(format!("--wait must be >= 0, not {}", args.wait)).into());
+        return Err(CliError::Usage(format!("--wait must be >= 0, not {}", args.wait)).into());
     }
     let domain = hexnav::ros::dds::Domain::from_env(args.localhost_only)
-        .map_err(|e| UsageError(e.to_string()))?;
+        .map_err(|e| CliError::Usage(e.to_string()))?;
     let runtime = hexnav::ros::dds::runtime()?;
     let summary = runtime.block_on(async {
         let mut node =

@@ -10,7 +10,7 @@ use hexnav::train::supervised::{self, SupervisedOptions, TrainEnv};
 
 use hexnav::core::actions::Mechanism;
 
-use super::{EnvName, MechanismName};
+use super::{CliError, EnvName, MechanismName};
 
 /// Train the capability module on random-policy transitions (MSE, Adam),
 /// or (`--end-to-end`, mazes) the whole CIN or the VIN baseline by imitation.
@@ -106,9 +106,11 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
         },
     };
     if !(0.0..0.9).contains(&args.slip) {
-        return Err(
-            super::UsageError(format!("--slip must be in [0, 0.9), got {}", args.slip)).into(),
-        );
+        return Err(super::CliError::Usage(format!(
+            "--slip must be in [0, 0.9), got {}",
+            args.slip
+        ))
+        .into());
     }
     let mut options = SupervisedOptions::for_env(env);
     if let Some(b) = args.batch {
@@ -121,34 +123,37 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
     };
     if let Some(lr) = args.lr {
         if !(lr.is_finite() && lr > 0.0) {
-            return Err(super::UsageError(format!("--lr must be positive, got {lr}")).into());
+            return Err(super::CliError::Usage(format!("--lr must be positive, got {lr}")).into());
         }
         options.learning_rate = lr;
     }
     if let Some(h) = args.hidden {
         if h.is_empty() || h.iter().any(|&w| w == 0 || w > 4096) {
-            return Err(
-                super::UsageError(format!("--hidden widths must be 1..4096, got {h:?}")).into(),
-            );
+            return Err(super::CliError::Usage(format!(
+                "--hidden widths must be 1..4096, got {h:?}"
+            ))
+            .into());
         }
         options.hidden = h;
     }
     if let Some(s) = args.near_share {
         if !(0.0..=1.0).contains(&s) {
             return Err(
-                super::UsageError(format!("--near-share must be in [0, 1], got {s}")).into(),
+                super::CliError::Usage(format!("--near-share must be in [0, 1], got {s}")).into(),
             );
         }
         options.near_share = s;
     }
     if let Some(g) = args.logit_gain.filter(|g| !(g.is_finite() && *g > 0.0)) {
-        return Err(super::UsageError(format!("--logit-gain must be positive, got {g}")).into());
+        return Err(
+            super::CliError::Usage(format!("--logit-gain must be positive, got {g}")).into(),
+        );
     }
     if args.batch.is_some_and(|b| !(1..=65_536).contains(&b)) {
-        return Err(super::UsageError("--batch must be 1..65536".into()).into());
+        return Err(super::CliError::Usage("--batch must be 1..65536".into()).into());
     }
     if args.maps.is_some_and(|m| !(1..=1_000_000).contains(&m)) {
-        return Err(super::UsageError("--maps must be 1..1000000".into()).into());
+        return Err(super::CliError::Usage("--maps must be 1..1000000".into()).into());
     }
     if let Some(g) = args.logit_gain {
         options.logit_gain = g;
@@ -160,19 +165,21 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
         options.maps = m;
     }
     if !args.from_bags.is_empty() && !matches!(env, TrainEnv::Hexapod { .. }) {
-        return Err(super::UsageError("--from-bags needs --env hexapod".into()).into());
+        return Err(super::CliError::Usage("--from-bags needs --env hexapod".into()).into());
     }
     if !(0.0..=1.0).contains(&args.recorded_share) {
-        return Err(super::UsageError(format!(
+        return Err(super::CliError::Usage(format!(
             "--recorded-share must be in [0, 1], got {}",
             args.recorded_share
         ))
         .into());
     }
     if !(args.cycle_s.is_finite() && args.cycle_s > 0.0) {
-        return Err(
-            super::UsageError(format!("--cycle-s must be positive, got {}", args.cycle_s)).into(),
-        );
+        return Err(super::CliError::Usage(format!(
+            "--cycle-s must be positive, got {}",
+            args.cycle_s
+        ))
+        .into());
     }
     let (recorded, heldout, bag_stats) = if args.from_bags.is_empty() {
         (Vec::new(), Vec::new(), None)
@@ -183,7 +190,7 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
             ..FromBagsOptions::default()
         };
         let (samples, stats) = from_bags::collect(&args.from_bags, &encoding, &dynamics, &opts)
-            .context("reading the recorded walks")?;
+            .map_err(|e| CliError::Input(format!("reading the recorded walks: {e}")))?;
         if samples.is_empty() {
             anyhow::bail!(
                 "the recordings hold no usable steps (need /odom, /hexnav/gait_plan and /hexnav/height_map; {stats:?})"
@@ -263,10 +270,10 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
 fn run_end_to_end(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
     use super::imitation;
     if args.env != EnvName::Maze {
-        return Err(super::UsageError("--end-to-end needs --env maze".into()).into());
+        return Err(super::CliError::Usage("--end-to-end needs --env maze".into()).into());
     }
     if args.batch.is_some_and(|b| !(1..=4096).contains(&b)) {
-        return Err(super::UsageError("--batch must be 1..4096 mazes".into()).into());
+        return Err(super::CliError::Usage("--batch must be 1..4096 mazes".into()).into());
     }
     let e2e = &args.end_to_end;
     let model = e2e.model.into();

@@ -199,7 +199,9 @@ impl Default for Filters {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlannerParams {
-    /// Capability weights (safetensors), relative to the working directory.
+    /// Capability weights (safetensors), relative to the working directory;
+    /// the default names the weights built into the `hexnav` binary, used
+    /// when no file of that name is there.
     pub weights: String,
     /// Value-iteration sweep cap K [sweeps].
     pub max_sweeps: usize,

@@ -177,7 +177,7 @@ mod tests {
         assert_eq!(get("frames.odom"), ParameterValue::String("odom".into()));
         // One entry per leaf of the parameter file.
         let file = std::fs::read_to_string(
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("params/hexnav.yaml"),
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../params/hexnav.yaml"),
         )
         .unwrap();
         let leaves = file

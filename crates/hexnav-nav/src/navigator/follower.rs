@@ -1,0 +1,42 @@
+//! The follower: as the robot moves, the current policy gives the path from
+//! its cell without replanning.
+
+use super::*;
+
+impl Navigator {
+    /// The robot moved to another cell: follow the existing policy from it.
+    pub(super) fn follow(&mut self, now_ns: u64, robot: &Isometry3<f64>, out: &mut Vec<Output>) {
+        let (Some(grid), Some(plan)) = (self.grid.as_ref(), self.plan.as_ref()) else {
+            return;
+        };
+        if grid.origin() != plan.origin {
+            self.dirty = true; // the window moved: the next step replans
+            return;
+        }
+        let v = robot.translation.vector;
+        let Some(cell) = grid.cell_of(v.x, v.y) else {
+            return;
+        };
+        if plan.path_cells.first() == Some(&cell) {
+            return;
+        }
+        let rolled = if plan.kernels.is_state(cell) {
+            hexnav_core::path::rollout(&plan.kernels, &plan.value_map, cell, plan.goal_cell).ok()
+        } else {
+            None
+        };
+        match (rolled, self.plan.take()) {
+            (Some(path), Some(mut plan)) => {
+                plan.path_cells = path.cells;
+                plan.path_actions = path.actions;
+                self.counters.follows += 1;
+                self.publish_plan(now_ns, &plan, robot, 0.0, 0, false, out);
+                self.plan = Some(plan);
+            }
+            (_, plan) => {
+                self.plan = plan;
+                self.dirty = true; // off the policy: replan on the next step
+            }
+        }
+    }
+}

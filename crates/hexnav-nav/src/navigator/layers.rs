@@ -1,0 +1,583 @@
+//! The kernel layers: the rules that override the capability module's
+//! outcomes on the planning map, as Nav2's costmap layers override a static
+//! map. Each rule is one [`KernelLayer`], switched by its own parameter,
+//! and they are asked in one declared order ([`KernelLayers::new`]): the
+//! first layer with a verdict on a step decides it, and a step no layer
+//! judges keeps the module's kernel.
+//!
+//! | layer | parameter | verdict |
+//! |---|---|---|
+//! | [`StallMemory`] | `planner.stall_timeout_s` | a step that stalled here never succeeds |
+//! | [`Inflation`] | `planner.inflation_m` | no step enters a cell beside a wall |
+//! | [`RefusedCells`] | `planner.refuse_unknown_after_stall` | no step enters an unknown cell the high step stalled into |
+//! | [`LedgeGuesses`] | `planner.drop_estimate_m` | no step from known ground down a guessed ledge |
+//! | [`UnknownCells`] | `planner.allow_unknown` | only the high step crosses unknown cells |
+//! | [`ClimbLimit`] | `planner.enforce_climb_limits` | no move beyond its gait's limit on the map |
+//!
+//! (Distrusted cells, `planner.distrust_after_stalls`, act on the planning
+//! map before the module runs: see `planning_map`.)
+
+use super::*;
+
+/// True if a stall stepping from `from` to `to` with a gait climbing
+/// `limit_m` proves the planning map wrong about `to`: the map knew both
+/// cells (`unknown` false) and showed the step within the gait's limit.
+pub fn stall_disproves_target(
+    map: &HeightMap,
+    unknown: &[bool],
+    from: Cell,
+    to: Cell,
+    limit_m: f32,
+) -> bool {
+    let known = |c: Cell| map.contains(c) && !unknown[map.index(c)] && map[c].is_finite();
+    known(from) && known(to) && (map[to] - map[from]).abs() <= limit_m + CLIMB_TOLERANCE_M
+}
+
+/// True if stepping from a known cell at `from_m` down into an unknown
+/// cell guessed at `guess_m` (NaN = no guess) drops more than `limit_m`.
+pub fn steps_off_ledge(from_m: f32, guess_m: f32, limit_m: f32) -> bool {
+    guess_m.is_finite() && from_m - guess_m > limit_m + CLIMB_TOLERANCE_M
+}
+
+/// What a layer says of one step: `None` no verdict; `Some(None)` the step
+/// never succeeds (the robot stays); `Some(Some((drow, dcol)))` it surely
+/// moves by that offset.
+pub(super) type Verdict = Option<Option<(i32, i32)>>;
+
+/// A step: its action and the cell it aims at.
+#[derive(Clone, Copy)]
+pub(super) struct Step<'a> {
+    /// The action.
+    pub(super) action: &'a hexnav_core::actions::Action,
+    /// Its target cell.
+    pub(super) to: Cell,
+}
+
+/// One rule over the module's kernels.
+pub(super) trait KernelLayer {
+    /// True if some step from `c` may need this layer's verdict (the cells
+    /// the overrides are computed for are those any layer selects).
+    fn selects(&self, c: Cell) -> bool;
+    /// True if the layer may judge some step from `c`.
+    fn touches(&self, c: Cell) -> bool {
+        self.selects(c)
+    }
+    /// A kernel shared by every cell whose every step this layer decides
+    /// alike: the same key, the same new kernel (see
+    /// `Kernels::override_outcomes_keyed`).
+    fn shared(&self, _c: Cell) -> Option<u64> {
+        None
+    }
+    /// Its verdict on action `a` from `c`, whose target is `step` (`None`
+    /// off the window).
+    fn verdict(&self, c: Cell, a: usize, step: Option<Step<'_>>) -> Verdict;
+}
+
+/// The window's cells as a flat mask, for the layers.
+struct Mask<'a> {
+    cells: &'a [bool],
+    cols: usize,
+}
+
+impl Mask<'_> {
+    fn at(&self, c: Cell) -> bool {
+        self.cells[c.row * self.cols + c.col]
+    }
+}
+
+/// True if `test` holds for a cell of the 3 x 3 square around `c` (itself
+/// included) inside the `rows x cols` window.
+fn any_near(c: Cell, rows: usize, cols: usize, test: impl Fn(Cell) -> bool) -> bool {
+    (-1..=1).any(|dr| (-1..=1).any(|dc| c.offset(dr, dc, rows, cols).is_some_and(&test)))
+}
+
+/// Steps that stalled (the progress checker's memory), in window cells.
+pub(super) struct StallMemory {
+    failed: std::collections::BTreeSet<(Cell, usize)>,
+}
+
+impl KernelLayer for StallMemory {
+    fn selects(&self, c: Cell) -> bool {
+        !self.failed.is_empty() && self.failed.range((c, 0)..=(c, usize::MAX)).next().is_some()
+    }
+    fn verdict(&self, c: Cell, a: usize, _step: Option<Step<'_>>) -> Verdict {
+        self.failed.contains(&(c, a)).then_some(None)
+    }
+}
+
+/// Cells whose centre is within `planner.inflation_m` of a wall (a cell
+/// more than the highest step above them); the goal is never inflated.
+pub(super) struct Inflation {
+    inflated: Vec<bool>,
+    rows: usize,
+    cols: usize,
+    goal: Cell,
+}
+
+impl Inflation {
+    fn new(
+        map: &HeightMap,
+        unknown: &[bool],
+        goal: Cell,
+        radius_m: f64,
+        res: f64,
+        climb: f32,
+    ) -> Self {
+        let (rows, cols) = (map.rows(), map.cols());
+        let reach = (radius_m / res).ceil() as i32;
+        let mut inflated = vec![false; map.len()];
+        if radius_m > 0.0 {
+            // The highest known cell within the square around each cell: a
+            // cell with none above its own height plus the climb has no
+            // wall near it (most cells), and skips the exact test below.
+            let nearby_max = hexnav_core::grid::square_max(map, unknown, reach.max(0) as usize);
+            for (i, flag) in inflated.iter_mut().enumerate() {
+                let c = map.cell(i);
+                let h = map[c];
+                if unknown[i] || h.is_nan() || nearby_max[i] <= h + climb {
+                    continue;
+                }
+                *flag = near_wall(map, unknown, c, reach, radius_m, res, climb);
+            }
+        }
+        Self {
+            inflated,
+            rows,
+            cols,
+            goal,
+        }
+    }
+
+    fn at(&self, c: Cell) -> bool {
+        self.inflated[c.row * self.cols + c.col] && c != self.goal
+    }
+}
+
+/// True if a wall (a known cell more than `climb` above known `c`) has a
+/// point within `radius_m` of `c`'s centre.
+fn near_wall(
+    map: &HeightMap,
+    unknown: &[bool],
+    c: Cell,
+    reach: i32,
+    radius_m: f64,
+    res: f64,
+    climb: f32,
+) -> bool {
+    let (rows, cols) = (map.rows(), map.cols());
+    let h = map[c];
+    for dr in -reach..=reach {
+        for dc in -reach..=reach {
+            let Some(o) = c.offset(dr, dc, rows, cols) else {
+                continue;
+            };
+            let wall = map[o] > h + climb;
+            if unknown[map.index(c)] || unknown[map.index(o)] || !wall {
+                continue;
+            }
+            // Distance from c's centre to o's nearest point.
+            let gap = |d: i32| ((d.abs() as f64) - 0.5).max(0.0) * res;
+            if gap(dr).hypot(gap(dc)) < radius_m {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+impl KernelLayer for Inflation {
+    fn selects(&self, c: Cell) -> bool {
+        any_near(c, self.rows, self.cols, |o| self.at(o))
+    }
+    fn verdict(&self, _c: Cell, _a: usize, step: Option<Step<'_>>) -> Verdict {
+        step.filter(|s| self.at(s.to)).map(|_| None)
+    }
+}
+
+/// Unknown cells a high step into stalled (while they stay unknown; the
+/// goal is never refused).
+pub(super) struct RefusedCells {
+    refused: Vec<bool>,
+    rows: usize,
+    cols: usize,
+    goal: Cell,
+}
+
+impl RefusedCells {
+    fn at(&self, c: Cell) -> bool {
+        self.refused[c.row * self.cols + c.col] && c != self.goal
+    }
+}
+
+impl KernelLayer for RefusedCells {
+    fn selects(&self, _c: Cell) -> bool {
+        // Refused cells are unknown: the unknown-cell layer selects them.
+        false
+    }
+    fn touches(&self, c: Cell) -> bool {
+        any_near(c, self.rows, self.cols, |o| self.at(o))
+    }
+    fn verdict(&self, _c: Cell, _a: usize, step: Option<Step<'_>>) -> Verdict {
+        step.filter(|s| self.at(s.to)).map(|_| None)
+    }
+}
+
+/// Guessed heights of unseen ledge feet near stalls (`drops`, NaN = none):
+/// a step from known ground down into one, beyond its gait's limit, never
+/// succeeds.
+pub(super) struct LedgeGuesses<'a> {
+    map: &'a HeightMap,
+    unknown: Mask<'a>,
+    drops: &'a [f32],
+}
+
+impl KernelLayer for LedgeGuesses<'_> {
+    fn selects(&self, _c: Cell) -> bool {
+        // Guesses lie in unknown cells: the unknown-cell layer selects them.
+        false
+    }
+    fn touches(&self, c: Cell) -> bool {
+        !self.unknown.at(c)
+    }
+    fn verdict(&self, c: Cell, _a: usize, step: Option<Step<'_>>) -> Verdict {
+        let s = step?;
+        if self.unknown.at(c) || !self.unknown.at(s.to) {
+            return None;
+        }
+        let guess = self
+            .drops
+            .get(s.to.row * self.unknown.cols + s.to.col)
+            .copied();
+        guess
+            .is_some_and(|g| steps_off_ledge(self.map[c], g, s.action.max_climb_m))
+            .then_some(None)
+    }
+}
+
+/// Unknown cells: crossed on the high step only, whatever the module said.
+pub(super) struct UnknownCells<'a> {
+    unknown: Mask<'a>,
+    rows: usize,
+    high: usize,
+}
+
+impl KernelLayer for UnknownCells<'_> {
+    fn selects(&self, c: Cell) -> bool {
+        any_near(c, self.rows, self.unknown.cols, |o| self.unknown.at(o))
+    }
+    fn shared(&self, c: Cell) -> Option<u64> {
+        let (rows, cols) = (self.rows, self.unknown.cols);
+        let inside = c.row >= 1 && c.col >= 1 && c.row + 1 < rows && c.col + 1 < cols;
+        (inside && self.unknown.at(c)).then_some(0)
+    }
+    fn verdict(&self, c: Cell, _a: usize, step: Option<Step<'_>>) -> Verdict {
+        let s = step?;
+        if !(self.unknown.at(c) || self.unknown.at(s.to)) {
+            return None;
+        }
+        Some((s.action.gait == Some(self.high)).then_some((s.action.drow, s.action.dcol)))
+    }
+}
+
+/// Moves the planning map shows beyond their gait's climb limit.
+pub(super) struct ClimbLimit<'a> {
+    map: &'a HeightMap,
+    lowest: f32,
+}
+
+impl KernelLayer for ClimbLimit<'_> {
+    fn selects(&self, c: Cell) -> bool {
+        let h = self.map[c];
+        let (rows, cols) = (self.map.rows(), self.map.cols());
+        any_near(c, rows, cols, |o| {
+            (self.map[o] - h).abs() > self.lowest + CLIMB_TOLERANCE_M
+        })
+    }
+    fn verdict(&self, c: Cell, _a: usize, step: Option<Step<'_>>) -> Verdict {
+        let s = step?;
+        let within =
+            (self.map[s.to] - self.map[c]).abs() <= s.action.max_climb_m + CLIMB_TOLERANCE_M;
+        (!within).then_some(None)
+    }
+}
+
+/// The planning map, as the layers see it.
+pub(super) struct LayerInput<'a> {
+    /// Heights (unknown cells filled, when `allow_unknown`).
+    pub(super) map: &'a HeightMap,
+    /// Cells the map did not know.
+    pub(super) unknown: &'a [bool],
+    /// Guessed ledge feet (NaN = none; empty = no guesses).
+    pub(super) drops: &'a [f32],
+    /// The window's global origin.
+    pub(super) origin: (i64, i64),
+    /// The goal's cell.
+    pub(super) goal: Cell,
+}
+
+/// The enabled layers, in their order.
+pub(super) struct KernelLayers<'a> {
+    layers: Vec<Box<dyn KernelLayer + 'a>>,
+    actions: &'a ActionSet,
+    rows: usize,
+    cols: usize,
+}
+
+impl<'a> KernelLayers<'a> {
+    /// The layers the parameters switch on, in the declared order.
+    pub(super) fn new(nav: &'a Navigator, input: &LayerInput<'a>) -> Self {
+        let p = &nav.params.planner;
+        let map = input.map;
+        let (rows, cols) = (map.rows(), map.cols());
+        let window = |g| window_cell(input.origin, g, rows, cols);
+        let mut layers: Vec<Box<dyn KernelLayer + 'a>> = Vec::new();
+        let failed = nav
+            .failed
+            .iter()
+            .filter_map(|&(g, a)| Some((window(g)?, a)))
+            .collect();
+        layers.push(Box::new(StallMemory { failed }));
+        let climb = nav.actions.max_climb();
+        let res = nav.params.grid.resolution_m;
+        let inflation = Inflation::new(map, input.unknown, input.goal, p.inflation_m, res, climb);
+        layers.push(Box::new(inflation));
+        let mut refused = vec![false; map.len()];
+        for &g in &nav.refused {
+            if let Some(c) = window(g) {
+                let i = c.row * cols + c.col;
+                refused[i] = input.unknown[i];
+            }
+        }
+        layers.push(Box::new(RefusedCells {
+            refused,
+            rows,
+            cols,
+            goal: input.goal,
+        }));
+        let unknown = || Mask {
+            cells: input.unknown,
+            cols,
+        };
+        if p.allow_unknown {
+            layers.push(Box::new(LedgeGuesses {
+                map,
+                unknown: unknown(),
+                drops: input.drops,
+            }));
+            layers.push(Box::new(UnknownCells {
+                unknown: unknown(),
+                rows,
+                high: 0,
+            }));
+        }
+        if p.enforce_climb_limits {
+            let lowest = nav
+                .actions
+                .actions
+                .iter()
+                .map(|a| a.max_climb_m)
+                .fold(f32::INFINITY, f32::min);
+            layers.push(Box::new(ClimbLimit { map, lowest }));
+        }
+        Self {
+            layers,
+            actions: &nav.actions,
+            rows,
+            cols,
+        }
+    }
+
+    /// The cells some layer selects.
+    fn cells(&self) -> Vec<Cell> {
+        let (rows, cols) = (self.rows, self.cols);
+        (0..rows * cols)
+            .map(|i| Cell::new(i / cols, i % cols))
+            .filter(|&c| self.layers.iter().any(|l| l.selects(c)))
+            .collect()
+    }
+
+    /// The shared kernel of `c`: that of the first layer deciding every
+    /// step from it, if no layer before it judges any.
+    fn shared(&self, c: Cell) -> Option<u64> {
+        for layer in &self.layers {
+            if let Some(key) = layer.shared(c) {
+                return Some(key);
+            }
+            if layer.touches(c) {
+                return None;
+            }
+        }
+        None
+    }
+
+    /// The first verdict on action `a` from `c`.
+    fn verdict(&self, c: Cell, a: usize) -> Verdict {
+        let step = self.actions.actions.get(a).and_then(|action| {
+            let to = c.offset(action.drow, action.dcol, self.rows, self.cols)?;
+            Some(Step { action, to })
+        });
+        self.layers.iter().find_map(|l| l.verdict(c, a, step))
+    }
+
+    /// Applies the layers to `kernels`.
+    pub(super) fn apply(&self, kernels: &mut Kernels) {
+        let cells = self.cells();
+        if cells.is_empty() {
+            return;
+        }
+        kernels.override_outcomes_keyed(&cells, |c| self.shared(c), |c, a| self.verdict(c, a));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hexnav_core::grid::Grid;
+
+    /// A map from rows of text, the first row at the top (highest row
+    /// index): `.` ground at 0, `#` a 1 m wall, `s` a 0.25 m step, `?`
+    /// unknown (NaN).
+    fn map(text: &[&str]) -> (HeightMap, Vec<bool>) {
+        let rows = text.len();
+        let cols = text[0].len();
+        let mut m = Grid::filled(rows, cols, 0.0f32);
+        for (i, line) in text.iter().enumerate() {
+            for (col, ch) in line.chars().enumerate() {
+                m[Cell::new(rows - 1 - i, col)] = match ch {
+                    '#' => 1.0,
+                    's' => 0.25,
+                    '?' => f32::NAN,
+                    _ => 0.0,
+                };
+            }
+        }
+        let unknown = m.as_slice().iter().map(|h| h.is_nan()).collect();
+        (m, unknown)
+    }
+
+    fn actions() -> ActionSet {
+        ActionSet::hexapod(0.2)
+    }
+
+    /// The action of `gait` toward +x (east).
+    fn east(actions: &ActionSet, gait: usize) -> (usize, Step<'_>, Cell) {
+        let a = gait * 8;
+        let from = Cell::new(1, 1);
+        let action = &actions.actions[a];
+        assert_eq!((action.drow, action.dcol), (0, 1));
+        (
+            a,
+            Step {
+                action,
+                to: Cell::new(1, 2),
+            },
+            from,
+        )
+    }
+
+    #[test]
+    fn inflation_closes_cells_beside_a_wall_except_the_goal() {
+        let (m, unknown) = map(&["....#", "....#", "....#"]);
+        let layer = Inflation::new(&m, &unknown, Cell::new(0, 3), 0.28, 0.2, 0.3);
+        // Beside the wall, within 0.28 m of it: closed, but for the goal.
+        assert!(layer.at(Cell::new(1, 3)));
+        assert!(!layer.at(Cell::new(0, 3)));
+        // Two cells off (0.3 m from its face): open.
+        assert!(!layer.at(Cell::new(1, 2)));
+        assert!(
+            !layer.at(Cell::new(1, 4)),
+            "the wall itself is not inflated"
+        );
+        let actions = actions();
+        let a = &actions.actions[0];
+        let into = Step {
+            action: a,
+            to: Cell::new(1, 3),
+        };
+        assert_eq!(layer.verdict(Cell::new(1, 2), 0, Some(into)), Some(None));
+        assert!(layer.selects(Cell::new(2, 2)) && !layer.selects(Cell::new(1, 0)));
+        // Off: nothing is closed.
+        let off = Inflation::new(&m, &unknown, Cell::new(0, 3), 0.0, 0.2, 0.3);
+        assert!((0..m.len()).all(|i| !off.at(m.cell(i))));
+    }
+
+    #[test]
+    fn unknown_cells_are_crossed_on_the_high_step_only() {
+        let (m, unknown) = map(&["....", "..?.", "...."]);
+        let layer = UnknownCells {
+            unknown: Mask {
+                cells: &unknown,
+                cols: 4,
+            },
+            rows: 3,
+            high: 0,
+        };
+        let actions = actions();
+        let (a, step, from) = east(&actions, 0);
+        assert_eq!(layer.verdict(from, a, Some(step)), Some(Some((0, 1))));
+        let (a, step, from) = east(&actions, 2);
+        assert_eq!(layer.verdict(from, a, Some(step)), Some(None));
+        // Known to known: no verdict.
+        let known = Step {
+            action: step.action,
+            to: Cell::new(0, 2),
+        };
+        assert_eq!(layer.verdict(Cell::new(0, 1), a, Some(known)), None);
+        // An inside unknown cell shares one kernel; a known one does not.
+        assert_eq!(layer.shared(Cell::new(1, 2)), Some(0));
+        assert_eq!(layer.shared(Cell::new(1, 1)), None);
+        assert!(m[Cell::new(1, 2)].is_nan());
+    }
+
+    #[test]
+    fn the_climb_limit_refuses_each_gait_what_it_cannot_climb() {
+        let (m, _) = map(&["....", ".s..", "...."]);
+        // From the 0.25 m step at (1, 1) east down to the ground at (1, 2).
+        let layer = ClimbLimit {
+            map: &m,
+            lowest: 0.1,
+        };
+        let actions = actions();
+        for gait in 0..3 {
+            let (a, step, from) = east(&actions, gait);
+            let beyond = 0.25 > step.action.max_climb_m + CLIMB_TOLERANCE_M;
+            let want = beyond.then_some(None);
+            assert_eq!(layer.verdict(from, a, Some(step)), want, "gait {gait}");
+        }
+        assert!(layer.selects(Cell::new(0, 0)) && !layer.selects(Cell::new(0, 3)));
+    }
+
+    #[test]
+    fn a_stall_remembered_decides_before_the_unknown_cells() {
+        let (_, unknown) = map(&["....", "..?.", "...."]);
+        let actions = actions();
+        let (a, step, from) = east(&actions, 0);
+        let memory = StallMemory {
+            failed: [(from, a)].into_iter().collect(),
+        };
+        let unknown_layer = UnknownCells {
+            unknown: Mask {
+                cells: &unknown,
+                cols: 4,
+            },
+            rows: 3,
+            high: 0,
+        };
+        let layers = KernelLayers {
+            layers: vec![Box::new(memory), Box::new(unknown_layer)],
+            actions: &actions,
+            rows: 3,
+            cols: 4,
+        };
+        // The high step into the unknown cell stalled here: it fails,
+        // though the unknown-cell layer alone would let it move.
+        assert_eq!(layers.verdict(from, a,), Some(None));
+        assert_eq!(step.to, Cell::new(1, 2));
+        // Other steps keep the unknown-cell verdicts.
+        assert_eq!(layers.verdict(Cell::new(1, 1), 8), Some(None), "a low step");
+        assert_eq!(layers.verdict(Cell::new(0, 1), 0), None, "known to known");
+        // The cell with the stall shares no kernel; the unknown cell does.
+        assert_eq!(layers.shared(from), None);
+        assert_eq!(layers.shared(Cell::new(1, 2)), Some(0));
+    }
+}

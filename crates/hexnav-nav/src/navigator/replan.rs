@@ -1,0 +1,168 @@
+//! Replanning: the planning map through the kernel layers into value
+//! iteration (warm-started from the last plan's values when the goal and
+//! window allow) and a policy, or a stop when none can be had.
+
+use super::*;
+
+impl Navigator {
+    pub(super) fn replan(
+        &mut self,
+        now_ns: u64,
+        goal: Goal,
+        robot: &Isometry3<f64>,
+        out: &mut Vec<Output>,
+    ) {
+        let t0 = (self.timer)();
+        self.goal_changed = false;
+        self.dirty = false;
+        let pm = match self.planning_map(goal, robot) {
+            None => return,
+            Some(Err(reason)) => {
+                self.plan = None;
+                return self.stop(now_ns, StatusMsg::NO_PATH, reason.into(), out);
+            }
+            Some(Ok(pm)) => pm,
+        };
+        let kernels = self.kernels(&pm);
+        let warm = self.plan.as_ref().and_then(|p| {
+            shifted_values(
+                &p.value_map.values,
+                p.goal_cell,
+                p.origin,
+                pm.goal_cell,
+                pm.origin,
+            )
+        });
+        let cancel = self.cancel.clone();
+        let stop = move || {
+            cancel
+                .as_ref()
+                .is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
+        };
+        if stop() {
+            return self.cancelled();
+        }
+        self.counters.plans += 1;
+        match plan_until(
+            &kernels,
+            pm.start,
+            pm.goal_cell,
+            self.vi,
+            warm.as_ref(),
+            &stop,
+        ) {
+            Err(PlanError::Cancelled) => {
+                self.counters.plans -= 1;
+                self.cancelled();
+            }
+            Ok(result) => {
+                let ms = ((self.timer)().saturating_sub(t0)) as f32 / 1e6;
+                let iterations = result.value_map.iterations as u32;
+                let current = CurrentPlan {
+                    kernels,
+                    value_map: result.value_map,
+                    map: pm.map,
+                    unknown: pm.unknown,
+                    goal_cell: pm.goal_cell,
+                    origin: pm.origin,
+                    path_cells: result.path.cells,
+                    path_actions: result.path.actions,
+                    planned_ns: now_ns,
+                    note: pm.note,
+                    clipped: pm.clipped,
+                };
+                self.state = if current.clipped {
+                    StatusMsg::GOAL_CLIPPED
+                } else {
+                    StatusMsg::FOLLOWING
+                };
+                self.publish_plan(now_ns, &current, robot, ms, iterations, true, out);
+                self.plan = Some(current);
+            }
+            Err(PlanError::NoPath { .. })
+                if self.params.planner.forget_stalls_on_no_path
+                    && !(self.failed.is_empty()
+                        && self.disproved.is_empty()
+                        && self.refused.is_empty()) =>
+            {
+                // Recovery (as Nav2 clears its costmap): what the stalls
+                // taught may be what walls the robot in (a step that failed
+                // once on a foot's placement); forget it and plan again.
+                self.failed.clear();
+                self.disproved.clear();
+                self.refused.clear();
+                self.counters.stall_resets += 1;
+                self.replan(now_ns, goal, robot, out);
+            }
+            Err(e) => {
+                let reason = match e {
+                    PlanError::NoPath { .. } => {
+                        format!("no path to the goal through the current grid ({e})")
+                    }
+                    e => e.to_string(),
+                };
+                let ms = ((self.timer)().saturating_sub(t0)) as f32 / 1e6;
+                self.plan = None;
+                // The map still shows what the planner saw.
+                out.push(Output::HeightMap(self.grid_map(
+                    now_ns,
+                    &pm.map,
+                    &pm.unknown,
+                    None,
+                )));
+                self.stop(now_ns, StatusMsg::NO_PATH, reason, out);
+                if let Some(Output::Status(s)) = out.last_mut() {
+                    s.planning_time_ms = ms;
+                }
+            }
+        }
+    }
+
+    /// The module's kernels on the planning map, with the kernel layers
+    /// applied.
+    fn kernels(&mut self, pm: &PlanningMap) -> Kernels {
+        let p = &self.params.planner;
+        let (map, unknown) = (&pm.map, &pm.unknown);
+        // Unknown cells away from the window's edge have every action
+        // overridden below (only the high step crosses them), so the module
+        // is not asked about them.
+        let edge = self.actions.reach();
+        let (rows, cols) = (map.rows(), map.cols());
+        let placeholder: Vec<bool> = if p.allow_unknown {
+            (0..map.len())
+                .map(|i| {
+                    let (r, c) = (i / cols, i % cols);
+                    unknown[i] && r >= edge && c >= edge && r + edge < rows && c + edge < cols
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let mut kernels = Kernels::from_model_except(
+            map,
+            &self.model,
+            f32::INFINITY,
+            self.kernel_options,
+            &mut self.cache,
+            &placeholder,
+            if p.allow_unknown { unknown } else { &[] },
+        );
+        let input = layers::LayerInput {
+            map,
+            unknown,
+            drops: &pm.drops,
+            origin: pm.origin,
+            goal: pm.goal_cell,
+        };
+        layers::KernelLayers::new(self, &input).apply(&mut kernels);
+        kernels
+    }
+
+    /// A plan given up for a newer request: nothing published, the next
+    /// input plans again.
+    pub(super) fn cancelled(&mut self) {
+        self.counters.cancelled += 1;
+        self.goal_changed = self.goal.is_some();
+        self.dirty = true;
+    }
+}
