@@ -22,7 +22,7 @@ mod sim;
 #[cfg(feature = "train")]
 mod train;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
@@ -170,8 +170,9 @@ pub fn one_line(err: &anyhow::Error) -> String {
 /// Where the defaults name the bundled files (`params/`, relative to the
 /// working directory: a file there wins, else the copy built into the
 /// binary is used; see `hexnav::bundled`).
-pub fn params_dir() -> PathBuf {
-    PathBuf::from("params")
+#[cfg(feature = "train")]
+pub fn params_dir() -> std::path::PathBuf {
+    std::path::PathBuf::from("params")
 }
 
 /// Prints a line on stdout; a closed pipe (`| head`) ends quietly.
