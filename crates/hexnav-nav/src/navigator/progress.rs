@@ -88,22 +88,7 @@ impl Navigator {
         // whichever cell odometry now puts the robot in.
         let global = global_cell(plan.origin, cell);
         // What a stall on it would prove, from the plan commanding it now.
-        let (rows, cols) = (plan.map.rows(), plan.map.cols());
-        let target = self
-            .actions
-            .actions
-            .get(action)
-            .and_then(|act| Some((act, cell.offset(act.drow, act.dcol, rows, cols)?)));
-        let to_global = |t: Cell| global_cell(plan.origin, t);
-        // The map said the step was within the gait's limit: a stall on it
-        // proves the map wrong about the target.
-        let disproves = target.and_then(|(act, t)| {
-            stall_disproves_target(&plan.map, &plan.unknown, cell, t, act.max_climb_m)
-                .then(|| to_global(t))
-        });
-        // An unseen target: a stall on the high step into it refuses it.
-        let unknown_target =
-            target.and_then(|(_, t)| plan.unknown[plan.map.index(t)].then(|| to_global(t)));
+        let (disproves, unknown_target) = stall_evidence(&self.actions, plan, cell, action);
         match walking
             .tried
             .iter_mut()
@@ -125,17 +110,21 @@ impl Navigator {
         if (now_ns.saturating_sub(walking.since_ns) as f64) < timeout * 1e9 {
             return;
         }
-        // Steps commanded for a tripod cycle or more; if the first step
-        // changed so often that none was, the longest commanded.
-        let longest = walking
-            .tried
-            .iter()
-            .map(|t| t.commanded_ns)
-            .max()
-            .unwrap_or(0);
-        let cycle_ns = ((self.params.gaits.cycle_s * 1e9) as u64).min(longest);
         let tried = std::mem::take(&mut walking.tried);
         self.walking = None;
+        self.blame(tried);
+    }
+
+    /// A stall: the steps `tried` meanwhile for a tripod cycle or more
+    /// (if the first step changed so often that none was, the longest
+    /// commanded) are marked failing, with the same direction's gaits that
+    /// clear no more, and what each proves about its target is remembered;
+    /// the next step replans.
+    fn blame(&mut self, tried: Vec<TriedStep>) {
+        // Steps commanded for a tripod cycle or more; if the first step
+        // changed so often that none was, the longest commanded.
+        let longest = tried.iter().map(|t| t.commanded_ns).max().unwrap_or(0);
+        let cycle_ns = ((self.params.gaits.cycle_s * 1e9) as u64).min(longest);
         let mut blamed = false;
         for step in tried
             .iter()
@@ -175,4 +164,28 @@ impl Navigator {
             }
         }
     }
+}
+
+/// What a stall on `action` from the plan's `cell` would prove: the global
+/// target cell the map was wrong about (it showed the step within the
+/// gait's limit), and the global target cell the map did not know.
+fn stall_evidence(
+    actions: &ActionSet,
+    plan: &CurrentPlan,
+    cell: Cell,
+    action: usize,
+) -> (Option<(i64, i64)>, Option<(i64, i64)>) {
+    let (rows, cols) = (plan.map.rows(), plan.map.cols());
+    let target = actions
+        .actions
+        .get(action)
+        .and_then(|act| Some((act, cell.offset(act.drow, act.dcol, rows, cols)?)));
+    let to_global = |t: Cell| global_cell(plan.origin, t);
+    let disproves = target.and_then(|(act, t)| {
+        stall_disproves_target(&plan.map, &plan.unknown, cell, t, act.max_climb_m)
+            .then(|| to_global(t))
+    });
+    let unknown_target =
+        target.and_then(|(_, t)| plan.unknown[plan.map.index(t)].then(|| to_global(t)));
+    (disproves, unknown_target)
 }

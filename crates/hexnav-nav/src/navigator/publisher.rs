@@ -89,49 +89,10 @@ impl Navigator {
         };
         let header = self.header(now_ns);
         let res = grid.resolution();
-        let poses: Vec<Pose> = plan
-            .path_cells
-            .iter()
-            .enumerate()
-            .map(|(i, &c)| {
-                let (x, y) = grid.cell_centre(c);
-                let a = plan
-                    .path_actions
-                    .get(i)
-                    .or(plan.path_actions.last())
-                    .copied()
-                    .unwrap_or(0);
-                let z = plan.map[c];
-                let iso = Isometry3::new(
-                    nalgebra::Vector3::new(x, y, if z.is_finite() { z as f64 } else { 0.0 }),
-                    nalgebra::Vector3::z() * gait::direction_yaw(a % 8),
-                );
-                pose_from_isometry(&iso)
-            })
-            .collect();
+        let poses = path_poses(grid, plan);
         let mut commands = gait::commands(&plan.path_actions, &self.params.gaits, res, yaw(robot));
-        // The first command walks from where the base is to the centre of
-        // its last cell, so the robot does not drift off the cell centres
-        // the plan assumes (as a path tracker would).
         if let Some(first) = commands.first_mut() {
-            let run = plan
-                .path_actions
-                .iter()
-                .take_while(|&&a| Some(a) == plan.path_actions.first().copied())
-                .count();
-            if let Some(&end) = plan.path_cells.get(run) {
-                let (x, y) = grid.cell_centre(end);
-                let v = robot.translation.vector;
-                let (dx, dy) = (x - v.x, y - v.y);
-                let distance = dx.hypot(dy);
-                let step = first.step_length_m as f64;
-                if distance > 1e-3 && step > 0.0 {
-                    first.direction_in_body_rad =
-                        gait::wrap_angle(dy.atan2(dx) - yaw(robot)) as f32;
-                    first.distance_m = distance as f32;
-                    first.cycles = (distance / step - 1e-9).ceil().max(1.0) as u32;
-                }
-            }
+            walk_from_the_base(grid, plan, robot, first);
         }
         out.push(Output::Path(Path {
             header: header.clone(),
@@ -240,6 +201,60 @@ impl Navigator {
             data: vec![elevation, count, value],
             outer_start_index: 0,
             inner_start_index: 0,
+        }
+    }
+}
+
+/// The path's poses: each cell's centre at its height, facing the
+/// direction of the action taken from it.
+fn path_poses(grid: &HeightGrid, plan: &CurrentPlan) -> Vec<Pose> {
+    plan.path_cells
+        .iter()
+        .enumerate()
+        .map(|(i, &c)| {
+            let (x, y) = grid.cell_centre(c);
+            let a = plan
+                .path_actions
+                .get(i)
+                .or(plan.path_actions.last())
+                .copied()
+                .unwrap_or(0);
+            let z = plan.map[c];
+            let iso = Isometry3::new(
+                nalgebra::Vector3::new(x, y, if z.is_finite() { z as f64 } else { 0.0 }),
+                nalgebra::Vector3::z() * gait::direction_yaw(a % 8),
+            );
+            pose_from_isometry(&iso)
+        })
+        .collect()
+}
+
+/// Makes the first command walk from where the base is to the centre of its
+/// segment's last cell.
+fn walk_from_the_base(
+    grid: &HeightGrid,
+    plan: &CurrentPlan,
+    robot: &Isometry3<f64>,
+    first: &mut hexnav_msgs::hexnav_msgs::GaitCommand,
+) {
+    // The first command walks from where the base is to the centre of
+    // its last cell, so the robot does not drift off the cell centres
+    // the plan assumes (as a path tracker would).
+    let run = plan
+        .path_actions
+        .iter()
+        .take_while(|&&a| Some(a) == plan.path_actions.first().copied())
+        .count();
+    if let Some(&end) = plan.path_cells.get(run) {
+        let (x, y) = grid.cell_centre(end);
+        let v = robot.translation.vector;
+        let (dx, dy) = (x - v.x, y - v.y);
+        let distance = dx.hypot(dy);
+        let step = first.step_length_m as f64;
+        if distance > 1e-3 && step > 0.0 {
+            first.direction_in_body_rad = gait::wrap_angle(dy.atan2(dx) - yaw(robot)) as f32;
+            first.distance_m = distance as f32;
+            first.cycles = (distance / step - 1e-9).ceil().max(1.0) as u32;
         }
     }
 }

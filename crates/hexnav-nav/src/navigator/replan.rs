@@ -57,27 +57,7 @@ impl Navigator {
             }
             Ok(result) => {
                 let ms = ((self.timer)().saturating_sub(t0)) as f32 / 1e6;
-                let iterations = result.value_map.iterations as u32;
-                let current = CurrentPlan {
-                    kernels,
-                    value_map: result.value_map,
-                    map: pm.map,
-                    unknown: pm.unknown,
-                    goal_cell: pm.goal_cell,
-                    origin: pm.origin,
-                    path_cells: result.path.cells,
-                    path_actions: result.path.actions,
-                    planned_ns: now_ns,
-                    note: pm.note,
-                    clipped: pm.clipped,
-                };
-                self.state = if current.clipped {
-                    StatusMsg::GOAL_CLIPPED
-                } else {
-                    StatusMsg::FOLLOWING
-                };
-                self.publish_plan(now_ns, &current, robot, ms, iterations, true, out);
-                self.plan = Some(current);
+                self.adopt(now_ns, pm, kernels, result, robot, ms, out);
             }
             Err(PlanError::NoPath { .. })
                 if self.params.planner.forget_stalls_on_no_path
@@ -95,26 +75,73 @@ impl Navigator {
                 self.replan(now_ns, goal, robot, out);
             }
             Err(e) => {
-                let reason = match e {
-                    PlanError::NoPath { .. } => {
-                        format!("no path to the goal through the current grid ({e})")
-                    }
-                    e => e.to_string(),
-                };
                 let ms = ((self.timer)().saturating_sub(t0)) as f32 / 1e6;
-                self.plan = None;
-                // The map still shows what the planner saw.
-                out.push(Output::HeightMap(self.grid_map(
-                    now_ns,
-                    &pm.map,
-                    &pm.unknown,
-                    None,
-                )));
-                self.stop(now_ns, StatusMsg::NO_PATH, reason, out);
-                if let Some(Output::Status(s)) = out.last_mut() {
-                    s.planning_time_ms = ms;
-                }
+                self.no_path(now_ns, &pm, e, ms, out);
             }
+        }
+    }
+
+    /// A plan found: it becomes the current plan, and is published.
+    #[allow(clippy::too_many_arguments)]
+    fn adopt(
+        &mut self,
+        now_ns: u64,
+        pm: PlanningMap,
+        kernels: Kernels,
+        result: hexnav_core::planner::Plan,
+        robot: &Isometry3<f64>,
+        ms: f32,
+        out: &mut Vec<Output>,
+    ) {
+        let iterations = result.value_map.iterations as u32;
+        let current = CurrentPlan {
+            kernels,
+            value_map: result.value_map,
+            map: pm.map,
+            unknown: pm.unknown,
+            goal_cell: pm.goal_cell,
+            origin: pm.origin,
+            path_cells: result.path.cells,
+            path_actions: result.path.actions,
+            planned_ns: now_ns,
+            note: pm.note,
+            clipped: pm.clipped,
+        };
+        self.state = if current.clipped {
+            StatusMsg::GOAL_CLIPPED
+        } else {
+            StatusMsg::FOLLOWING
+        };
+        self.publish_plan(now_ns, &current, robot, ms, iterations, true, out);
+        self.plan = Some(current);
+    }
+
+    /// No plan: a stop that says why, after the map the planner saw.
+    fn no_path(
+        &mut self,
+        now_ns: u64,
+        pm: &PlanningMap,
+        e: PlanError,
+        ms: f32,
+        out: &mut Vec<Output>,
+    ) {
+        let reason = match e {
+            PlanError::NoPath { .. } => {
+                format!("no path to the goal through the current grid ({e})")
+            }
+            e => e.to_string(),
+        };
+        self.plan = None;
+        // The map still shows what the planner saw.
+        out.push(Output::HeightMap(self.grid_map(
+            now_ns,
+            &pm.map,
+            &pm.unknown,
+            None,
+        )));
+        self.stop(now_ns, StatusMsg::NO_PATH, reason, out);
+        if let Some(Output::Status(s)) = out.last_mut() {
+            s.planning_time_ms = ms;
         }
     }
 
