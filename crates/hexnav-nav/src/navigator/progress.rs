@@ -166,6 +166,9 @@ impl Navigator {
     }
 }
 
+/// A cell in global coordinates (the window's origin plus its column, row).
+type GlobalCell = (i64, i64);
+
 /// What a stall on `action` from the plan's `cell` would prove: the global
 /// target cell the map was wrong about (it showed the step within the
 /// gait's limit), and the global target cell the map did not know.
@@ -174,7 +177,7 @@ fn stall_evidence(
     plan: &CurrentPlan,
     cell: Cell,
     action: usize,
-) -> (Option<(i64, i64)>, Option<(i64, i64)>) {
+) -> (Option<GlobalCell>, Option<GlobalCell>) {
     let (rows, cols) = (plan.map.rows(), plan.map.cols());
     let target = actions
         .actions
