@@ -29,15 +29,8 @@ use sha2::{Digest, Sha256};
 mod common;
 use common::{hexnav, text};
 
-const WORLDS: [&str; 7] = [
-    "stairs",
-    "uneven",
-    "u_turn",
-    "narrow",
-    "left_turn",
-    "random",
-    "real_map",
-];
+/// Every world `hexnav sim` knows.
+const WORLDS: [&str; 7] = hexnav::sim::world::WORLD_NAMES;
 const SEEDS: [u64; 3] = [0, 1, 2];
 
 fn root() -> PathBuf {

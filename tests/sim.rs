@@ -11,22 +11,14 @@ use hexnav::msgs::decode;
 use hexnav::msgs::hexnav_msgs::GaitPlan;
 use hexnav::nav::params::Params;
 use hexnav::sim::closed_loop::{Outcome, Sim, SimParams};
-use hexnav::sim::world::{true_dynamics, World};
+use hexnav::sim::world::{true_dynamics, World, WORLD_NAMES};
 
 mod common;
 use common::{hexnav, text};
 
 /// Every world (README, simulator results: each finishes seeds 0-4; CI
 /// runs seeds 0 and 1).
-const CLOSED_LOOP_WORLDS: &[&str] = &[
-    "stairs",
-    "uneven",
-    "u_turn",
-    "narrow",
-    "left_turn",
-    "random",
-    "real_map",
-];
+const CLOSED_LOOP_WORLDS: &[&str] = &WORLD_NAMES;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

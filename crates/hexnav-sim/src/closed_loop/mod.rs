@@ -6,16 +6,20 @@
 //!
 //! Frames: `world` (the true frame; `odom` coincides with it at t = 0 and
 //! drifts from it as the robot walks), `odom`, `base_link`, the lidar's.
+//!
+//! `types.rs` holds the parameters, errors, messages and summary; this file
+//! the loop itself.
+
+mod types;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 
-use super::hexapod::{gauss, CycleRecord, Hexapod, HexapodParams, HexapodStats, Pose2};
-use super::lidar::{Lidar, LidarError, LidarModel, RaycastMethod, Raycaster};
-use super::world::{World, WorldError};
-use hexnav_core::capability::{CapabilityError, CapabilityModel};
+use super::hexapod::{gauss, CycleRecord, Hexapod, Pose2};
+use super::lidar::{Lidar, Raycaster};
+use super::world::World;
+use hexnav_core::capability::CapabilityModel;
 use hexnav_msgs::builtin_interfaces::Time;
 use hexnav_msgs::geometry_msgs::{PoseStamped, TransformStamped};
 use hexnav_msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
@@ -26,6 +30,8 @@ use hexnav_msgs::tf2_msgs::TFMessage;
 use hexnav_nav::navigator::{Input, Navigator, Output};
 use hexnav_nav::params::Params;
 use hexnav_nav::transforms::{isometry_from_xyz_rpy, pose_from_isometry, transform_from_isometry};
+
+pub use types::{Outcome, SimError, SimMessage, SimParams, SimSummary, Stamped};
 
 /// Bag time of the simulation's t = 0 [ns] (2023-11-14, so stamps look
 /// like a recording's).
@@ -39,135 +45,6 @@ pub const LIDAR_FRAME: &str = "lidar";
 
 /// The world frame of the ground truth.
 pub const WORLD_FRAME: &str = "world";
-
-/// Everything the simulation adds to the Navigator's parameters.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct SimParams {
-    /// The robot.
-    pub hexapod: HexapodParams,
-    /// The lidar.
-    pub lidar: LidarModel,
-    /// Odometry (and /tf, ground truth) rate [Hz].
-    pub odom_rate_hz: f64,
-    /// Odometry position drift, standard deviation per metre walked [m/m].
-    pub drift_per_m: f64,
-    /// Odometry heading drift, standard deviation per metre walked [rad/m].
-    pub yaw_drift_per_m: f64,
-    /// Odometry position noise per message, standard deviation [m].
-    pub odom_noise_m: f64,
-    /// End a run this long after the Navigator last said "no path" with
-    /// nothing else since [s].
-    pub no_path_timeout_s: f64,
-    /// How rays are cast (`dda`, the fast exact march, or `parry`, the
-    /// reference).
-    pub raycast: RaycastMethod,
-}
-
-impl Default for SimParams {
-    fn default() -> Self {
-        Self {
-            hexapod: HexapodParams::default(),
-            lidar: LidarModel::default(),
-            odom_rate_hz: 50.0,
-            drift_per_m: 0.005,
-            yaw_drift_per_m: 0.002,
-            odom_noise_m: 0.002,
-            no_path_timeout_s: 5.0,
-            raycast: RaycastMethod::Dda,
-        }
-    }
-}
-
-/// Why a simulation cannot start.
-#[derive(Debug, thiserror::Error)]
-pub enum SimError {
-    /// The world's start or goal is unusable.
-    #[error(transparent)]
-    World(#[from] WorldError),
-    /// The lidar model is unusable.
-    #[error("lidar: {0}")]
-    Lidar(#[from] LidarError),
-    /// The capability weights do not fit the parameters.
-    #[error(transparent)]
-    Capability(#[from] CapabilityError),
-    /// A simulation parameter is unusable.
-    #[error("simulation parameter {0}")]
-    Param(String),
-}
-
-/// One message of the run.
-#[derive(Debug, Clone)]
-pub enum SimMessage {
-    /// `/points` (lidar frame).
-    Cloud(PointCloud2),
-    /// `/odom`.
-    Odometry(Box<Odometry>),
-    /// `/tf`: odom -> base_link.
-    Tf(TFMessage),
-    /// `/tf_static`: base_link -> lidar.
-    TfStatic(TFMessage),
-    /// `/goal_pose`.
-    Goal(PoseStamped),
-    /// `/sim/ground_truth`: world -> base_link.
-    GroundTruth(Box<Odometry>),
-    /// Something the Navigator published.
-    Nav(Output),
-}
-
-/// A message and its bag log time.
-#[derive(Debug, Clone)]
-pub struct Stamped {
-    /// Log time [ns].
-    pub log_time_ns: u64,
-    /// The message.
-    pub message: SimMessage,
-}
-
-/// How a run ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Outcome {
-    /// The Navigator reported the goal reached.
-    Reached,
-    /// The time limit passed first.
-    TimeLimit,
-    /// The Navigator found no path for `no_path_timeout_s`.
-    NoPath,
-}
-
-/// What a run did.
-#[derive(Debug, Clone, Serialize)]
-pub struct SimSummary {
-    /// The world.
-    pub world: String,
-    /// The seed.
-    pub seed: u64,
-    /// How it ended (`None` while running).
-    pub outcome: Option<Outcome>,
-    /// True if the goal was reached.
-    pub reached: bool,
-    /// Simulated time [s].
-    pub sim_time_s: f64,
-    /// The world's time limit [s].
-    pub time_limit_s: f64,
-    /// True distance from the goal at the end [m].
-    pub distance_to_goal_m: f64,
-    /// The robot's totals (distance walked, cycles, stalls, slips).
-    pub robot: HexapodStats,
-    /// Plans computed.
-    pub replans: usize,
-    /// Path updates from the policy as the robot moved.
-    pub follows: usize,
-    /// Clouds fused.
-    pub clouds: usize,
-    /// The Navigator's last status reason.
-    pub final_reason: String,
-    /// The Navigator's last state.
-    pub final_state: String,
-    /// Tripod cycles of the best path under the true dynamics.
-    pub optimal_cycles: Option<f64>,
-}
 
 /// The closed loop.
 pub struct Sim {
@@ -444,33 +321,74 @@ impl Sim {
         let stamp = Time::from_nanos(now);
         let (odom_frame, base_frame, lidar_frame) = self.frames.clone();
         if self.tick == 0 {
-            let tf = TFMessage {
-                transforms: vec![TransformStamped {
-                    header: Header::new(stamp, base_frame.clone()),
-                    child_frame_id: lidar_frame.clone(),
-                    transform: transform_from_isometry(&self.base_from_lidar),
-                }],
-            };
-            let outputs = self.feed(
-                now,
-                Input::Transforms {
-                    msg: &tf,
-                    is_static: true,
-                },
-            );
-            out.push(Stamped {
-                log_time_ns: now,
-                message: SimMessage::TfStatic(tf),
-            });
-            out.extend(outputs);
+            let tf = tf_message(stamp, &base_frame, &lidar_frame, &self.base_from_lidar);
+            self.publish(&mut out, now, SimMessage::TfStatic(tf));
         }
         let cycles = self.robot.advance(t_s, &self.world.terrain, &mut self.rng);
         self.cycles.extend(cycles);
         let world_from_base = self.world_from_base(t_s);
         let p = self.robot.pose_at(t_s);
         self.trajectory.push((p.x, p.y));
+        let odom_from_base = self.odom_from_base(&world_from_base, p);
+        let velocity = {
+            let q = self.robot.pose_at(t_s + 1e-3);
+            ((q.x - p.x) / 1e-3, (q.y - p.y) / 1e-3)
+        };
+        let odometry = |frame: &str, pose: &Isometry3<f64>| {
+            odometry_message(stamp, frame, &base_frame, pose, p.yaw, velocity)
+        };
+        let odom = odometry(&odom_frame, &odom_from_base);
+        self.publish(&mut out, now, SimMessage::Odometry(Box::new(odom)));
+        let tf = tf_message(stamp, &odom_frame, &base_frame, &odom_from_base);
+        self.publish(&mut out, now + 1_000, SimMessage::Tf(tf));
+        if self.tick == 0 {
+            let goal = self.goal(stamp, &odom_frame);
+            self.publish(&mut out, now + 2_000, SimMessage::Goal(goal));
+        }
+        if self.tick % self.ticks_per_scan == self.ticks_per_scan - 1 {
+            let cloud = self.scan(world_from_base, stamp, &lidar_frame);
+            self.publish(&mut out, now + 3_000, SimMessage::Cloud(cloud));
+        }
+        let truth = Box::new(odometry(WORLD_FRAME, &world_from_base));
+        self.publish(&mut out, now + 4_000, SimMessage::GroundTruth(truth));
+        self.tick += 1;
+        self.judge(t_s);
+        out
+    }
 
-        // Odometry: the true pose, drifting with distance walked, plus noise.
+    /// Appends `message`, logged at `log_time_ns`, to `out`, and after it
+    /// what the Navigator publishes on being fed it (every message but the
+    /// ground truth is an input).
+    fn publish(&mut self, out: &mut Vec<Stamped>, log_time_ns: u64, message: SimMessage) {
+        let input = match &message {
+            SimMessage::Cloud(cloud) => Some(Input::Cloud(cloud)),
+            SimMessage::Odometry(odom) => Some(Input::Odometry(odom)),
+            SimMessage::Tf(tf) => Some(Input::Transforms {
+                msg: tf,
+                is_static: false,
+            }),
+            SimMessage::TfStatic(tf) => Some(Input::Transforms {
+                msg: tf,
+                is_static: true,
+            }),
+            SimMessage::Goal(goal) => Some(Input::Goal(goal)),
+            SimMessage::GroundTruth(_) | SimMessage::Nav(_) => None,
+        };
+        let outputs = match input {
+            Some(input) => self.feed(log_time_ns, input),
+            None => Vec::new(),
+        };
+        out.push(Stamped {
+            log_time_ns,
+            message,
+        });
+        out.extend(outputs);
+    }
+
+    /// Odometry's pose of the base, whose true pose is `world_from_base`
+    /// (`p` in the plane): drifting with the distance walked since the last
+    /// period, plus noise.
+    fn odom_from_base(&mut self, world_from_base: &Isometry3<f64>, p: Pose2) -> Isometry3<f64> {
         let walked = (p.x - self.last_xy.0).hypot(p.y - self.last_xy.1);
         self.last_xy = (p.x, p.y);
         let sp = &self.params;
@@ -482,99 +400,35 @@ impl Sim {
             gauss(&mut self.rng) * sp.odom_noise_m,
         );
         let t = world_from_base.translation.vector;
-        let odom_from_base = Isometry3::from_parts(
+        Isometry3::from_parts(
             Translation3::new(t.x + self.drift.x + nx, t.y + self.drift.y + ny, t.z),
             UnitQuaternion::from_euler_angles(0.0, 0.0, p.yaw + self.drift.yaw),
+        )
+    }
+
+    /// The world's goal, stamped `stamp` in the odom frame.
+    fn goal(&self, stamp: Time, odom_frame: &str) -> PoseStamped {
+        let mut goal = PoseStamped {
+            header: Header::new(stamp, odom_frame),
+            ..PoseStamped::default()
+        };
+        goal.pose.position.x = self.world.goal.0;
+        goal.pose.position.y = self.world.goal.1;
+        goal
+    }
+
+    /// One lidar revolution from the base's true pose, stamped `stamp`.
+    fn scan(&mut self, world_from_base: Isometry3<f64>, stamp: Time, frame: &str) -> PointCloud2 {
+        let world_from_lidar = world_from_base * self.base_from_lidar;
+        let (cloud, _) = self.lidar.scan_with(
+            &self.caster,
+            &self.world.terrain,
+            &world_from_lidar,
+            stamp,
+            frame,
+            &mut self.lidar_rng,
         );
-        let velocity = {
-            let q = self.robot.pose_at(t_s + 1e-3);
-            ((q.x - p.x) / 1e-3, (q.y - p.y) / 1e-3)
-        };
-        let odometry = |frame: &str, pose: &Isometry3<f64>| {
-            let mut m = Odometry {
-                header: Header::new(stamp, frame),
-                child_frame_id: base_frame.clone(),
-                ..Odometry::default()
-            };
-            m.pose.pose = pose_from_isometry(pose);
-            // Velocity in the body frame.
-            let (c, s) = (p.yaw.cos(), p.yaw.sin());
-            m.twist.twist.linear.x = c * velocity.0 + s * velocity.1;
-            m.twist.twist.linear.y = -s * velocity.0 + c * velocity.1;
-            for i in [0, 7, 14, 21, 28, 35] {
-                m.pose.covariance[i] = 1e-4;
-                m.twist.covariance[i] = 1e-3;
-            }
-            m
-        };
-        let odom = odometry(&odom_frame, &odom_from_base);
-        let outputs = self.feed(now, Input::Odometry(&odom));
-        out.push(Stamped {
-            log_time_ns: now,
-            message: SimMessage::Odometry(Box::new(odom)),
-        });
-        out.extend(outputs);
-        let tf = TFMessage {
-            transforms: vec![TransformStamped {
-                header: Header::new(stamp, odom_frame.clone()),
-                child_frame_id: base_frame.clone(),
-                transform: transform_from_isometry(&odom_from_base),
-            }],
-        };
-        let now_tf = now + 1_000;
-        let outputs = self.feed(
-            now_tf,
-            Input::Transforms {
-                msg: &tf,
-                is_static: false,
-            },
-        );
-        out.push(Stamped {
-            log_time_ns: now_tf,
-            message: SimMessage::Tf(tf),
-        });
-        out.extend(outputs);
-        if self.tick == 0 {
-            let mut goal = PoseStamped {
-                header: Header::new(stamp, odom_frame.clone()),
-                ..PoseStamped::default()
-            };
-            goal.pose.position.x = self.world.goal.0;
-            goal.pose.position.y = self.world.goal.1;
-            let now_goal = now + 2_000;
-            let outputs = self.feed(now_goal, Input::Goal(&goal));
-            out.push(Stamped {
-                log_time_ns: now_goal,
-                message: SimMessage::Goal(goal),
-            });
-            out.extend(outputs);
-        }
-        if self.tick % self.ticks_per_scan == self.ticks_per_scan - 1 {
-            let world_from_lidar = world_from_base * self.base_from_lidar;
-            let (cloud, _) = self.lidar.scan_with(
-                &self.caster,
-                &self.world.terrain,
-                &world_from_lidar,
-                stamp,
-                &lidar_frame,
-                &mut self.lidar_rng,
-            );
-            let now_cloud = now + 3_000;
-            let outputs = self.feed(now_cloud, Input::Cloud(&cloud));
-            out.push(Stamped {
-                log_time_ns: now_cloud,
-                message: SimMessage::Cloud(cloud),
-            });
-            out.extend(outputs);
-        }
-        let truth = odometry(WORLD_FRAME, &world_from_base);
-        out.push(Stamped {
-            log_time_ns: now + 4_000,
-            message: SimMessage::GroundTruth(Box::new(truth)),
-        });
-        self.tick += 1;
-        self.judge(t_s);
-        out
+        cloud
     }
 
     fn judge(&mut self, t_s: f64) {
@@ -602,4 +456,43 @@ impl Sim {
         }
         self.summary()
     }
+}
+
+/// A `/tf` message of one transform, `parent` -> `child`, stamped `stamp`.
+fn tf_message(stamp: Time, parent: &str, child: &str, pose: &Isometry3<f64>) -> TFMessage {
+    TFMessage {
+        transforms: vec![TransformStamped {
+            header: Header::new(stamp, parent),
+            child_frame_id: child.to_owned(),
+            transform: transform_from_isometry(pose),
+        }],
+    }
+}
+
+/// An odometry message of the base frame `child` at `pose` in `frame`,
+/// stamped `stamp`, with `velocity` (x, y in the world) turned into the
+/// body frame of heading `yaw`.
+fn odometry_message(
+    stamp: Time,
+    frame: &str,
+    child: &str,
+    pose: &Isometry3<f64>,
+    yaw: f64,
+    velocity: (f64, f64),
+) -> Odometry {
+    let mut m = Odometry {
+        header: Header::new(stamp, frame),
+        child_frame_id: child.to_owned(),
+        ..Odometry::default()
+    };
+    m.pose.pose = pose_from_isometry(pose);
+    // Velocity in the body frame.
+    let (c, s) = (yaw.cos(), yaw.sin());
+    m.twist.twist.linear.x = c * velocity.0 + s * velocity.1;
+    m.twist.twist.linear.y = -s * velocity.0 + c * velocity.1;
+    for i in [0, 7, 14, 21, 28, 35] {
+        m.pose.covariance[i] = 1e-4;
+        m.twist.covariance[i] = 1e-3;
+    }
+    m
 }

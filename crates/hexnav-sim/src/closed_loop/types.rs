@@ -1,0 +1,144 @@
+//! What the closed loop takes and gives: the simulation's parameters, why
+//! a run cannot start, the stamped messages of a run, how it ended and its
+//! summary.
+
+use serde::{Deserialize, Serialize};
+
+use crate::hexapod::{HexapodParams, HexapodStats};
+use crate::lidar::{LidarError, LidarModel, RaycastMethod};
+use crate::world::WorldError;
+use hexnav_core::capability::CapabilityError;
+use hexnav_msgs::geometry_msgs::PoseStamped;
+use hexnav_msgs::nav_msgs::Odometry;
+use hexnav_msgs::sensor_msgs::PointCloud2;
+use hexnav_msgs::tf2_msgs::TFMessage;
+use hexnav_nav::navigator::Output;
+
+/// Everything the simulation adds to the Navigator's parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimParams {
+    /// The robot.
+    pub hexapod: HexapodParams,
+    /// The lidar.
+    pub lidar: LidarModel,
+    /// Odometry (and /tf, ground truth) rate [Hz].
+    pub odom_rate_hz: f64,
+    /// Odometry position drift, standard deviation per metre walked [m/m].
+    pub drift_per_m: f64,
+    /// Odometry heading drift, standard deviation per metre walked [rad/m].
+    pub yaw_drift_per_m: f64,
+    /// Odometry position noise per message, standard deviation [m].
+    pub odom_noise_m: f64,
+    /// End a run this long after the Navigator last said "no path" with
+    /// nothing else since [s].
+    pub no_path_timeout_s: f64,
+    /// How rays are cast (`dda`, the fast exact march, or `parry`, the
+    /// reference).
+    pub raycast: RaycastMethod,
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        Self {
+            hexapod: HexapodParams::default(),
+            lidar: LidarModel::default(),
+            odom_rate_hz: 50.0,
+            drift_per_m: 0.005,
+            yaw_drift_per_m: 0.002,
+            odom_noise_m: 0.002,
+            no_path_timeout_s: 5.0,
+            raycast: RaycastMethod::Dda,
+        }
+    }
+}
+
+/// Why a simulation cannot start.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// The world's start or goal is unusable.
+    #[error(transparent)]
+    World(#[from] WorldError),
+    /// The lidar model is unusable.
+    #[error("lidar: {0}")]
+    Lidar(#[from] LidarError),
+    /// The capability weights do not fit the parameters.
+    #[error(transparent)]
+    Capability(#[from] CapabilityError),
+    /// A simulation parameter is unusable.
+    #[error("simulation parameter {0}")]
+    Param(String),
+}
+
+/// One message of the run.
+#[derive(Debug, Clone)]
+pub enum SimMessage {
+    /// `/points` (lidar frame).
+    Cloud(PointCloud2),
+    /// `/odom`.
+    Odometry(Box<Odometry>),
+    /// `/tf`: odom -> base_link.
+    Tf(TFMessage),
+    /// `/tf_static`: base_link -> lidar.
+    TfStatic(TFMessage),
+    /// `/goal_pose`.
+    Goal(PoseStamped),
+    /// `/sim/ground_truth`: world -> base_link.
+    GroundTruth(Box<Odometry>),
+    /// Something the Navigator published.
+    Nav(Output),
+}
+
+/// A message and its bag log time.
+#[derive(Debug, Clone)]
+pub struct Stamped {
+    /// Log time [ns].
+    pub log_time_ns: u64,
+    /// The message.
+    pub message: SimMessage,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The Navigator reported the goal reached.
+    Reached,
+    /// The time limit passed first.
+    TimeLimit,
+    /// The Navigator found no path for `no_path_timeout_s`.
+    NoPath,
+}
+
+/// What a run did.
+#[derive(Debug, Clone, Serialize)]
+pub struct SimSummary {
+    /// The world.
+    pub world: String,
+    /// The seed.
+    pub seed: u64,
+    /// How it ended (`None` while running).
+    pub outcome: Option<Outcome>,
+    /// True if the goal was reached.
+    pub reached: bool,
+    /// Simulated time [s].
+    pub sim_time_s: f64,
+    /// The world's time limit [s].
+    pub time_limit_s: f64,
+    /// True distance from the goal at the end [m].
+    pub distance_to_goal_m: f64,
+    /// The robot's totals (distance walked, cycles, stalls, slips).
+    pub robot: HexapodStats,
+    /// Plans computed.
+    pub replans: usize,
+    /// Path updates from the policy as the robot moved.
+    pub follows: usize,
+    /// Clouds fused.
+    pub clouds: usize,
+    /// The Navigator's last status reason.
+    pub final_reason: String,
+    /// The Navigator's last state.
+    pub final_state: String,
+    /// Tripod cycles of the best path under the true dynamics.
+    pub optimal_cycles: Option<f64>,
+}
