@@ -1289,3 +1289,26 @@ fn topic_infos_are_shared_between_messages() {
         assert!(Arc::ptr_eq(&m.topic, odom));
     }
 }
+
+/// A damaged chunk opcode (skipped as an unknown record) with the summary
+/// damaged too (no chunk index to check against): the chunk's own message
+/// indexes give it away, and the file ends there as damage instead of
+/// going on past the lost chunk's messages.
+#[test]
+fn a_chunk_hidden_behind_a_damaged_opcode_is_damage() {
+    let Fixture { bytes, written, .. } = &fixtures()[1];
+    let layout = file_layout(bytes);
+    let (second_chunk, _) = layout.chunks[1];
+    let mut damaged = bytes.clone();
+    damaged[second_chunk as usize] ^= 0x80; // a private opcode: skipped by the spec
+    damaged[layout.summary_start as usize] ^= 1;
+    let dir = tempfile::tempdir().unwrap();
+    let (got, damage) = read_bytes(dir.path(), "f.mcap", &damaged).unwrap();
+    assert_prefix(&got, written);
+    assert!(got.len() < written.len());
+    assert_eq!(damage.len(), 1, "{damage:?}");
+    assert!(
+        matches!(&damage[0].kind, DamageKind::Malformed(m) if m.contains("message index")),
+        "{damage:?}"
+    );
+}

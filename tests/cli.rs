@@ -443,8 +443,12 @@ fn every_exit_code_in_the_help_is_reached_by_its_kind_of_failure() {
         .nth(1)
         .unwrap_or_else(|| panic!("--help lists no exit codes: {text}"));
     let codes: Vec<i32> = listed
-        .split(',')
-        .filter_map(|row| row.split_whitespace().next()?.parse().ok())
+        .split(';')
+        .map(|row| {
+            let code = row.split_whitespace().next().unwrap_or_default();
+            code.parse()
+                .unwrap_or_else(|_| panic!("row {row:?} does not start with a code: {listed}"))
+        })
         .collect();
     assert_eq!(codes, vec![0, 1, 2, 3, 4, 5], "{listed}");
 

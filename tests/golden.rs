@@ -159,6 +159,9 @@ fn check(name: &str, got: &str) {
             writeln!(diff, "+ {line}").unwrap();
         }
     }
+    if diff.is_empty() && want_lines != got_lines {
+        writeln!(diff, "the same lines in another order or number").unwrap();
+    }
     assert!(
         diff.is_empty(),
         "{name}: the outputs drifted from {} (- golden, + now):\n{diff}",

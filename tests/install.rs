@@ -87,6 +87,19 @@ fn an_installed_hexnav_replays_and_plans_from_outside_the_checkout() {
     let o = run(&["plan"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
 
+    // A file of a bundled name in the working directory wins over the
+    // built-in copy: terrain weights there do not fit the hexapod.
+    let local = elsewhere.join("params");
+    std::fs::create_dir_all(&local).unwrap();
+    std::fs::copy(
+        root().join("params/capability-terrain.safetensors"),
+        local.join("capability-hexapod.safetensors"),
+    )
+    .unwrap();
+    let o = run(&["replay", bag.to_str().unwrap(), "--out", "out2"]);
+    assert_eq!(o.status.code(), Some(5), "{}", text(&o));
+    std::fs::remove_dir_all(&local).unwrap();
+
     // A weight file that is named but missing is still an error.
     let o = run(&[
         "replay",

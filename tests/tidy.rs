@@ -3,55 +3,81 @@
 //! - No source file holds more than [`MAX_FILE_LINES`] lines of code
 //!   outside its `#[cfg(test)]` module (test files aside).
 //! - No function is longer than [`MAX_FN_LINES`] lines, except those in
-//!   [`LONG_FUNCTIONS`]: the ones left to cut, which may only shrink (a
-//!   listed function that is short now must leave the list).
+//!   [`LONG_FUNCTIONS`]: the ones left to cut, none longer than it is listed
+//!   at (a listed function that is short now must leave the list).
 
 use std::path::{Path, PathBuf};
 
 const MAX_FILE_LINES: usize = 600;
 const MAX_FN_LINES: usize = 80;
 
-/// Functions still over [`MAX_FN_LINES`]: (file under the workspace, name).
-const LONG_FUNCTIONS: &[(&str, &str)] = &[
-    ("crates/hexnav-bag/src/metadata_yaml.rs", "parse"),
-    ("crates/hexnav-bag/src/reader/files.rs", "resolve_files"),
-    ("crates/hexnav-bag/src/record_stream/chunk.rs", "decode"),
-    ("crates/hexnav-bag/src/record_stream/mod.rs", "next_step"),
+/// Functions still over [`MAX_FN_LINES`]: (file under the workspace, name,
+/// its length now). None may grow; one that shrinks below the limit must
+/// leave the list.
+const LONG_FUNCTIONS: &[(&str, &str, usize)] = &[
+    ("crates/hexnav-bag/src/metadata_yaml.rs", "parse", 84),
+    ("crates/hexnav-bag/src/reader/files.rs", "resolve_files", 82),
+    ("crates/hexnav-bag/src/record_stream/chunk.rs", "decode", 89),
+    (
+        "crates/hexnav-bag/src/record_stream/mod.rs",
+        "next_step",
+        94,
+    ),
     (
         "crates/hexnav-core/src/capability/weights.rs",
         "from_safetensors",
+        184,
     ),
-    ("crates/hexnav-core/src/env/terrain.rs", "generate"),
-    ("crates/hexnav-core/src/kernels/mod.rs", "from_model_except"),
+    ("crates/hexnav-core/src/env/terrain.rs", "generate", 99),
+    (
+        "crates/hexnav-core/src/kernels/mod.rs",
+        "from_model_except",
+        92,
+    ),
     (
         "crates/hexnav-core/src/kernels/overrides.rs",
         "override_outcomes_keyed",
+        97,
     ),
-    ("crates/hexnav-core/src/value_iteration.rs", "prioritised"),
-    ("crates/hexnav-formats/src/gppn.rs", "parse_split"),
-    ("crates/hexnav-formats/src/map_server.rs", "parse_map_yaml"),
-    ("crates/hexnav-formats/src/npy/read.rs", "read_npy_from"),
-    ("crates/hexnav-formats/src/pcd/mod.rs", "parse_pcd"),
+    (
+        "crates/hexnav-core/src/value_iteration.rs",
+        "prioritised",
+        99,
+    ),
+    ("crates/hexnav-formats/src/gppn.rs", "parse_split", 121),
+    (
+        "crates/hexnav-formats/src/map_server.rs",
+        "parse_map_yaml",
+        108,
+    ),
+    (
+        "crates/hexnav-formats/src/npy/read.rs",
+        "read_npy_from",
+        178,
+    ),
+    ("crates/hexnav-formats/src/pcd/mod.rs", "parse_pcd", 192),
     (
         "crates/hexnav-formats/src/terrain_npz.rs",
         "parse_terrain_npz",
+        85,
     ),
-    ("crates/hexnav-replay/src/lib.rs", "replay"),
-    ("crates/hexnav-ros/src/node/mod.rs", "run"),
-    ("crates/hexnav-ros/src/peer.rs", "play"),
-    ("crates/hexnav-train/src/from_bags.rs", "collect_bag"),
-    ("crates/hexnav-train/src/imitation/mod.rs", "train"),
+    ("crates/hexnav-replay/src/lib.rs", "replay", 229),
+    ("crates/hexnav-ros/src/node/mod.rs", "run", 194),
+    ("crates/hexnav-ros/src/peer.rs", "play", 83),
+    ("crates/hexnav-train/src/from_bags.rs", "collect_bag", 137),
+    ("crates/hexnav-train/src/imitation/mod.rs", "train", 116),
     (
         "crates/hexnav-train/src/supervised/mod.rs",
         "train_with_recorded",
+        193,
     ),
-    ("src/commands/eval.rs", "run"),
-    ("src/commands/learning_curves.rs", "run"),
-    ("src/commands/plan.rs", "run"),
-    ("src/commands/sim.rs", "run"),
-    ("src/commands/train.rs", "run"),
-    ("src/plot.rs", "learning_curves_png"),
-    ("src/render.rs", "render_run"),
+    ("src/commands/eval.rs", "run", 184),
+    ("src/commands/learning_curves.rs", "run", 95),
+    ("src/commands/plan.rs", "run", 174),
+    ("src/commands/sim.rs", "run", 123),
+    ("src/commands/train.rs", "run", 175),
+    ("src/plot.rs", "learning_curves_png", 106),
+    ("src/render.rs", "render_run", 81),
 ];
 
 fn root() -> PathBuf {
@@ -87,11 +113,35 @@ fn relative(p: &Path) -> String {
     p.strip_prefix(root()).unwrap().display().to_string()
 }
 
-/// The lines before the file's test module (all of them without one).
+/// The file's lines outside its `#[cfg(test)]` items (wherever they are).
 fn code_lines(text: &str) -> Vec<&str> {
-    text.lines()
-        .take_while(|l| !l.starts_with("#[cfg(test)]"))
-        .collect()
+    let lines: Vec<&str> = text.lines().collect();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < lines.len() {
+        if lines[i].trim_start().starts_with("#[cfg(test)]") {
+            // Skip the attribute and the item it guards, to its closing brace
+            // (or its `;` for `mod tests;`).
+            let (mut depth, mut comment, mut opened) = (0i64, false, false);
+            i += 1;
+            while i < lines.len() {
+                let (d, c) = braces(lines[i], comment);
+                comment = c;
+                opened |= d != 0 || lines[i].contains('{');
+                depth += d;
+                let done =
+                    (opened && depth <= 0) || (!opened && lines[i].trim_end().ends_with(';'));
+                i += 1;
+                if done {
+                    break;
+                }
+            }
+            continue;
+        }
+        out.push(lines[i]);
+        i += 1;
+    }
+    out
 }
 
 fn is_test_file(p: &Path) -> bool {
@@ -217,13 +267,23 @@ fn no_function_is_over_80_lines_but_the_listed_ones() {
         let text = std::fs::read_to_string(p).unwrap();
         let rel = relative(p);
         for (name, line, len) in functions(&code_lines(&text)) {
-            let listed = LONG_FUNCTIONS.contains(&(rel.as_str(), name.as_str()));
-            if len > MAX_FN_LINES {
-                if listed {
+            let listed = LONG_FUNCTIONS
+                .iter()
+                .find(|(f, n, _)| *f == rel && *n == name)
+                .map(|(_, _, max)| *max);
+            match listed {
+                Some(max) if len > MAX_FN_LINES => {
                     listed_found.push((rel.clone(), name.clone()));
-                } else {
+                    if len > max {
+                        new_long.push(format!(
+                            "{rel}:{line} {name} grew to {len} lines (listed at {max})"
+                        ));
+                    }
+                }
+                None if len > MAX_FN_LINES => {
                     new_long.push(format!("{rel}:{line} {name} ({len} lines)"));
                 }
+                _ => {}
             }
         }
     }
@@ -233,7 +293,7 @@ fn no_function_is_over_80_lines_but_the_listed_ones() {
     );
     let stale: Vec<_> = LONG_FUNCTIONS
         .iter()
-        .filter(|(f, n)| !listed_found.iter().any(|(lf, ln)| lf == f && ln == n))
+        .filter(|(f, n, _)| !listed_found.iter().any(|(lf, ln)| lf == f && ln == n))
         .collect();
     assert!(
         stale.is_empty(),
@@ -259,4 +319,31 @@ fn the_function_finder_sees_bodies_not_strings_or_comments() {
         found,
         vec![("one".to_string(), 1, 5), ("two".to_string(), 6, 3)]
     );
+}
+
+#[test]
+fn no_code_outside_tests_looks_into_the_checkout() {
+    // An installed binary has no checkout: its files are bundled
+    // (`src/bundled.rs`) or named by the user.
+    let found: Vec<String> = sources()
+        .iter()
+        .filter(|p| !is_test_file(p))
+        .filter(|p| {
+            let text = std::fs::read_to_string(p).unwrap();
+            code_lines(&text)
+                .iter()
+                .any(|l| l.contains("env!(\"CARGO_MANIFEST_DIR\")"))
+        })
+        .map(|p| relative(p))
+        .collect();
+    assert!(
+        found.is_empty(),
+        "CARGO_MANIFEST_DIR outside tests: {found:?}"
+    );
+}
+
+#[test]
+fn code_lines_leave_out_every_test_module_wherever_it_stands() {
+    let src = "fn a() {}\n#[cfg(test)]\nmod tests {\n    fn t() { let s = \"}\"; }\n}\nfn b() {}\n#[cfg(test)]\nmod more;\nfn c() {}\n";
+    assert_eq!(code_lines(src), vec!["fn a() {}", "fn b() {}", "fn c() {}"]);
 }

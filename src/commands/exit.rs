@@ -66,6 +66,15 @@ pub enum CliError {
         #[source]
         source: std::io::Error,
     },
+    /// Recordings given as input (training walks) that cannot be read.
+    #[error("reading {what}")]
+    Recording {
+        /// What they are.
+        what: String,
+        /// Why.
+        #[source]
+        source: hexnav::bag::BagError,
+    },
     /// Weights that do not fit the run.
     #[error("{0}")]
     Weights(String),
@@ -78,7 +87,7 @@ impl CliError {
     fn exit(&self) -> Exit {
         match self {
             CliError::Usage(_) => Exit::Usage,
-            CliError::Input(_) | CliError::Read { .. } => Exit::Input,
+            CliError::Input(_) | CliError::Read { .. } | CliError::Recording { .. } => Exit::Input,
             CliError::Weights(_) => Exit::Weights,
             CliError::OffMap(_) => Exit::Planning,
         }
@@ -114,5 +123,5 @@ pub fn help_text() -> String {
         .iter()
         .map(|(code, what)| format!("{} {what}", *code as u8))
         .collect();
-    format!("Exit codes: {}.", rows.join(", "))
+    format!("Exit codes: {}.", rows.join("; "))
 }

@@ -190,7 +190,10 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
             ..FromBagsOptions::default()
         };
         let (samples, stats) = from_bags::collect(&args.from_bags, &encoding, &dynamics, &opts)
-            .map_err(|e| CliError::Input(format!("reading the recorded walks: {e}")))?;
+            .map_err(|source| CliError::Recording {
+                what: "the recorded walks".into(),
+                source,
+            })?;
         if samples.is_empty() {
             anyhow::bail!(
                 "the recordings hold no usable steps (need /odom, /hexnav/gait_plan and /hexnav/height_map; {stats:?})"

@@ -6,7 +6,7 @@
 //! which carries its type name and `.msg` text, so the same struct serves a DDS
 //! publisher (serde), an MCAP writer ([`RosMessage::schema_text`]) and a bag
 //! reader ([`decode`]). The `hexnav_msgs` definitions are the `.msg` files in
-//! the crate's `msg/` folder, included verbatim.
+//! the workspace's `msg/` folder, included verbatim.
 //!
 //! Pure: nothing here reads a file, a clock or a socket. [`decode`] never
 //! panics on any input bytes; every problem is a [`WireError`].

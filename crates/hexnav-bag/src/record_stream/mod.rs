@@ -87,6 +87,8 @@ pub struct RecordPass {
     next_record_offset: u64,
     /// Where the last top-level record read starts.
     last_record_offset: u64,
+    /// The opcode of the last top-level record read.
+    last_opcode: Option<u8>,
     channels: ChannelAccumulator<'static>,
     channels_in_order: Vec<Arc<Channel<'static>>>,
     indexed_chunks: Option<HashMap<u64, u64>>,
@@ -131,6 +133,7 @@ impl RecordPass {
             outer,
             next_record_offset: MAGIC.len() as u64,
             last_record_offset: 0,
+            last_opcode: None,
             channels: ChannelAccumulator::default(),
             channels_in_order: Vec::new(),
             indexed_chunks,
@@ -211,6 +214,10 @@ impl RecordPass {
             let record_len = RECORD_PREFIX_LEN + data.len() as u64;
             self.last_record_offset = offset;
             self.next_record_offset = offset + record_len;
+            let previous = self.last_opcode.replace(opcode);
+            if let Some(problem) = out_of_place(opcode, previous) {
+                return self.fail(offset, DamageKind::Malformed(problem.to_string()));
+            }
             if let Some(index) = &self.indexed_chunks {
                 let indexed_len = index.get(&offset).copied();
                 let problem = match (opcode == op::CHUNK, indexed_len) {
@@ -255,6 +262,20 @@ impl RecordPass {
             };
         }
     }
+}
+
+/// A record that cannot stand where it does: the reserved opcode 0, or
+/// message index records after anything but a chunk or its other indexes
+/// (writers put a chunk's indexes right behind it: what precedes them was
+/// a chunk whose opcode was damaged, and skipping it as an unknown record
+/// would drop its messages unnoticed when no summary lists the chunks).
+fn out_of_place(opcode: u8, previous: Option<u8>) -> Option<&'static str> {
+    if opcode == 0 {
+        return Some("a record with the reserved opcode 0x00");
+    }
+    let follows_chunk = matches!(previous, Some(op::CHUNK | op::MESSAGE_INDEX));
+    (opcode == op::MESSAGE_INDEX && !follows_chunk)
+        .then_some("message index records that follow no chunk (a damaged chunk record?)")
 }
 
 /// Registers a schema or channel, or resolves a message's channel and

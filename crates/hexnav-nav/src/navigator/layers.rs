@@ -1,16 +1,15 @@
 //! The kernel layers: the rules that override the capability module's
 //! outcomes on the planning map, as Nav2's costmap layers override a static
-//! map. Each rule is one [`KernelLayer`], switched by its own parameter,
-//! and they are asked in one declared order ([`KernelLayers::new`]): the
-//! first layer with a verdict on a step decides it, and a step no layer
-//! judges keeps the module's kernel.
+//! map. Each rule is one [`KernelLayer`], and they are asked in one declared
+//! order ([`KernelLayers::new`]): the first layer with a verdict on a step
+//! decides it, and a step no layer judges keeps the module's kernel.
 //!
-//! | layer | parameter | verdict |
+//! | layer | on when | verdict |
 //! |---|---|---|
-//! | [`StallMemory`] | `planner.stall_timeout_s` | a step that stalled here never succeeds |
-//! | [`Inflation`] | `planner.inflation_m` | no step enters a cell beside a wall |
-//! | [`RefusedCells`] | `planner.refuse_unknown_after_stall` | no step enters an unknown cell the high step stalled into |
-//! | [`LedgeGuesses`] | `planner.drop_estimate_m` | no step from known ground down a guessed ledge |
+//! | [`StallMemory`] | always (empty while `planner.stall_timeout_s` is 0: no stalls) | a step that stalled here never succeeds |
+//! | [`Inflation`] | always (closes nothing at `planner.inflation_m` 0) | no step enters a cell beside a wall |
+//! | [`RefusedCells`] | always (filled only with `planner.refuse_unknown_after_stall`) | no step enters an unknown cell the high step stalled into |
+//! | [`LedgeGuesses`] | `planner.allow_unknown` (guesses only with `planner.drop_estimate_m` > 0) | no step from known ground down a guessed ledge |
 //! | [`UnknownCells`] | `planner.allow_unknown` | only the high step crosses unknown cells |
 //! | [`ClimbLimit`] | `planner.enforce_climb_limits` | no move beyond its gait's limit on the map |
 //!
