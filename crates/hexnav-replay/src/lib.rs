@@ -20,6 +20,7 @@ use hexnav_msgs::std_msgs::Header;
 use hexnav_msgs::tf2_msgs::TFMessage;
 use hexnav_msgs::{decode, encode, RosMessage, WireError};
 use hexnav_nav::navigator::{Input, Navigator, Output};
+use hexnav_nav::params::Topics;
 use hexnav_nav::report::{note_skip, percentile, SkipEntry};
 
 /// Why a replay stopped (skipped input is not an error: see [`Summary::skipped`]).
@@ -160,8 +161,56 @@ pub struct ReplayOptions {
     pub copy_inputs: bool,
 }
 
+impl OutTopics {
+    /// Adds hexnav's output topics (and the goal's, when one is given) to
+    /// `writer`.
+    fn add(writer: &mut BagWriter, t: &Topics, with_goal: bool) -> Result<Self, WriteError> {
+        Ok(Self {
+            path: writer.add_topic(
+                &t.path,
+                PathMsg::TYPE_NAME,
+                &PathMsg::schema_text(),
+                &OfferedQos::reliable(10),
+            )?,
+            gait: writer.add_topic(
+                &t.gait_plan,
+                GaitPlan::TYPE_NAME,
+                &GaitPlan::schema_text(),
+                &OfferedQos::latched(),
+            )?,
+            map: writer.add_topic(
+                &t.height_map,
+                GridMap::TYPE_NAME,
+                &GridMap::schema_text(),
+                &OfferedQos::latched(),
+            )?,
+            status: writer.add_topic(
+                &t.status,
+                NavigatorStatus::TYPE_NAME,
+                &NavigatorStatus::schema_text(),
+                &OfferedQos::reliable(10),
+            )?,
+            goal: with_goal
+                .then(|| {
+                    writer.add_topic(
+                        &t.goal,
+                        PoseStamped::TYPE_NAME,
+                        &PoseStamped::schema_text(),
+                        &OfferedQos::reliable(1),
+                    )
+                })
+                .transpose()?,
+        })
+    }
+}
+
 /// Replays `reader` through `nav`, writing outputs to `writer` (not
 /// finished: the caller finishes it). `progress` is called once per message.
+///
+/// Three stages, each on its own thread: reading, decompressing and
+/// decoding; the Navigator; and writing (copying and compressing). The
+/// queues between them hold up to [`QUEUE_BYTES`] each, enough to ride out
+/// a replan without stalling the reader.
 pub fn replay(
     reader: &BagReader,
     writer: &mut BagWriter,
@@ -171,43 +220,7 @@ pub fn replay(
 ) -> Result<Summary, ReplayError> {
     let params = nav.params().clone();
     let t = &params.topics.in_root_namespace();
-    let topics = OutTopics {
-        path: writer.add_topic(
-            &t.path,
-            PathMsg::TYPE_NAME,
-            &PathMsg::schema_text(),
-            &OfferedQos::reliable(10),
-        )?,
-        gait: writer.add_topic(
-            &t.gait_plan,
-            GaitPlan::TYPE_NAME,
-            &GaitPlan::schema_text(),
-            &OfferedQos::latched(),
-        )?,
-        map: writer.add_topic(
-            &t.height_map,
-            GridMap::TYPE_NAME,
-            &GridMap::schema_text(),
-            &OfferedQos::latched(),
-        )?,
-        status: writer.add_topic(
-            &t.status,
-            NavigatorStatus::TYPE_NAME,
-            &NavigatorStatus::schema_text(),
-            &OfferedQos::reliable(10),
-        )?,
-        goal: options
-            .goal
-            .map(|_| {
-                writer.add_topic(
-                    &t.goal,
-                    PoseStamped::TYPE_NAME,
-                    &PoseStamped::schema_text(),
-                    &OfferedQos::reliable(1),
-                )
-            })
-            .transpose()?,
-    };
+    let topics = OutTopics::add(writer, t, options.goal.is_some())?;
     let expected = [
         (t.points.as_str(), PointCloud2::TYPE_NAME),
         (t.odom.as_str(), Odometry::TYPE_NAME),
@@ -215,60 +228,32 @@ pub fn replay(
         (t.tf.as_str(), TFMessage::TYPE_NAME),
         (t.tf_static.as_str(), TFMessage::TYPE_NAME),
     ];
-    let mut summary = Summary::default();
-    let mut planning_ms: Vec<f64> = Vec::new();
-    let mut first_ns: Option<u64> = None;
-    let mut last_ns = 0u64;
-    let mut last_status: Option<NavigatorStatus> = None;
-
-    // Three stages, each on its own thread: reading, decompressing and
-    // decoding; the Navigator; and writing (copying and compressing). The
-    // queues between them hold up to QUEUE_BYTES each, enough to ride out a
-    // replan without stalling the reader.
-    let mut goal_pending = options.goal;
-    let messages = reader.messages()?;
-    let copy_inputs = options.copy_inputs;
     let names = (
         t.points.clone(),
         t.odom.clone(),
         t.goal.clone(),
         t.tf_static.clone(),
     );
-    let written = std::thread::scope(|scope| -> Result<(), WriteError> {
+    let messages = reader.messages()?;
+    let copy_inputs = options.copy_inputs;
+    let mut stage = NavStage {
+        nav,
+        topics,
+        odom_frame: params.frames.odom.clone(),
+        goal_pending: options.goal,
+        copy_inputs,
+        summary: Summary::default(),
+        planning_ms: Vec::new(),
+        first_ns: None,
+        last_ns: 0,
+        last_status: None,
+    };
+    std::thread::scope(|scope| -> Result<(), WriteError> {
         let (decoded_tx, decoded_rx) = queue::bounded::<(BagMessage, Decoded)>(QUEUE_BYTES);
-        let decoder = scope.spawn(move || {
-            let mut messages = messages;
-            for msg in messages.by_ref() {
-                let decoded = decode_input(&msg, &expected, &names);
-                // A decoded cloud holds a second copy of the payload.
-                let mut bytes = msg.data.len() + 64;
-                if matches!(decoded, Decoded::Cloud(_)) {
-                    bytes += msg.data.len();
-                }
-                let msg = if copy_inputs {
-                    msg
-                } else {
-                    BagMessage {
-                        data: Vec::new(),
-                        ..msg
-                    }
-                };
-                if decoded_tx.send((msg, decoded), bytes).is_err() {
-                    break;
-                }
-            }
-            messages.damage().to_vec()
-        });
+        let decoder =
+            scope.spawn(move || decode_stage(messages, &expected, &names, copy_inputs, decoded_tx));
         let (write_tx, write_rx) = queue::bounded::<WriteJob>(QUEUE_BYTES);
-        let writing = scope.spawn(move || -> Result<(), WriteError> {
-            for job in write_rx {
-                match job {
-                    WriteJob::Copy(msg) => writer.copy_message(&msg)?,
-                    WriteJob::Write { topic, now, data } => writer.write(topic, now, now, &data)?,
-                }
-            }
-            Ok(())
-        });
+        let writing = scope.spawn(move || write_stage(writer, write_rx));
         let mut send = |job: WriteJob| -> bool {
             let bytes = match &job {
                 WriteJob::Copy(msg) => msg.data.len(),
@@ -276,84 +261,10 @@ pub fn replay(
             } + 64;
             write_tx.send(job, bytes).is_ok()
         };
-        let mut handle_outputs = |send: &mut dyn FnMut(WriteJob) -> bool,
-                                  now: u64,
-                                  outputs: Vec<Output>,
-                                  planned: bool,
-                                  summary: &mut Summary|
-         -> bool {
-            for o in outputs {
-                let (topic, data) = match o {
-                    Output::Path(m) => (topics.path, encode(&m)),
-                    Output::GaitPlan(m) => (topics.gait, encode(&m)),
-                    Output::HeightMap(m) => (topics.map, encode(&m)),
-                    Output::Status(m) => {
-                        let data = encode(&m);
-                        if planned {
-                            planning_ms.push(m.planning_time_ms as f64);
-                        }
-                        last_status = Some(m);
-                        (topics.status, data)
-                    }
-                    Output::Skipped { kind, reason } => {
-                        summary.skip(kind.name(), reason);
-                        continue;
-                    }
-                };
-                if !send(WriteJob::Write { topic, now, data }) {
-                    return false;
-                }
-            }
-            true
-        };
         for (msg, decoded) in decoded_rx {
-            summary.messages_read += 1;
             progress();
-            let now = msg.log_time_ns;
-            first_ns.get_or_insert(now);
-            last_ns = last_ns.max(now);
             // A failed send means the writer stopped on an error, returned below.
-            if copy_inputs && !send(WriteJob::Copy(msg)) {
-                break;
-            }
-            if let Some((x, y)) = goal_pending.take() {
-                let mut goal = PoseStamped {
-                    header: Header::new(Time::from_nanos(now), params.frames.odom.clone()),
-                    ..PoseStamped::default()
-                };
-                goal.pose.position.x = x;
-                goal.pose.position.y = y;
-                let data = encode(&goal);
-                let before = nav.counters().plans;
-                let outputs = nav.handle(now, Input::Goal(&goal));
-                let planned = nav.counters().plans > before;
-                let goal_sent = topics
-                    .goal
-                    .is_none_or(|topic| send(WriteJob::Write { topic, now, data }));
-                if !goal_sent || !handle_outputs(&mut send, now, outputs, planned, &mut summary) {
-                    break;
-                }
-            }
-            let before = nav.counters().plans;
-            let outputs = match &decoded {
-                Decoded::Cloud(m) => nav.handle(now, Input::Cloud(m)),
-                Decoded::Odometry(m) => nav.handle(now, Input::Odometry(m)),
-                Decoded::Goal(m) => nav.handle(now, Input::Goal(m)),
-                Decoded::Transforms(m, is_static) => nav.handle(
-                    now,
-                    Input::Transforms {
-                        msg: m,
-                        is_static: *is_static,
-                    },
-                ),
-                Decoded::Skip(kind, reason) => {
-                    summary.skip(kind, reason.clone());
-                    continue;
-                }
-                Decoded::NotInput => continue,
-            };
-            let planned = nav.counters().plans > before;
-            if !handle_outputs(&mut send, now, outputs, planned, &mut summary) {
+            if !stage.message(msg, decoded, &mut send) {
                 break;
             }
         }
@@ -365,29 +276,195 @@ pub fn replay(
             .join()
             .unwrap_or_else(|e| std::panic::resume_unwind(e));
         for d in damage {
-            summary.skip("damaged bag", d.to_string());
+            stage.summary.skip("damaged bag", d.to_string());
         }
         written
-    });
-    written?;
+    })?;
+    Ok(stage.finish())
+}
 
-    let counters = nav.counters();
-    summary.clouds = counters.clouds;
-    summary.plans = counters.plans;
-    summary.follows = counters.follows;
-    planning_ms.sort_by(f64::total_cmp);
-    summary.planning_ms_p50 = percentile(&planning_ms, 0.5);
-    summary.planning_ms_p99 = percentile(&planning_ms, 0.99);
-    summary.planning_ms_max = planning_ms.last().copied();
-    summary.bag_seconds = first_ns.map_or(0.0, |f| (last_ns - f) as f64 / 1e9);
-    summary.final_state = NavigatorStatus::state_name(nav.state()).into();
-    if let Some(s) = &last_status {
-        summary.final_reason = s.reason.clone();
-        summary.distance_to_goal_m = s
-            .distance_to_goal_m
-            .is_finite()
-            .then_some(s.distance_to_goal_m as f64);
+/// The reading stage: every message decoded (and emptied unless the inputs
+/// are copied), queued for the Navigator; the file's damage at the end.
+fn decode_stage(
+    mut messages: hexnav_bag::Messages,
+    expected: &[(&str, &str)],
+    names: &(String, String, String, String),
+    copy_inputs: bool,
+    decoded_tx: queue::Sender<(BagMessage, Decoded)>,
+) -> Vec<hexnav_bag::Damage> {
+    for msg in messages.by_ref() {
+        let decoded = decode_input(&msg, expected, names);
+        // A decoded cloud holds a second copy of the payload.
+        let mut bytes = msg.data.len() + 64;
+        if matches!(decoded, Decoded::Cloud(_)) {
+            bytes += msg.data.len();
+        }
+        let msg = if copy_inputs {
+            msg
+        } else {
+            BagMessage {
+                data: Vec::new(),
+                ..msg
+            }
+        };
+        if decoded_tx.send((msg, decoded), bytes).is_err() {
+            break;
+        }
     }
-    summary.goal_reached = nav.state() == NavigatorStatus::REACHED;
-    Ok(summary)
+    messages.damage().to_vec()
+}
+
+/// The writing stage.
+fn write_stage(writer: &mut BagWriter, jobs: queue::Receiver<WriteJob>) -> Result<(), WriteError> {
+    for job in jobs {
+        match job {
+            WriteJob::Copy(msg) => writer.copy_message(&msg)?,
+            WriteJob::Write { topic, now, data } => writer.write(topic, now, now, &data)?,
+        }
+    }
+    Ok(())
+}
+
+/// The Navigator's stage: inputs in, outputs encoded for the writer, and
+/// what the summary needs.
+struct NavStage<'a> {
+    nav: &'a mut Navigator,
+    topics: OutTopics,
+    odom_frame: String,
+    /// The command line's goal, until the first message.
+    goal_pending: Option<(f64, f64)>,
+    copy_inputs: bool,
+    summary: Summary,
+    planning_ms: Vec<f64>,
+    first_ns: Option<u64>,
+    last_ns: u64,
+    last_status: Option<NavigatorStatus>,
+}
+
+impl NavStage<'_> {
+    /// One input message; false once the writer has stopped.
+    fn message(
+        &mut self,
+        msg: BagMessage,
+        decoded: Decoded,
+        send: &mut dyn FnMut(WriteJob) -> bool,
+    ) -> bool {
+        self.summary.messages_read += 1;
+        let now = msg.log_time_ns;
+        self.first_ns.get_or_insert(now);
+        self.last_ns = self.last_ns.max(now);
+        if self.copy_inputs && !send(WriteJob::Copy(msg)) {
+            return false;
+        }
+        if let Some((x, y)) = self.goal_pending.take() {
+            if !self.command_line_goal(now, x, y, send) {
+                return false;
+            }
+        }
+        let before = self.nav.counters().plans;
+        let outputs = match &decoded {
+            Decoded::Cloud(m) => self.nav.handle(now, Input::Cloud(m)),
+            Decoded::Odometry(m) => self.nav.handle(now, Input::Odometry(m)),
+            Decoded::Goal(m) => self.nav.handle(now, Input::Goal(m)),
+            Decoded::Transforms(m, is_static) => self.nav.handle(
+                now,
+                Input::Transforms {
+                    msg: m,
+                    is_static: *is_static,
+                },
+            ),
+            Decoded::Skip(kind, reason) => {
+                self.summary.skip(kind, reason.clone());
+                return true;
+            }
+            Decoded::NotInput => return true,
+        };
+        let planned = self.nav.counters().plans > before;
+        self.emit(send, now, outputs, planned)
+    }
+
+    /// The goal given on the command line, at the first message's time.
+    fn command_line_goal(
+        &mut self,
+        now: u64,
+        x: f64,
+        y: f64,
+        send: &mut dyn FnMut(WriteJob) -> bool,
+    ) -> bool {
+        let mut goal = PoseStamped {
+            header: Header::new(Time::from_nanos(now), self.odom_frame.clone()),
+            ..PoseStamped::default()
+        };
+        goal.pose.position.x = x;
+        goal.pose.position.y = y;
+        let data = encode(&goal);
+        let before = self.nav.counters().plans;
+        let outputs = self.nav.handle(now, Input::Goal(&goal));
+        let planned = self.nav.counters().plans > before;
+        let goal_sent = self
+            .topics
+            .goal
+            .is_none_or(|topic| send(WriteJob::Write { topic, now, data }));
+        goal_sent && self.emit(send, now, outputs, planned)
+    }
+
+    /// The Navigator's outputs, encoded for the writer; false once the
+    /// writer has stopped.
+    fn emit(
+        &mut self,
+        send: &mut dyn FnMut(WriteJob) -> bool,
+        now: u64,
+        outputs: Vec<Output>,
+        planned: bool,
+    ) -> bool {
+        for o in outputs {
+            let (topic, data) = match o {
+                Output::Path(m) => (self.topics.path, encode(&m)),
+                Output::GaitPlan(m) => (self.topics.gait, encode(&m)),
+                Output::HeightMap(m) => (self.topics.map, encode(&m)),
+                Output::Status(m) => {
+                    let data = encode(&m);
+                    if planned {
+                        self.planning_ms.push(m.planning_time_ms as f64);
+                    }
+                    self.last_status = Some(m);
+                    (self.topics.status, data)
+                }
+                Output::Skipped { kind, reason } => {
+                    self.summary.skip(kind.name(), reason);
+                    continue;
+                }
+            };
+            if !send(WriteJob::Write { topic, now, data }) {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// The summary, with the Navigator's counters and final state.
+    fn finish(mut self) -> Summary {
+        let counters = self.nav.counters();
+        let summary = &mut self.summary;
+        summary.clouds = counters.clouds;
+        summary.plans = counters.plans;
+        summary.follows = counters.follows;
+        self.planning_ms.sort_by(f64::total_cmp);
+        summary.planning_ms_p50 = percentile(&self.planning_ms, 0.5);
+        summary.planning_ms_p99 = percentile(&self.planning_ms, 0.99);
+        summary.planning_ms_max = self.planning_ms.last().copied();
+        summary.bag_seconds = self
+            .first_ns
+            .map_or(0.0, |f| (self.last_ns - f) as f64 / 1e9);
+        summary.final_state = NavigatorStatus::state_name(self.nav.state()).into();
+        if let Some(s) = &self.last_status {
+            summary.final_reason = s.reason.clone();
+            summary.distance_to_goal_m = s
+                .distance_to_goal_m
+                .is_finite()
+                .then_some(s.distance_to_goal_m as f64);
+        }
+        summary.goal_reached = self.nav.state() == NavigatorStatus::REACHED;
+        self.summary
+    }
 }
