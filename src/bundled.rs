@@ -40,18 +40,13 @@ pub fn file(path: &Path) -> Option<&'static [u8]> {
         .map(|(_, bytes)| *bytes)
 }
 
-/// The names of the bundled files.
-pub fn names() -> impl Iterator<Item = &'static str> {
-    FILES.iter().map(|(name, _)| *name)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn bundled_files_are_found_by_their_default_names_only() {
-        for name in names() {
+        for (name, _) in FILES {
             assert!(file(Path::new(name)).is_some_and(|b| !b.is_empty()));
             assert!(file(&Path::new(".").join(name)).is_some());
         }

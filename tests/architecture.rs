@@ -111,6 +111,12 @@ fn metadata(features: &[&str]) -> Value {
     serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON")
 }
 
+/// The default build's metadata, read once for every test.
+fn default_metadata() -> &'static Value {
+    static META: std::sync::OnceLock<Value> = std::sync::OnceLock::new();
+    META.get_or_init(|| metadata(&[]))
+}
+
 /// Package names of everything `root` links (normal and build
 /// dependencies, resolved with the features `cargo metadata` was given).
 fn linked(meta: &Value, root: &str) -> BTreeSet<String> {
@@ -160,7 +166,7 @@ fn linked(meta: &Value, root: &str) -> BTreeSet<String> {
 
 #[test]
 fn every_crate_depends_only_on_the_layers_below_it() {
-    let meta = metadata(&[]);
+    let meta = default_metadata();
     let members: BTreeSet<&str> = meta["workspace_members"]
         .as_array()
         .unwrap()
@@ -197,8 +203,7 @@ fn every_crate_depends_only_on_the_layers_below_it() {
 
 #[test]
 fn the_core_links_no_wire_types_parameters_or_heavy_edges() {
-    let meta = metadata(&[]);
-    let linked = linked(&meta, "hexnav-core");
+    let linked = linked(default_metadata(), "hexnav-core");
     let bad: Vec<&&str> = CORE_FORBIDDEN
         .iter()
         .filter(|f| linked.contains(**f))
@@ -220,7 +225,7 @@ fn the_node_only_build_links_no_training_or_simulator() {
     assert!(bad.is_empty(), "the node-only hexnav links {bad:?}");
     assert!(linked_node.contains("ros2-client"), "{linked_node:?}");
     // ... while the default build does link them (the check can fail).
-    let full = linked(&metadata(&[]), "hexnav");
+    let full = linked(default_metadata(), "hexnav");
     for f in ["candle-core", "parry3d", "image"] {
         assert!(full.contains(f), "default hexnav without {f}");
     }

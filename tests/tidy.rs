@@ -119,28 +119,36 @@ fn code_lines(text: &str) -> Vec<&str> {
     let mut i = 0;
     while i < lines.len() {
         if lines[i].trim_start().starts_with("#[cfg(test)]") {
-            // Skip the attribute and the item it guards, to its closing brace
-            // (or its `;` for `mod tests;`).
-            let (mut depth, mut comment, mut opened) = (0i64, false, false);
-            i += 1;
-            while i < lines.len() {
-                let (d, c) = braces(lines[i], comment);
-                comment = c;
-                opened |= d != 0 || lines[i].contains('{');
-                depth += d;
-                let done =
-                    (opened && depth <= 0) || (!opened && lines[i].trim_end().ends_with(';'));
-                i += 1;
-                if done {
-                    break;
-                }
-            }
+            // The attribute and the item it guards, to its closing brace (or
+            // its `;` for `mod tests;`).
+            i = item_end(&lines, i + 1).1 + 1;
             continue;
         }
         out.push(lines[i]);
         i += 1;
     }
     out
+}
+
+/// Where the item starting at line `start` ends: (true, its closing brace's
+/// line) for one with a body, (false, the line of its `;`) for one without.
+fn item_end(lines: &[&str], start: usize) -> (bool, usize) {
+    let (mut depth, mut comment, mut opened) = (0i64, false, false);
+    let mut j = start;
+    while j < lines.len() {
+        let (d, c) = braces(lines[j], comment);
+        comment = c;
+        opened |= lines[j].contains('{');
+        depth += d;
+        if opened && depth <= 0 {
+            return (true, j);
+        }
+        if !opened && lines[j].trim_end().ends_with(';') {
+            return (false, j);
+        }
+        j += 1;
+    }
+    (opened, lines.len().saturating_sub(1))
 }
 
 fn is_test_file(p: &Path) -> bool {
@@ -214,28 +222,12 @@ fn functions(lines: &[&str]) -> Vec<(String, usize, usize)> {
             .chars()
             .take_while(|c| c.is_alphanumeric() || *c == '_')
             .collect();
-        let (mut depth, mut comment, mut opened) = (0i64, false, false);
-        let mut j = i;
-        while j < lines.len() {
-            let (d, c) = braces(lines[j], comment);
-            comment = c;
-            if d != 0 || lines[j].contains('{') {
-                opened |= lines[j].contains('{');
+        match item_end(lines, i) {
+            (true, end) => {
+                out.push((name, i + 1, end - i + 1));
+                i = end + 1;
             }
-            depth += d;
-            if opened && depth <= 0 {
-                break;
-            }
-            if !opened && lines[j].trim_end().ends_with(';') {
-                break;
-            }
-            j += 1;
-        }
-        if opened {
-            out.push((name, i + 1, j - i + 1));
-            i = j + 1;
-        } else {
-            i += 1;
+            (false, _) => i += 1,
         }
     }
     out

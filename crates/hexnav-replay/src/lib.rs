@@ -361,26 +361,21 @@ impl NavStage<'_> {
                 return false;
             }
         }
-        let before = self.nav.counters().plans;
-        let outputs = match &decoded {
-            Decoded::Cloud(m) => self.nav.handle(now, Input::Cloud(m)),
-            Decoded::Odometry(m) => self.nav.handle(now, Input::Odometry(m)),
-            Decoded::Goal(m) => self.nav.handle(now, Input::Goal(m)),
-            Decoded::Transforms(m, is_static) => self.nav.handle(
-                now,
-                Input::Transforms {
-                    msg: m,
-                    is_static: *is_static,
-                },
-            ),
+        let input = match &decoded {
+            Decoded::Cloud(m) => Input::Cloud(m),
+            Decoded::Odometry(m) => Input::Odometry(m),
+            Decoded::Goal(m) => Input::Goal(m),
+            Decoded::Transforms(m, is_static) => Input::Transforms {
+                msg: m,
+                is_static: *is_static,
+            },
             Decoded::Skip(kind, reason) => {
                 self.summary.skip(kind, reason.clone());
                 return true;
             }
             Decoded::NotInput => return true,
         };
-        let planned = self.nav.counters().plans > before;
-        self.emit(send, now, outputs, planned)
+        self.handle(send, now, input)
     }
 
     /// The goal given on the command line, at the first message's time.
@@ -398,14 +393,25 @@ impl NavStage<'_> {
         goal.pose.position.x = x;
         goal.pose.position.y = y;
         let data = encode(&goal);
-        let before = self.nav.counters().plans;
-        let outputs = self.nav.handle(now, Input::Goal(&goal));
-        let planned = self.nav.counters().plans > before;
         let goal_sent = self
             .topics
             .goal
             .is_none_or(|topic| send(WriteJob::Write { topic, now, data }));
-        goal_sent && self.emit(send, now, outputs, planned)
+        goal_sent && self.handle(send, now, Input::Goal(&goal))
+    }
+
+    /// One input through the Navigator, its outputs to the writer; false
+    /// once the writer has stopped.
+    fn handle(
+        &mut self,
+        send: &mut dyn FnMut(WriteJob) -> bool,
+        now: u64,
+        input: Input<'_>,
+    ) -> bool {
+        let before = self.nav.counters().plans;
+        let outputs = self.nav.handle(now, input);
+        let planned = self.nav.counters().plans > before;
+        self.emit(send, now, outputs, planned)
     }
 
     /// The Navigator's outputs, encoded for the writer; false once the

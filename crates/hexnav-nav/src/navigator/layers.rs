@@ -104,14 +104,34 @@ impl KernelLayer for StallMemory {
     }
 }
 
-/// Cells whose centre is within `planner.inflation_m` of a wall (a cell
-/// more than the highest step above them); the goal is never inflated.
-pub(super) struct Inflation {
-    inflated: Vec<bool>,
+/// Cells no step may enter, as a flat window mask; the goal is never
+/// closed.
+struct ClosedCells {
+    flags: Vec<bool>,
     rows: usize,
     cols: usize,
     goal: Cell,
 }
+
+impl ClosedCells {
+    fn at(&self, c: Cell) -> bool {
+        self.flags[c.row * self.cols + c.col] && c != self.goal
+    }
+
+    /// True if a closed cell is in the 3 x 3 square around `c`.
+    fn near(&self, c: Cell) -> bool {
+        any_near(c, self.rows, self.cols, |o| self.at(o))
+    }
+
+    /// The verdict on a step into a closed cell.
+    fn verdict(&self, step: Option<Step<'_>>) -> Verdict {
+        step.filter(|s| self.at(s.to)).map(|_| None)
+    }
+}
+
+/// Cells whose centre is within `planner.inflation_m` of a wall (a cell
+/// more than the highest step above them); the goal is never inflated.
+pub(super) struct Inflation(ClosedCells);
 
 impl Inflation {
     fn new(
@@ -139,16 +159,17 @@ impl Inflation {
                 *flag = near_wall(map, unknown, c, reach, radius_m, res, climb);
             }
         }
-        Self {
-            inflated,
+        Self(ClosedCells {
+            flags: inflated,
             rows,
             cols,
             goal,
-        }
+        })
     }
 
+    #[cfg(test)]
     fn at(&self, c: Cell) -> bool {
-        self.inflated[c.row * self.cols + c.col] && c != self.goal
+        self.0.at(c)
     }
 }
 
@@ -186,27 +207,16 @@ fn near_wall(
 
 impl KernelLayer for Inflation {
     fn selects(&self, c: Cell) -> bool {
-        any_near(c, self.rows, self.cols, |o| self.at(o))
+        self.0.near(c)
     }
     fn verdict(&self, _c: Cell, _a: usize, step: Option<Step<'_>>) -> Verdict {
-        step.filter(|s| self.at(s.to)).map(|_| None)
+        self.0.verdict(step)
     }
 }
 
 /// Unknown cells a high step into stalled (while they stay unknown; the
 /// goal is never refused).
-pub(super) struct RefusedCells {
-    refused: Vec<bool>,
-    rows: usize,
-    cols: usize,
-    goal: Cell,
-}
-
-impl RefusedCells {
-    fn at(&self, c: Cell) -> bool {
-        self.refused[c.row * self.cols + c.col] && c != self.goal
-    }
-}
+pub(super) struct RefusedCells(ClosedCells);
 
 impl KernelLayer for RefusedCells {
     fn selects(&self, _c: Cell) -> bool {
@@ -214,10 +224,10 @@ impl KernelLayer for RefusedCells {
         false
     }
     fn touches(&self, c: Cell) -> bool {
-        any_near(c, self.rows, self.cols, |o| self.at(o))
+        self.0.near(c)
     }
     fn verdict(&self, _c: Cell, _a: usize, step: Option<Step<'_>>) -> Verdict {
-        step.filter(|s| self.at(s.to)).map(|_| None)
+        self.0.verdict(step)
     }
 }
 
@@ -347,12 +357,12 @@ impl<'a> KernelLayers<'a> {
                 refused[i] = input.unknown[i];
             }
         }
-        layers.push(Box::new(RefusedCells {
-            refused,
+        layers.push(Box::new(RefusedCells(ClosedCells {
+            flags: refused,
             rows,
             cols,
             goal: input.goal,
-        }));
+        })));
         let unknown = || Mask {
             cells: input.unknown,
             cols,

@@ -272,7 +272,7 @@ impl Navigator {
         let layers = (p.inpaint_m / grid.resolution()).floor() as usize;
         hexnav_core::grid::inpaint_lowest(&mut map, layers);
         let unknown: Vec<bool> = map.as_slice().iter().map(|h| h.is_nan()).collect();
-        let drops = self.ledge_guesses(&map, start, origin);
+        let drops = self.ledge_guesses(&map, start, origin, grid.resolution());
         if p.allow_unknown {
             let ground = self.ground_under(robot);
             for h in map.as_mut_slice() {
@@ -299,38 +299,40 @@ impl Navigator {
     /// Guesses at the unseen feet of ledges: the lowest ground the robot
     /// can reach from `start` through seen cells, near each unknown cell
     /// within `drop_estimate_m` of a stall (empty when off).
-    fn ledge_guesses(&self, map: &HeightMap, start: Cell, origin: (i64, i64)) -> Vec<f32> {
+    fn ledge_guesses(
+        &self,
+        map: &HeightMap,
+        start: Cell,
+        origin: (i64, i64),
+        resolution_m: f64,
+    ) -> Vec<f32> {
         let p = &self.params.planner;
-        let Some(grid) = self.grid.as_ref() else {
+        if !(p.allow_unknown && p.drop_estimate_m > 0.0) {
             return Vec::new();
-        };
-        if p.allow_unknown && p.drop_estimate_m > 0.0 {
-            let climb = self.actions.max_climb();
-            let reach = hexnav_core::grid::reachable_known(map, start, climb + CLIMB_TOLERANCE_M);
-            let radius = (p.drop_estimate_m / grid.resolution() + 1e-9).floor() as usize;
-            let mut guesses = hexnav_core::grid::lowest_nearby(map, &reach, radius);
-            // Only near a step that stalled: the evidence of a ledge there
-            // (elsewhere, the lower ground near an unseen cell is as often
-            // the stairs the robot came up).
-            let n = map.rows() as i64;
-            let r = radius as i64;
-            let mut near_stall = vec![false; map.len()];
-            for &((gx, gy), _) in &self.failed {
-                let (c, row) = (gx - origin.0, gy - origin.1);
-                for rr in (row - r).max(0)..=(row + r).min(n - 1) {
-                    for cc in (c - r).max(0)..=(c + r).min(n - 1) {
-                        near_stall[(rr * n + cc) as usize] = true;
-                    }
-                }
-            }
-            for (g, near) in guesses.iter_mut().zip(&near_stall) {
-                if !near {
-                    *g = f32::NAN;
-                }
-            }
-            guesses
-        } else {
-            Vec::new()
         }
+        let climb = self.actions.max_climb();
+        let reach = hexnav_core::grid::reachable_known(map, start, climb + CLIMB_TOLERANCE_M);
+        let radius = (p.drop_estimate_m / resolution_m + 1e-9).floor() as usize;
+        let mut guesses = hexnav_core::grid::lowest_nearby(map, &reach, radius);
+        // Only near a step that stalled: the evidence of a ledge there
+        // (elsewhere, the lower ground near an unseen cell is as often
+        // the stairs the robot came up).
+        let n = map.rows() as i64;
+        let r = radius as i64;
+        let mut near_stall = vec![false; map.len()];
+        for &((gx, gy), _) in &self.failed {
+            let (c, row) = (gx - origin.0, gy - origin.1);
+            for rr in (row - r).max(0)..=(row + r).min(n - 1) {
+                for cc in (c - r).max(0)..=(c + r).min(n - 1) {
+                    near_stall[(rr * n + cc) as usize] = true;
+                }
+            }
+        }
+        for (g, near) in guesses.iter_mut().zip(&near_stall) {
+            if !near {
+                *g = f32::NAN;
+            }
+        }
+        guesses
     }
 }
