@@ -7,9 +7,10 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use hexnav::core::actions::{ActionSet, Mechanism};
-use hexnav::core::capability::{CapabilityError, CapabilityModel};
+use hexnav::core::capability::CapabilityModel;
 use hexnav::core::env::{hexapod, maze, terrain, Dynamics};
 use hexnav::core::grid::HeightMap;
+use hexnav::core::CoreError;
 use hexnav::train::supervised::{heldout_accuracy, setup, TrainEnv};
 
 fn load(file: &str) -> CapabilityModel {
@@ -103,7 +104,7 @@ fn weights_refuse_another_environment_resolution_or_action_set() {
     assert!(
         matches!(
             err,
-            CapabilityError::Mismatch {
+            CoreError::WeightMismatch {
                 what: "resolution_m",
                 ..
             }
@@ -117,7 +118,7 @@ fn weights_refuse_another_environment_resolution_or_action_set() {
     assert!(
         matches!(
             err,
-            CapabilityError::Mismatch {
+            CoreError::WeightMismatch {
                 what: "action set",
                 ..
             }

@@ -15,9 +15,8 @@ use proptest::prelude::*;
 
 use hexnav::formats::pcd::{parse_pcd, PcdEncoding};
 use hexnav::formats::FormatError;
-use hexnav::msgs::pointcloud::{
-    datatype, CloudError, CloudLayout, DecodeStats, FieldDesc, MAX_POINTS,
-};
+use hexnav::msgs::pointcloud::{datatype, CloudLayout, DecodeStats, FieldDesc, MAX_POINTS};
+use hexnav::msgs::WireError;
 
 fn shared_data(file: &str) -> Vec<u8> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -642,21 +641,21 @@ fn a_bad_or_missing_intensity_only_fails_the_intensity_call() {
     for (fields, expected) in [
         (
             vec![],
-            CloudError::MissingField {
+            WireError::MissingField {
                 field: "intensity",
                 present: vec!["x".into(), "y".into(), "z".into()],
             },
         ),
         (
             vec![FieldDesc::new("intensity", 12, datatype::UINT8, 2)],
-            CloudError::FieldCount {
+            WireError::FieldCount {
                 field: "intensity",
                 count: 2,
             },
         ),
         (
             vec![FieldDesc::new("intensity", 12, 0, 1)],
-            CloudError::UnsupportedDatatype {
+            WireError::UnsupportedDatatype {
                 field: "intensity",
                 datatype: 0,
                 expected: "a numeric type, INT8 (1) ..= FLOAT64 (8)",
@@ -664,7 +663,7 @@ fn a_bad_or_missing_intensity_only_fails_the_intensity_call() {
         ),
         (
             vec![FieldDesc::new("intensity", 10, datatype::FLOAT32, 1)],
-            CloudError::PointStepTooSmall {
+            WireError::PointStepTooSmall {
                 field: "intensity",
                 extent: 14,
                 point_step: 12,
@@ -754,7 +753,7 @@ fn data_shorter_than_row_step_times_height() {
     let e = layout.decoder().unwrap_err();
     assert_eq!(
         e,
-        CloudError::DataTooShort {
+        WireError::DataTooShort {
             row_step: 50,
             height: 2,
             expected: 100,
@@ -787,7 +786,7 @@ fn point_step_smaller_than_a_coordinate() {
     let e = layout.decoder().unwrap_err();
     assert_eq!(
         e,
-        CloudError::PointStepTooSmall {
+        WireError::PointStepTooSmall {
             field: "z",
             extent: 12,
             point_step: 11
@@ -810,7 +809,7 @@ fn point_step_smaller_than_a_coordinate() {
     };
     assert!(matches!(
         layout.decoder(),
-        Err(CloudError::PointStepTooSmall {
+        Err(WireError::PointStepTooSmall {
             field: "x",
             extent: 8,
             ..
@@ -829,7 +828,7 @@ fn point_step_smaller_than_a_coordinate() {
     };
     assert_eq!(
         layout.decoder().unwrap_err(),
-        CloudError::PointStepTooSmall {
+        WireError::PointStepTooSmall {
             field: "x",
             extent: u64::from(u32::MAX) + 8,
             point_step: u32::MAX
@@ -848,7 +847,7 @@ fn row_step_smaller_than_width_times_point_step() {
     let e = layout.decoder().unwrap_err();
     assert_eq!(
         e,
-        CloudError::RowStepTooSmall {
+        WireError::RowStepTooSmall {
             row_step: 47,
             width: 4,
             point_step: 12
@@ -867,7 +866,7 @@ fn row_step_smaller_than_width_times_point_step() {
     };
     assert!(matches!(
         layout.decoder(),
-        Err(CloudError::RowStepTooSmall { .. })
+        Err(WireError::RowStepTooSmall { .. })
     ));
 }
 
@@ -885,7 +884,7 @@ fn missing_coordinates() {
             })
             .collect();
         let e = layout_with(&fields, &data).decoder().unwrap_err();
-        let CloudError::MissingField { field, present } = &e else {
+        let WireError::MissingField { field, present } = &e else {
             panic!("{e:?}");
         };
         assert_eq!(*field, missing);
@@ -920,7 +919,7 @@ fn unsupported_coordinate_datatypes() {
         let e = layout_with(&fields, &data).decoder().unwrap_err();
         assert_eq!(
             e,
-            CloudError::UnsupportedDatatype {
+            WireError::UnsupportedDatatype {
                 field: "y",
                 datatype: dt,
                 expected: "FLOAT32 (7) or FLOAT64 (8)"
@@ -946,7 +945,7 @@ fn coordinate_count_other_than_one() {
         let mut fields = xyz_fields(datatype::FLOAT32);
         fields[2].count = count;
         let e = layout_with(&fields, &data).decoder().unwrap_err();
-        assert_eq!(e, CloudError::FieldCount { field: "z", count });
+        assert_eq!(e, WireError::FieldCount { field: "z", count });
         assert_eq!(
             e.to_string(),
             format!("point cloud field 'z': expected count 1, found {count}")
@@ -968,7 +967,7 @@ fn absurd_point_counts_are_refused_before_reading() {
     let e = layout.decoder().unwrap_err();
     assert_eq!(
         e,
-        CloudError::TooManyPoints {
+        WireError::TooManyPoints {
             width: 1 << 16,
             height: 1 << 16,
             max: MAX_POINTS
@@ -988,7 +987,7 @@ fn absurd_point_counts_are_refused_before_reading() {
     };
     assert!(matches!(
         layout.decoder(),
-        Err(CloudError::TooManyPoints { .. })
+        Err(WireError::TooManyPoints { .. })
     ));
     // Under the cap, the data length decides.
     let layout = CloudLayout {
@@ -999,7 +998,7 @@ fn absurd_point_counts_are_refused_before_reading() {
     };
     assert_eq!(
         layout.decoder().unwrap_err(),
-        CloudError::DataTooShort {
+        WireError::DataTooShort {
             row_step: 12 << 14,
             height: 1 << 14,
             expected: 12 << 28,

@@ -5,9 +5,7 @@
 
 use std::path::PathBuf;
 
-use hexnav::core::capability::CapabilityError;
-use hexnav::core::path::RolloutError;
-use hexnav::core::planner::PlanError;
+use hexnav::core::CoreError;
 #[cfg(any(feature = "sim", feature = "train"))]
 use hexnav::formats::FormatError;
 
@@ -104,11 +102,12 @@ fn kind_of(cause: &(dyn std::error::Error + 'static)) -> Option<Exit> {
     if let Some(e) = cause.downcast_ref::<CliError>() {
         return Some(e.exit());
     }
-    if cause.is::<CapabilityError>() {
-        return Some(Exit::Weights);
-    }
-    if cause.is::<PlanError>() || cause.is::<RolloutError>() {
-        return Some(Exit::Planning);
+    if let Some(e) = cause.downcast_ref::<CoreError>() {
+        return Some(if e.is_weights() {
+            Exit::Weights
+        } else {
+            Exit::Planning
+        });
     }
     #[cfg(any(feature = "sim", feature = "train"))]
     if cause.is::<FormatError>() {

@@ -10,7 +10,8 @@ use hexnav::bag::{BagWriter, WriteOptions};
 use hexnav::sim::closed_loop::{Outcome, Sim, SimParams, SimSummary};
 use hexnav::sim::lidar::RaycastMethod;
 use hexnav::sim::record::Recorder;
-use hexnav::sim::world::{World, WorldError, WORLD_NAMES};
+use hexnav::sim::world::{World, WORLD_NAMES};
+use hexnav::sim::SimError;
 
 use super::replay::{load_hexapod_model, load_params};
 use super::{emit, CliError};
@@ -124,7 +125,7 @@ fn world(args: &SimArgs) -> anyhow::Result<World> {
     };
     let mut world = match World::named(&args.world, args.seed, map.as_ref().map(|m| &m.0[..])) {
         Ok(w) => w,
-        Err(e @ (WorldError::Map(_) | WorldError::MapPoints(_) | WorldError::EmptyMap(_))) => {
+        Err(e @ (SimError::Map(_) | SimError::MapPoints(_) | SimError::EmptyMap(_))) => {
             let path = map.map(|m| m.1.display().to_string()).unwrap_or_default();
             return Err(CliError::Input(format!("{path}: {e}")).into());
         }
@@ -188,7 +189,7 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     };
     let mut sim = match built {
         Ok(sim) => sim,
-        Err(e @ hexnav::sim::closed_loop::SimError::Capability(_)) => return Err(e.into()),
+        Err(e @ SimError::Capability(_)) => return Err(e.into()),
         Err(e) => return Err(CliError::Usage(e.to_string()).into()),
     };
 

@@ -5,12 +5,15 @@ pub mod actions;
 pub mod capability;
 pub mod dijkstra;
 pub mod env;
+mod error;
 pub mod grid;
 pub mod kernels;
 pub mod metrics;
 pub mod path;
 pub mod planner;
 pub mod value_iteration;
+
+pub use error::CoreError;
 
 /// The item with the largest weight (the first on ties); `None` if empty.
 pub fn most_likely<T>(items: impl IntoIterator<Item = (T, f32)>) -> Option<T> {

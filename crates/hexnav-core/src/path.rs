@@ -3,6 +3,8 @@
 
 use serde::Serialize;
 
+use crate::CoreError;
+
 use super::grid::Cell;
 use super::kernels::Kernels;
 use super::value_iteration::ValueMap;
@@ -16,20 +18,6 @@ pub struct Path {
     pub actions: Vec<usize>,
 }
 
-/// Why a rollout did not reach the goal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-pub enum RolloutError {
-    /// The policy has no action at a cell (no way to the goal from there).
-    #[error("dead end at {0}: no way to the goal from there")]
-    DeadEnd(Cell),
-    /// The policy's action never moves from there.
-    #[error("stuck at {0}: the chosen action never moves")]
-    Stuck(Cell),
-    /// The policy revisits a cell.
-    #[error("loop at {0}")]
-    Loop(Cell),
-}
-
 /// Follows the argmax policy from `start`, taking each action's most likely
 /// outcome under the kernels other than staying put (an action that may
 /// fail is tried again until it moves: value iteration priced that in),
@@ -39,7 +27,7 @@ pub fn rollout(
     values: &ValueMap,
     start: Cell,
     goal: Cell,
-) -> Result<Path, RolloutError> {
+) -> Result<Path, CoreError> {
     let mut cells = vec![start];
     let mut actions = Vec::new();
     let mut visited = vec![false; kernels.rows * kernels.cols];
@@ -48,7 +36,7 @@ pub fn rollout(
     while cur != goal {
         let a = values.policy[cur];
         if a < 0 {
-            return Err(RolloutError::DeadEnd(cur));
+            return Err(CoreError::DeadEnd(cur));
         }
         let a = a as usize;
         let next = super::most_likely(
@@ -59,11 +47,11 @@ pub fn rollout(
         )
         .unwrap_or(cur);
         if next == cur {
-            return Err(RolloutError::Stuck(cur));
+            return Err(CoreError::Stuck(cur));
         }
         let i = next.row * kernels.cols + next.col;
         if visited[i] {
-            return Err(RolloutError::Loop(next));
+            return Err(CoreError::Loop(next));
         }
         visited[i] = true;
         actions.push(a);

@@ -1,63 +1,11 @@
 //! Planning on one map: validate the request, run value iteration, roll out the
 //! path. Failures are named as Nav2's planners name them.
 
-use thiserror::Error;
-
 use super::grid::Cell;
 use super::kernels::Kernels;
-use super::path::{rollout, Path, RolloutError};
+use super::path::{rollout, Path};
 use super::value_iteration::{value_iteration_until, ValueMap, ViOptions};
-
-/// Why no plan came out (Nav2's planner error codes, in spirit).
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum PlanError {
-    /// The request was cancelled (a newer one replaced it) before it finished.
-    #[error("planning was cancelled")]
-    Cancelled,
-    /// The start is not inside the grid.
-    #[error("start {cell} is outside the {rows} x {cols} grid")]
-    StartOutsideGrid {
-        /// The start.
-        cell: Cell,
-        /// Grid rows.
-        rows: usize,
-        /// Grid columns.
-        cols: usize,
-    },
-    /// The goal is not inside the grid.
-    #[error("goal {cell} is outside the {rows} x {cols} grid")]
-    GoalOutsideGrid {
-        /// The goal.
-        cell: Cell,
-        /// Grid rows.
-        rows: usize,
-        /// Grid columns.
-        cols: usize,
-    },
-    /// The start has no ground (a wall, a hole or unknown).
-    #[error("start {0} is occupied (no ground there)")]
-    StartOccupied(Cell),
-    /// The goal has no ground.
-    #[error("goal {0} is occupied (no ground there)")]
-    GoalOccupied(Cell),
-    /// Value iteration found no way from the start to the goal.
-    #[error("no path from {start} to {goal}")]
-    NoPath {
-        /// The start.
-        start: Cell,
-        /// The goal.
-        goal: Cell,
-    },
-    /// The policy could not be followed to the goal.
-    #[error("path rollout failed: {0}")]
-    Rollout(RolloutError),
-}
-
-impl From<RolloutError> for PlanError {
-    fn from(e: RolloutError) -> Self {
-        PlanError::Rollout(e)
-    }
-}
+use super::CoreError;
 
 /// A plan: the value map and policy over the whole grid, and the path.
 #[derive(Debug, Clone)]
@@ -69,27 +17,27 @@ pub struct Plan {
 }
 
 /// Checks that `start` and `goal` are states of `kernels`.
-pub fn check_request(kernels: &Kernels, start: Cell, goal: Cell) -> Result<(), PlanError> {
+pub fn check_request(kernels: &Kernels, start: Cell, goal: Cell) -> Result<(), CoreError> {
     let (rows, cols) = (kernels.rows, kernels.cols);
     if start.row >= rows || start.col >= cols {
-        return Err(PlanError::StartOutsideGrid {
+        return Err(CoreError::StartOutsideGrid {
             cell: start,
             rows,
             cols,
         });
     }
     if goal.row >= rows || goal.col >= cols {
-        return Err(PlanError::GoalOutsideGrid {
+        return Err(CoreError::GoalOutsideGrid {
             cell: goal,
             rows,
             cols,
         });
     }
     if !kernels.is_state(start) {
-        return Err(PlanError::StartOccupied(start));
+        return Err(CoreError::StartOccupied(start));
     }
     if !kernels.is_state(goal) {
-        return Err(PlanError::GoalOccupied(goal));
+        return Err(CoreError::GoalOccupied(goal));
     }
     Ok(())
 }
@@ -101,11 +49,11 @@ pub fn plan(
     goal: Cell,
     options: ViOptions,
     warm_start: Option<&super::grid::Grid<f32>>,
-) -> Result<Plan, PlanError> {
+) -> Result<Plan, CoreError> {
     plan_until(kernels, start, goal, options, warm_start, &|| false)
 }
 
-/// [`plan`] with a cancel check: `PlanError::Cancelled` once `stop` says
+/// [`plan`] with a cancel check: `CoreError::Cancelled` once `stop` says
 /// true during value iteration.
 pub fn plan_until(
     kernels: &Kernels,
@@ -114,12 +62,12 @@ pub fn plan_until(
     options: ViOptions,
     warm_start: Option<&super::grid::Grid<f32>>,
     stop: &dyn Fn() -> bool,
-) -> Result<Plan, PlanError> {
+) -> Result<Plan, CoreError> {
     check_request(kernels, start, goal)?;
     let value_map = value_iteration_until(kernels, goal, options, warm_start, stop)
-        .ok_or(PlanError::Cancelled)?;
+        .ok_or(CoreError::Cancelled)?;
     if !value_map.reaches_goal(start) && start != goal {
-        return Err(PlanError::NoPath { start, goal });
+        return Err(CoreError::NoPath { start, goal });
     }
     let path = rollout(kernels, &value_map, start, goal)?;
     Ok(Plan { value_map, path })
@@ -205,11 +153,11 @@ mod tests {
         let o = ViOptions::default();
         assert_eq!(
             plan(&k, Cell::new(0, 0), mz.goal, o, None).unwrap_err(),
-            PlanError::StartOccupied(Cell::new(0, 0))
+            CoreError::StartOccupied(Cell::new(0, 0))
         );
         assert!(matches!(
             plan(&k, Cell::new(1, 1), Cell::new(9, 9), o, None).unwrap_err(),
-            PlanError::GoalOutsideGrid { .. }
+            CoreError::GoalOutsideGrid { .. }
         ));
     }
 }

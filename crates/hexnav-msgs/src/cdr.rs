@@ -16,6 +16,7 @@
 use byteorder::{BigEndian, LittleEndian};
 
 use super::RosMessage;
+use crate::WireError;
 
 /// Encapsulation header of a little-endian CDR payload (`CDR_LE`).
 pub const CDR_LE_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
@@ -28,58 +29,6 @@ pub const CDR_BE_HEADER: [u8; 4] = [0x00, 0x00, 0x00, 0x00];
 /// the header's options). More left over means the bytes hold a different,
 /// larger type.
 pub const MAX_TRAILING_PADDING: usize = 3;
-
-/// Why a payload could not be decoded.
-///
-/// Each variant names the message type it was decoded as; the `Display` text
-/// is one line.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[non_exhaustive]
-pub enum WireError {
-    /// Fewer than the 4 bytes of the encapsulation header.
-    #[error("{type_name}: {len} bytes is too short for the 4-byte CDR encapsulation header")]
-    MissingHeader {
-        /// The type the bytes were decoded as.
-        type_name: &'static str,
-        /// How many bytes there were.
-        len: usize,
-    },
-    /// An encapsulation other than plain CDR (e.g. parameter lists or XCDR2).
-    #[error(
-        "{type_name}: unsupported encapsulation {:02x} {:02x}, expected 00 01 (CDR little-endian) or 00 00 (CDR big-endian)",
-        id[0], id[1]
-    )]
-    UnsupportedEncapsulation {
-        /// The type the bytes were decoded as.
-        type_name: &'static str,
-        /// The first two header bytes (the representation identifier).
-        id: [u8; 2],
-    },
-    /// The body ended before the message did: truncated bytes, or a length
-    /// prefix that claims more than is left.
-    #[error("{type_name}: the payload ends before the message does (truncated, or a length prefix larger than the data)")]
-    Truncated {
-        /// The type the bytes were decoded as.
-        type_name: &'static str,
-    },
-    /// A value that cannot be what the type says: a bool other than 0 or 1, a
-    /// string that is not UTF-8, and the like.
-    #[error("{type_name}: malformed CDR: {reason}")]
-    Malformed {
-        /// The type the bytes were decoded as.
-        type_name: &'static str,
-        /// What was wrong, from the CDR decoder.
-        reason: String,
-    },
-    /// More bytes after the message than padding explains.
-    #[error("{type_name}: {count} bytes left after the message (at most {MAX_TRAILING_PADDING} bytes of padding expected): the payload is probably of another type")]
-    TrailingBytes {
-        /// The type the bytes were decoded as.
-        type_name: &'static str,
-        /// How many bytes were left.
-        count: usize,
-    },
-}
 
 /// The payload ROS 2 sends and rosbag2 records for `message`: the
 /// little-endian header [`CDR_LE_HEADER`], then the CDR body.

@@ -35,6 +35,7 @@ macro_rules! ros_message {
 
 pub mod builtin_interfaces;
 mod cdr;
+mod error;
 pub mod geometry_msgs;
 pub mod grid_map_msgs;
 pub mod hexnav_msgs;
@@ -45,7 +46,8 @@ pub mod sensor_msgs;
 pub mod std_msgs;
 pub mod tf2_msgs;
 
-pub use cdr::{decode, encode, WireError, CDR_BE_HEADER, CDR_LE_HEADER, MAX_TRAILING_PADDING};
+pub use cdr::{decode, encode, CDR_BE_HEADER, CDR_LE_HEADER, MAX_TRAILING_PADDING};
+pub use error::WireError;
 
 /// The line that separates the blocks of a `ros2msg` schema text.
 pub const SCHEMA_SEPARATOR: &str =

@@ -7,6 +7,7 @@
 //! three callers. Its parameters ([`params`]) are read from a ROS 2
 //! parameter file's text, with ROS names resolved by [`names`].
 
+mod error;
 pub mod gait;
 pub mod height_grid;
 pub mod names;
@@ -14,3 +15,5 @@ pub mod navigator;
 pub mod params;
 pub mod report;
 pub mod transforms;
+
+pub use error::NavError;

@@ -2,7 +2,7 @@
 //! (`name` -> `/ns/name`, `~/name` -> `/ns/node/name`, `{node}`/`{ns}`
 //! substitutions) and `-r from:=to` remapping, as rcl does them.
 
-use thiserror::Error;
+use crate::NavError;
 
 /// One `-r [node:]from:=to` rule.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -15,25 +15,15 @@ pub struct Remap {
     pub to: String,
 }
 
-/// A name that is not a valid ROS 2 name.
-#[derive(Debug, Clone, PartialEq, Eq, Error)]
-#[error("invalid ROS name {name:?}: {problem}")]
-pub struct NameError {
-    /// The name.
-    pub name: String,
-    /// What is wrong.
-    pub problem: &'static str,
-}
-
-fn bad(name: &str, problem: &'static str) -> NameError {
-    NameError {
+fn bad(name: &str, problem: &'static str) -> NavError {
+    NavError::BadName {
         name: name.into(),
         problem,
     }
 }
 
 /// Checks a node name: letters, digits and `_`, not starting with a digit.
-pub fn validate_node_name(name: &str) -> Result<(), NameError> {
+pub fn validate_node_name(name: &str) -> Result<(), NavError> {
     if name.is_empty() {
         return Err(bad(name, "a node name must not be empty"));
     }
@@ -52,7 +42,7 @@ pub fn validate_node_name(name: &str) -> Result<(), NameError> {
 /// Checks a fully qualified name (`/a/b`): absolute, tokens of letters,
 /// digits and `_` not starting with a digit, no empty token, no trailing
 /// `/` except the root itself.
-pub fn validate_absolute(name: &str) -> Result<(), NameError> {
+pub fn validate_absolute(name: &str) -> Result<(), NavError> {
     if !name.starts_with('/') {
         return Err(bad(name, "must start with '/'"));
     }
@@ -80,7 +70,7 @@ pub fn validate_absolute(name: &str) -> Result<(), NameError> {
 }
 
 /// Normalises a namespace (`robot1` -> `/robot1`, `/a/` -> `/a`) and checks it.
-pub fn normalise_namespace(ns: &str) -> Result<String, NameError> {
+pub fn normalise_namespace(ns: &str) -> Result<String, NavError> {
     let mut out = if ns.starts_with('/') {
         ns.to_string()
     } else {
@@ -97,7 +87,7 @@ pub fn normalise_namespace(ns: &str) -> Result<String, NameError> {
 /// absolute name stays, `~` is the node's own name, a relative name goes
 /// under the namespace; `{node}` and `{ns}` (or `{namespace}`) are
 /// substituted first. The result is checked.
-pub fn resolve(name: &str, ns: &str, node: &str) -> Result<String, NameError> {
+pub fn resolve(name: &str, ns: &str, node: &str) -> Result<String, NavError> {
     let ns_trimmed = ns.trim_end_matches('/');
     let substituted = name
         .replace("{node}", node)
@@ -114,9 +104,9 @@ pub fn resolve(name: &str, ns: &str, node: &str) -> Result<String, NameError> {
     } else {
         format!("{ns_trimmed}/{substituted}")
     };
-    validate_absolute(&full).map_err(|e| NameError {
-        name: name.into(),
-        problem: e.problem,
+    validate_absolute(&full).map_err(|e| match e {
+        NavError::BadName { problem, .. } => bad(name, problem),
+        other => other,
     })?;
     Ok(full)
 }
@@ -129,7 +119,7 @@ pub fn resolve_and_remap(
     ns: &str,
     node: &str,
     remaps: &[Remap],
-) -> Result<String, NameError> {
+) -> Result<String, NavError> {
     let resolved = resolve(name, ns, node)?;
     for rule in remaps {
         if rule.node.as_deref().is_some_and(|n| n != node) {
@@ -164,8 +154,11 @@ mod tests {
         assert_eq!(resolve("~", "/r1", "nav").unwrap(), "/r1/nav");
         assert_eq!(resolve("{node}/x", "/r1", "nav").unwrap(), "/r1/nav/x");
         assert_eq!(
-            resolve("/{ns}/x", "/r1", "nav").unwrap_err().problem,
-            "empty name token (a repeated or trailing '/')"
+            resolve("/{ns}/x", "/r1", "nav").unwrap_err(),
+            NavError::BadName {
+                name: "/{ns}/x".into(),
+                problem: "empty name token (a repeated or trailing '/')"
+            }
         );
         assert!(resolve("~path", "/", "n").is_err());
         assert!(resolve("a//b", "/", "n").is_err());

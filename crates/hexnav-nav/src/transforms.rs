@@ -5,42 +5,31 @@
 
 use std::collections::{BTreeMap, VecDeque};
 
+use crate::NavError;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
-use thiserror::Error;
 
 use hexnav_msgs::geometry_msgs::{Pose, Transform};
 
-/// A pose or transform from outside that cannot be used.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum PoseError {
-    /// NaN or infinite position or orientation.
-    #[error("non-finite pose or transform")]
-    NonFinite,
-    /// A quaternion of (near) zero norm.
-    #[error("quaternion of zero norm")]
-    ZeroQuaternion,
-}
-
-fn unit_quaternion(x: f64, y: f64, z: f64, w: f64) -> Result<UnitQuaternion<f64>, PoseError> {
+fn unit_quaternion(x: f64, y: f64, z: f64, w: f64) -> Result<UnitQuaternion<f64>, NavError> {
     if ![x, y, z, w].iter().all(|v| v.is_finite()) {
-        return Err(PoseError::NonFinite);
+        return Err(NavError::NonFinitePose);
     }
     let q = Quaternion::new(w, x, y, z);
     if q.norm() < 1e-6 {
-        return Err(PoseError::ZeroQuaternion);
+        return Err(NavError::ZeroQuaternion);
     }
     Ok(UnitQuaternion::from_quaternion(q))
 }
 
-fn translation(x: f64, y: f64, z: f64) -> Result<Translation3<f64>, PoseError> {
+fn translation(x: f64, y: f64, z: f64) -> Result<Translation3<f64>, NavError> {
     if ![x, y, z].iter().all(|v| v.is_finite()) {
-        return Err(PoseError::NonFinite);
+        return Err(NavError::NonFinitePose);
     }
     Ok(Translation3::new(x, y, z))
 }
 
 /// A `geometry_msgs/Pose` as an isometry (quaternion normalised).
-pub fn isometry_from_pose(pose: &Pose) -> Result<Isometry3<f64>, PoseError> {
+pub fn isometry_from_pose(pose: &Pose) -> Result<Isometry3<f64>, NavError> {
     let p = &pose.position;
     let q = &pose.orientation;
     Ok(Isometry3::from_parts(
@@ -50,7 +39,7 @@ pub fn isometry_from_pose(pose: &Pose) -> Result<Isometry3<f64>, PoseError> {
 }
 
 /// A `geometry_msgs/Transform` as an isometry (quaternion normalised).
-pub fn isometry_from_transform(t: &Transform) -> Result<Isometry3<f64>, PoseError> {
+pub fn isometry_from_transform(t: &Transform) -> Result<Isometry3<f64>, NavError> {
     let p = &t.translation;
     let q = &t.rotation;
     Ok(Isometry3::from_parts(
@@ -96,30 +85,6 @@ pub fn isometry_from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Isometry3<f64> {
 /// Yaw (rotation about +z) of an isometry.
 pub fn yaw(iso: &Isometry3<f64>) -> f64 {
     iso.rotation.euler_angles().2
-}
-
-/// Why a pose could not be looked up at a stamp.
-#[derive(Debug, Clone, Copy, PartialEq, Error)]
-pub enum LookupError {
-    /// No odometry received yet.
-    #[error("no odometry yet")]
-    Empty,
-    /// The stamp is before the oldest pose kept.
-    #[error("stamp {stamp_ns} ns is before the oldest odometry ({oldest_ns} ns)")]
-    TooOld {
-        /// The stamp asked for.
-        stamp_ns: u64,
-        /// The oldest pose kept.
-        oldest_ns: u64,
-    },
-    /// The stamp is later than the newest pose by more than the allowed hold.
-    #[error("stamp {stamp_ns} ns is {ahead_ms:.0} ms after the newest odometry")]
-    TooNew {
-        /// The stamp asked for.
-        stamp_ns: u64,
-        /// How far ahead of the newest pose.
-        ahead_ms: f64,
-    },
 }
 
 /// Recent `odom_from_base` poses by stamp, for interpolation.
@@ -174,22 +139,22 @@ impl PoseHistory {
     /// The pose at `stamp_ns`: interpolated between the two poses around it
     /// (translation linearly, rotation by slerp); a stamp up to `hold_ns`
     /// after the newest pose gets the newest pose.
-    pub fn at(&self, stamp_ns: u64, hold_ns: u64) -> Result<Isometry3<f64>, LookupError> {
+    pub fn at(&self, stamp_ns: u64, hold_ns: u64) -> Result<Isometry3<f64>, NavError> {
         let (&(first, _), &(last, last_pose)) = match (self.poses.front(), self.poses.back()) {
             (Some(a), Some(b)) => (a, b),
-            _ => return Err(LookupError::Empty),
+            _ => return Err(NavError::NoOdometry),
         };
         if stamp_ns >= last {
             if stamp_ns - last <= hold_ns {
                 return Ok(last_pose);
             }
-            return Err(LookupError::TooNew {
+            return Err(NavError::StampTooNew {
                 stamp_ns,
                 ahead_ms: (stamp_ns - last) as f64 / 1e6,
             });
         }
         if stamp_ns < first {
-            return Err(LookupError::TooOld {
+            return Err(NavError::StampTooOld {
                 stamp_ns,
                 oldest_ns: first,
             });
@@ -287,7 +252,7 @@ mod tests {
     #[test]
     fn interpolates_between_poses_and_refuses_backwards_stamps() {
         let mut h = PoseHistory::new(5.0);
-        assert_eq!(h.at(0, 0), Err(LookupError::Empty));
+        assert_eq!(h.at(0, 0), Err(NavError::NoOdometry));
         h.push(
             1_000,
             isometry_from_xyz_rpy([0.0, 0.0, 0.0], [0.0, 0.0, 0.0]),
@@ -300,9 +265,12 @@ mod tests {
         assert!((mid.translation.vector.x - 1.0).abs() < 1e-12);
         assert!((yaw(&mid) - 0.5).abs() < 1e-9);
         assert!(!h.push(2_000, Isometry3::identity()));
-        assert!(matches!(h.at(500, 0), Err(LookupError::TooOld { .. })));
+        assert!(matches!(h.at(500, 0), Err(NavError::StampTooOld { .. })));
         assert!(h.at(3_400, 500).is_ok());
-        assert!(matches!(h.at(3_600, 500), Err(LookupError::TooNew { .. })));
+        assert!(matches!(
+            h.at(3_600, 500),
+            Err(NavError::StampTooNew { .. })
+        ));
     }
 
     #[test]
@@ -351,8 +319,8 @@ mod tests {
     fn bad_quaternions_are_errors() {
         let mut pose = Pose::default();
         pose.orientation.w = 0.0;
-        assert_eq!(isometry_from_pose(&pose), Err(PoseError::ZeroQuaternion));
+        assert_eq!(isometry_from_pose(&pose), Err(NavError::ZeroQuaternion));
         pose.orientation.w = f64::NAN;
-        assert_eq!(isometry_from_pose(&pose), Err(PoseError::NonFinite));
+        assert_eq!(isometry_from_pose(&pose), Err(NavError::NonFinitePose));
     }
 }

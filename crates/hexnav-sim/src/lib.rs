@@ -5,8 +5,11 @@
 //! them and draws the run.
 
 pub mod closed_loop;
+mod error;
 pub mod hexapod;
 pub mod lidar;
 pub mod record;
 pub mod terrain;
 pub mod world;
+
+pub use error::SimError;

@@ -4,6 +4,7 @@
 //! start, a goal and a time limit. Heights are whole centimetres, as the
 //! hexapod environment of the core trains on.
 
+use crate::SimError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -12,7 +13,6 @@ use hexnav_core::dijkstra;
 use hexnav_core::env::{hexapod, Dynamics};
 use hexnav_core::grid::{Cell, Grid, HeightMap};
 use hexnav_formats::pcd::parse_pcd;
-use hexnav_formats::FormatError;
 
 /// Cell edge of every world [m]: the planner's.
 pub const RESOLUTION_M: f64 = 0.2;
@@ -50,38 +50,6 @@ pub struct World {
     pub goal: (f64, f64),
     /// Time limit [s].
     pub time_limit_s: f64,
-}
-
-/// Why a world cannot be built or used.
-#[derive(Debug, thiserror::Error)]
-pub enum WorldError {
-    /// Not one of [`WORLD_NAMES`].
-    #[error("unknown world '{0}' (worlds: {names})", names = WORLD_NAMES.join(", "))]
-    Unknown(String),
-    /// `real_map` needs the map file's bytes.
-    #[error("world real_map needs the lidar map (.pcd)")]
-    NeedsMap,
-    /// The map file is not a usable PCD.
-    #[error("the real map: {0}")]
-    Map(#[from] FormatError),
-    /// The map's points cannot be decoded, or span too much.
-    #[error("the real map: {0}")]
-    MapPoints(String),
-    /// The map holds too few points.
-    #[error("the real map holds no usable ground ({0} finite points)")]
-    EmptyMap(usize),
-    /// A start or goal off the map, in a void or in an obstacle.
-    #[error("{what} ({x:.2}, {y:.2}) {why}")]
-    BadPoint {
-        /// "start" or "goal".
-        what: &'static str,
-        /// x [m].
-        x: f64,
-        /// y [m].
-        y: f64,
-        /// Why it is unusable.
-        why: String,
-    },
 }
 
 /// The hexapod's true dynamics on a world's cells: the core's hexapod
@@ -126,7 +94,7 @@ fn at(col: usize, row: usize) -> (f64, f64) {
 impl World {
     /// The world called `name`; `seed` shapes `random`, `map_pcd` is the
     /// lidar map `real_map` is built from.
-    pub fn named(name: &str, seed: u64, map_pcd: Option<&[u8]>) -> Result<Self, WorldError> {
+    pub fn named(name: &str, seed: u64, map_pcd: Option<&[u8]>) -> Result<Self, SimError> {
         match name {
             "stairs" => Ok(Self::stairs()),
             "uneven" => Ok(Self::uneven()),
@@ -134,8 +102,8 @@ impl World {
             "narrow" => Ok(Self::narrow()),
             "left_turn" => Ok(Self::left_turn()),
             "random" => Ok(Self::random(seed)),
-            "real_map" => Self::real_map(map_pcd.ok_or(WorldError::NeedsMap)?),
-            other => Err(WorldError::Unknown(other.to_string())),
+            "real_map" => Self::real_map(map_pcd.ok_or(SimError::NeedsMap)?),
+            other => Err(SimError::UnknownWorld(other.to_string())),
         }
     }
 
@@ -181,9 +149,9 @@ impl World {
 
     /// Checks that the start and goal are on the map, on ground, and not
     /// inside an obstacle (some neighbour can step onto them).
-    pub fn validate(&self) -> Result<(), WorldError> {
+    pub fn validate(&self) -> Result<(), SimError> {
         for (what, (x, y)) in [("start", (self.start.0, self.start.1)), ("goal", self.goal)] {
-            let bad = |why: String| WorldError::BadPoint { what, x, y, why };
+            let bad = |why: String| SimError::BadPoint { what, x, y, why };
             if !(x.is_finite() && y.is_finite()) {
                 return Err(bad("is not a finite point".into()));
             }
@@ -380,15 +348,15 @@ impl World {
     /// sides) are filled as the ground around them. The start and goal are
     /// the farthest-apart pair of cells the hexapod can travel between
     /// within 12 m of the map's centre.
-    pub fn real_map(pcd: &[u8]) -> Result<Self, WorldError> {
+    pub fn real_map(pcd: &[u8]) -> Result<Self, SimError> {
         let cloud = parse_pcd(pcd)?;
         let mut points = Vec::new();
         cloud
             .layout()
             .for_each_point(|p| points.push(p))
-            .map_err(|e| WorldError::MapPoints(e.to_string()))?;
+            .map_err(|e| SimError::MapPoints(e.to_string()))?;
         if points.len() < 100 {
-            return Err(WorldError::EmptyMap(points.len()));
+            return Err(SimError::EmptyMap(points.len()));
         }
         let res = RESOLUTION_M as f32;
         let (mut x0, mut y0, mut x1, mut y1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
@@ -402,7 +370,7 @@ impl World {
         let cols = ((x1 / res).floor() - fx) as usize + 1;
         let rows = ((y1 / res).floor() - fy) as usize + 1;
         if cols > 2000 || rows > 2000 {
-            return Err(WorldError::MapPoints(format!(
+            return Err(SimError::MapPoints(format!(
                 "the map spans {cols} x {rows} cells of 0.2 m; at most 2000 x 2000"
             )));
         }
@@ -591,11 +559,11 @@ mod tests {
         }
         assert!(matches!(
             World::named("moon", 0, None),
-            Err(WorldError::Unknown(_))
+            Err(SimError::UnknownWorld(_))
         ));
         assert!(matches!(
             World::named("real_map", 0, None),
-            Err(WorldError::NeedsMap)
+            Err(SimError::NeedsMap)
         ));
     }
 

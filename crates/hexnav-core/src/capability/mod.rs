@@ -7,9 +7,9 @@
 
 use std::collections::HashMap;
 
+use crate::CoreError;
 use safetensors::tensor::{Dtype, TensorView};
 use safetensors::SafeTensors;
-use thiserror::Error;
 
 use super::actions::ActionSet;
 use super::grid::{Cell, HeightMap};
@@ -137,40 +137,6 @@ pub struct ModelMeta {
     pub training: Vec<(String, String)>,
 }
 
-/// Errors loading or using capability weights.
-#[derive(Debug, Error)]
-pub enum CapabilityError {
-    /// The file is not a safetensors file.
-    #[error("not a safetensors weight file: {0}")]
-    Format(String),
-    /// A required metadata key is missing or malformed.
-    #[error("weight metadata: {key}: {problem}")]
-    Metadata {
-        /// The key.
-        key: String,
-        /// What is wrong.
-        problem: String,
-    },
-    /// A tensor is missing or has the wrong shape.
-    #[error("weight tensor {name}: {problem}")]
-    Tensor {
-        /// Tensor name.
-        name: String,
-        /// What is wrong.
-        problem: String,
-    },
-    /// The weights were trained for something else.
-    #[error("weights were trained for {what} = {found}, but this run needs {expected}")]
-    Mismatch {
-        /// Which property.
-        what: &'static str,
-        /// What the file says.
-        found: String,
-        /// What is needed.
-        expected: String,
-    },
-}
-
 /// A trained capability module: its metadata and network.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CapabilityModel {
@@ -222,16 +188,16 @@ impl CapabilityModel {
         environment: &str,
         actions: &ActionSet,
         resolution_m: Option<f32>,
-    ) -> Result<(), CapabilityError> {
+    ) -> Result<(), CoreError> {
         if self.meta.environment != environment {
-            return Err(CapabilityError::Mismatch {
+            return Err(CoreError::WeightMismatch {
                 what: "environment",
                 found: self.meta.environment.clone(),
                 expected: environment.into(),
             });
         }
         if self.meta.actions != actions.names() {
-            return Err(CapabilityError::Mismatch {
+            return Err(CoreError::WeightMismatch {
                 what: "action set",
                 found: self.meta.actions.clone(),
                 expected: actions.names(),
@@ -239,7 +205,7 @@ impl CapabilityModel {
         }
         if let (Some(have), Some(want)) = (self.meta.resolution_m, resolution_m) {
             if (have - want).abs().is_nan() || (have - want).abs() > 1e-6 {
-                return Err(CapabilityError::Mismatch {
+                return Err(CoreError::WeightMismatch {
                     what: "resolution_m",
                     found: have.to_string(),
                     expected: want.to_string(),

@@ -7,10 +7,10 @@ use super::*;
 pub(super) fn meta_get<'a>(
     map: &'a HashMap<String, String>,
     key: &str,
-) -> Result<&'a str, CapabilityError> {
+) -> Result<&'a str, CoreError> {
     map.get(key)
         .map(String::as_str)
-        .ok_or(CapabilityError::Metadata {
+        .ok_or(CoreError::WeightMetadata {
             key: key.into(),
             problem: "missing".into(),
         })
@@ -19,9 +19,9 @@ pub(super) fn meta_get<'a>(
 pub(super) fn meta_parse<T: std::str::FromStr>(
     map: &HashMap<String, String>,
     key: &str,
-) -> Result<T, CapabilityError> {
+) -> Result<T, CoreError> {
     let v = meta_get(map, key)?;
-    v.parse().map_err(|_| CapabilityError::Metadata {
+    v.parse().map_err(|_| CoreError::WeightMetadata {
         key: key.into(),
         problem: format!("cannot parse {v:?}"),
     })
@@ -29,7 +29,7 @@ pub(super) fn meta_parse<T: std::str::FromStr>(
 
 impl CapabilityModel {
     /// Serialises to safetensors bytes with the metadata in `__metadata__`.
-    pub fn to_safetensors(&self) -> Result<Vec<u8>, CapabilityError> {
+    pub fn to_safetensors(&self) -> Result<Vec<u8>, CoreError> {
         let m = &self.meta;
         let mut meta: HashMap<String, String> = HashMap::new();
         meta.insert("format".into(), FORMAT.into());
@@ -89,30 +89,30 @@ impl CapabilityModel {
             .map(|(name, shape, data)| {
                 TensorView::new(Dtype::F32, shape.clone(), data)
                     .map(|v| (name.clone(), v))
-                    .map_err(|e| CapabilityError::Format(e.to_string()))
+                    .map_err(|e| CoreError::WeightFormat(e.to_string()))
             })
             .collect::<Result<_, _>>()?;
         safetensors::serialize(views, Some(meta))
-            .map_err(|e| CapabilityError::Format(e.to_string()))
+            .map_err(|e| CoreError::WeightFormat(e.to_string()))
     }
 
     /// Loads weights from safetensors bytes, checking the metadata and shapes.
-    pub fn from_safetensors(bytes: &[u8]) -> Result<Self, CapabilityError> {
+    pub fn from_safetensors(bytes: &[u8]) -> Result<Self, CoreError> {
         let (_, header) = SafeTensors::read_metadata(bytes)
-            .map_err(|e| CapabilityError::Format(e.to_string()))?;
+            .map_err(|e| CoreError::WeightFormat(e.to_string()))?;
         let tensors =
-            SafeTensors::deserialize(bytes).map_err(|e| CapabilityError::Format(e.to_string()))?;
+            SafeTensors::deserialize(bytes).map_err(|e| CoreError::WeightFormat(e.to_string()))?;
         let meta = header.metadata().clone().unwrap_or_default();
         let format = meta_get(&meta, "format")?;
         if format != FORMAT {
-            return Err(CapabilityError::Metadata {
+            return Err(CoreError::WeightMetadata {
                 key: "format".into(),
                 problem: format!("expected {FORMAT}, found {format}"),
             });
         }
         let patch_size: usize = meta_parse(&meta, "patch_size")?;
         if patch_size % 2 == 0 || patch_size == 0 || patch_size > 15 {
-            return Err(CapabilityError::Metadata {
+            return Err(CoreError::WeightMetadata {
                 key: "patch_size".into(),
                 problem: format!("must be odd and at most 15, found {patch_size}"),
             });
@@ -129,12 +129,12 @@ impl CapabilityModel {
         };
         let height_scale = match scale_text.strip_prefix("max_climb*") {
             Some(fraction) => {
-                let f: f32 = fraction.parse().map_err(|_| CapabilityError::Metadata {
+                let f: f32 = fraction.parse().map_err(|_| CoreError::WeightMetadata {
                     key: "height_scale".into(),
                     problem: format!("cannot parse the fraction in max_climb*{fraction}"),
                 })?;
                 if !(f.is_finite() && f > 0.0) {
-                    return Err(CapabilityError::Metadata {
+                    return Err(CoreError::WeightMetadata {
                         key: "height_scale".into(),
                         problem: format!("fraction must be positive, found {f}"),
                     });
@@ -144,7 +144,7 @@ impl CapabilityModel {
             None => {
                 let s: f32 = meta_parse(&meta, "height_scale")?;
                 if !(s.is_finite() && s > 0.0) {
-                    return Err(CapabilityError::Metadata {
+                    return Err(CoreError::WeightMetadata {
                         key: "height_scale".into(),
                         problem: format!("must be positive, found {s}"),
                     });
@@ -154,14 +154,14 @@ impl CapabilityModel {
         };
         let clip: f32 = meta_parse(&meta, "clip")?;
         if !(clip.is_finite() && clip > 0.0) {
-            return Err(CapabilityError::Metadata {
+            return Err(CoreError::WeightMetadata {
                 key: "clip".into(),
                 problem: format!("must be positive and finite, found {clip}"),
             });
         }
         if let Some(r) = resolution_m {
             if !(r.is_finite() && r > 0.0) {
-                return Err(CapabilityError::Metadata {
+                return Err(CoreError::WeightMetadata {
                     key: "resolution_m".into(),
                     problem: format!("must be positive, found {r}"),
                 });
@@ -169,7 +169,7 @@ impl CapabilityModel {
         }
         let n_layers: usize = meta_parse(&meta, "layers")?;
         if n_layers == 0 || n_layers * 2 > tensors.len() {
-            return Err(CapabilityError::Metadata {
+            return Err(CoreError::WeightMetadata {
                 key: "layers".into(),
                 problem: format!(
                     "{n_layers} layers, but the file holds {} tensors",
@@ -192,13 +192,13 @@ impl CapabilityModel {
             clip,
             training,
         };
-        let read = |name: &str, shape: &[usize]| -> Result<Vec<f32>, CapabilityError> {
-            let t = tensors.tensor(name).map_err(|_| CapabilityError::Tensor {
+        let read = |name: &str, shape: &[usize]| -> Result<Vec<f32>, CoreError> {
+            let t = tensors.tensor(name).map_err(|_| CoreError::WeightTensor {
                 name: name.into(),
                 problem: "missing".into(),
             })?;
             if t.dtype() != Dtype::F32 || t.shape() != shape {
-                return Err(CapabilityError::Tensor {
+                return Err(CoreError::WeightTensor {
                     name: name.into(),
                     problem: format!(
                         "expected F32 {shape:?}, found {:?} {:?}",
@@ -218,14 +218,14 @@ impl CapabilityModel {
             let name = format!("layers.{i}.weight");
             let shape = tensors
                 .tensor(&name)
-                .map_err(|_| CapabilityError::Tensor {
+                .map_err(|_| CoreError::WeightTensor {
                     name: name.clone(),
                     problem: "missing".into(),
                 })?
                 .shape()
                 .to_vec();
             if shape.len() != 2 || shape[1] != inputs || shape[0] == 0 || shape[0] > MAX_WIDTH {
-                return Err(CapabilityError::Tensor {
+                return Err(CoreError::WeightTensor {
                     name,
                     problem: format!("expected [_, {inputs}], found {shape:?}"),
                 });
@@ -246,7 +246,7 @@ impl CapabilityModel {
         // The mechanism fixes the action set: names, count and patch size must fit it.
         let set = model
             .action_set()
-            .ok_or_else(|| CapabilityError::Metadata {
+            .ok_or_else(|| CoreError::WeightMetadata {
                 key: "mechanism".into(),
                 problem: format!(
                     "expected news, moore or hexapod (with a numeric resolution_m), found {}",
@@ -254,7 +254,7 @@ impl CapabilityModel {
                 ),
             })?;
         if set.names() != model.meta.actions {
-            return Err(CapabilityError::Metadata {
+            return Err(CoreError::WeightMetadata {
                 key: "actions".into(),
                 problem: format!(
                     "{} does not match mechanism {}",
@@ -263,14 +263,14 @@ impl CapabilityModel {
             });
         }
         if patch_size < 2 * set.reach() + 1 {
-            return Err(CapabilityError::Metadata {
+            return Err(CoreError::WeightMetadata {
                 key: "patch_size".into(),
                 problem: format!("{patch_size} cannot hold moves of reach {}", set.reach()),
             });
         }
         let want = model.num_actions() * patch_size * patch_size;
         if model.mlp.outputs() != want {
-            return Err(CapabilityError::Tensor {
+            return Err(CoreError::WeightTensor {
                 name: format!("layers.{}.weight", n_layers.saturating_sub(1)),
                 problem: format!(
                     "{} outputs, but {} actions x {patch_size}^2 = {want}",

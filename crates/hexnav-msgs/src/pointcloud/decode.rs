@@ -71,7 +71,7 @@ pub struct CloudDecoder<'a> {
     pub(super) xyz: [Channel; 3],
     /// The `intensity` channel, or why it cannot be read (it is optional, so
     /// a bad one only matters to [`CloudDecoder::for_each_point_with_intensity`]).
-    pub(super) intensity: Result<Channel, CloudError>,
+    pub(super) intensity: Result<Channel, WireError>,
 }
 
 impl<'a> CloudDecoder<'a> {
@@ -151,7 +151,7 @@ impl<'a> CloudDecoder<'a> {
     pub fn for_each_point_with_intensity(
         &self,
         mut f: impl FnMut([f32; 3], f32),
-    ) -> Result<DecodeStats, CloudError> {
+    ) -> Result<DecodeStats, WireError> {
         let intensity = self.intensity.clone()?;
         let [x, y, z] = self.xyz;
         let big_endian = self.big_endian;

@@ -31,13 +31,13 @@
 //! `datatype` against the type it reads (an `f32` read from a `u8` field gives
 //! garbage), and its iterator is an order of magnitude slower than a direct
 //! offset decoder. Reading three floats at known offsets is short enough to
-//! own, and owning it lets every malformed layout become a [`CloudError`].
+//! own, and owning it lets every malformed layout become a [`WireError`].
 //!
 //! Pure: no I/O, no clocks. Nothing here panics or overflows on any layout or
 //! data; sizes are multiplied in `u64` and checked before anything is sliced,
 //! and nothing is allocated from a size the data does not back.
 
-use thiserror::Error;
+use crate::WireError;
 
 mod decode;
 
@@ -169,95 +169,8 @@ pub struct CloudLayout<'a, F = FieldDesc> {
     pub data: &'a [u8],
 }
 
-/// Why a layout cannot be decoded.
-#[derive(Debug, Clone, PartialEq, Eq, Error)]
-#[non_exhaustive]
-pub enum CloudError {
-    /// A required field is absent.
-    #[error("point cloud: expected a field named '{field}', found fields {present:?}")]
-    MissingField {
-        /// The field looked for (`x`, `y`, `z` or `intensity`).
-        field: &'static str,
-        /// The names of the fields that are there.
-        present: Vec<String>,
-    },
-    /// A field's datatype cannot be read as what it should hold.
-    #[error(
-        "point cloud field '{field}': expected datatype {expected}, found {}",
-        datatype_label(*.datatype)
-    )]
-    UnsupportedDatatype {
-        /// The field (`x`, `y`, `z` or `intensity`).
-        field: &'static str,
-        /// The datatype code in the layout.
-        datatype: u8,
-        /// The datatypes that are accepted, e.g. `FLOAT32 (7) or FLOAT64 (8)`.
-        expected: &'static str,
-    },
-    /// A field holds more (or fewer) than one element.
-    #[error("point cloud field '{field}': expected count 1, found {count}")]
-    FieldCount {
-        /// The field (`x`, `y`, `z` or `intensity`).
-        field: &'static str,
-        /// The count in the layout.
-        count: u32,
-    },
-    /// A field reaches past the end of a point.
-    #[error(
-        "point cloud field '{field}': expected it to end within point_step {point_step}, found it ends at byte {extent}"
-    )]
-    PointStepTooSmall {
-        /// The field (`x`, `y`, `z` or `intensity`).
-        field: &'static str,
-        /// Offset plus size of the field.
-        extent: u64,
-        /// Bytes per point in the layout.
-        point_step: u32,
-    },
-    /// Rows are shorter than their points.
-    #[error(
-        "point cloud: expected row_step >= width {width} x point_step {point_step} = {}, found {row_step}",
-        u64::from(*.width) * u64::from(*.point_step)
-    )]
-    RowStepTooSmall {
-        /// Bytes per row in the layout.
-        row_step: u32,
-        /// Points per row.
-        width: u32,
-        /// Bytes per point.
-        point_step: u32,
-    },
-    /// `width * height` is beyond [`MAX_POINTS`].
-    #[error(
-        "point cloud: expected at most {max} points, found width {width} x height {height} = {}",
-        u64::from(*.width) * u64::from(*.height)
-    )]
-    TooManyPoints {
-        /// Points per row.
-        width: u32,
-        /// Rows.
-        height: u32,
-        /// The limit, [`MAX_POINTS`].
-        max: u64,
-    },
-    /// The data is shorter than the layout says.
-    #[error(
-        "point cloud: expected row_step {row_step} x height {height} = {expected} data bytes, found {found}"
-    )]
-    DataTooShort {
-        /// Bytes per row.
-        row_step: u32,
-        /// Rows.
-        height: u32,
-        /// `row_step * height`.
-        expected: u64,
-        /// Bytes present.
-        found: usize,
-    },
-}
-
 /// `FLOAT32 (7)`, or `unknown code 42`.
-fn datatype_label(code: u8) -> String {
+pub(crate) fn datatype_label(code: u8) -> String {
     match datatype::name(code) {
         Some(name) => format!("{name} ({code})"),
         None => format!("unknown code {code}"),
@@ -284,7 +197,7 @@ impl<'a, F: FieldView> CloudLayout<'a, F> {
     /// Costs a scan of the fields; allocates only for a missing field's error
     /// (which lists the fields present: for a cloud without `intensity`, once
     /// per call).
-    pub fn decoder(&self) -> Result<CloudDecoder<'a>, CloudError> {
+    pub fn decoder(&self) -> Result<CloudDecoder<'a>, WireError> {
         let mut xyz = [Channel {
             offset: 0,
             scalar: Scalar::F32,
@@ -299,21 +212,21 @@ impl<'a, F: FieldView> CloudLayout<'a, F> {
         let point_step = u64::from(self.point_step);
         let row_step = u64::from(self.row_step);
         if row_step < width * point_step {
-            return Err(CloudError::RowStepTooSmall {
+            return Err(WireError::RowStepTooSmall {
                 row_step: self.row_step,
                 width: self.width,
                 point_step: self.point_step,
             });
         }
         if width * height > MAX_POINTS {
-            return Err(CloudError::TooManyPoints {
+            return Err(WireError::TooManyPoints {
                 width: self.width,
                 height: self.height,
                 max: MAX_POINTS,
             });
         }
         let expected = row_step * height;
-        let short = CloudError::DataTooShort {
+        let short = WireError::DataTooShort {
             row_step: self.row_step,
             height: self.height,
             expected,
@@ -353,12 +266,12 @@ impl<'a, F: FieldView> CloudLayout<'a, F> {
 
     /// Decodes and hands each finite point to `f`; see
     /// [`CloudDecoder::for_each_point`].
-    pub fn for_each_point(&self, f: impl FnMut([f32; 3])) -> Result<DecodeStats, CloudError> {
+    pub fn for_each_point(&self, f: impl FnMut([f32; 3])) -> Result<DecodeStats, WireError> {
         Ok(self.decoder()?.for_each_point(f))
     }
 
     /// Decodes the finite points into a vector; see [`CloudDecoder::to_vec`].
-    pub fn to_vec(&self) -> Result<DecodedPoints, CloudError> {
+    pub fn to_vec(&self) -> Result<DecodedPoints, WireError> {
         Ok(self.decoder()?.to_vec())
     }
 
@@ -369,22 +282,22 @@ impl<'a, F: FieldView> CloudLayout<'a, F> {
         name: &'static str,
         expected: &'static str,
         accept: impl Fn(Scalar) -> bool,
-    ) -> Result<Channel, CloudError> {
+    ) -> Result<Channel, WireError> {
         let field = self
             .fields
             .iter()
             .find(|f| f.name() == name)
-            .ok_or_else(|| CloudError::MissingField {
+            .ok_or_else(|| WireError::MissingField {
                 field: name,
                 present: self.fields.iter().map(|f| f.name().to_owned()).collect(),
             })?;
         if field.count() != 1 {
-            return Err(CloudError::FieldCount {
+            return Err(WireError::FieldCount {
                 field: name,
                 count: field.count(),
             });
         }
-        let unsupported = CloudError::UnsupportedDatatype {
+        let unsupported = WireError::UnsupportedDatatype {
             field: name,
             datatype: field.datatype(),
             expected,
@@ -396,7 +309,7 @@ impl<'a, F: FieldView> CloudLayout<'a, F> {
         let size = datatype::size(field.datatype()).unwrap_or(8);
         let extent = u64::from(field.offset()) + u64::from(size);
         if extent > u64::from(self.point_step) {
-            return Err(CloudError::PointStepTooSmall {
+            return Err(WireError::PointStepTooSmall {
                 field: name,
                 extent,
                 point_step: self.point_step,
@@ -498,7 +411,7 @@ mod tests {
 
     #[test]
     fn messages_name_the_field_and_the_numbers() {
-        let e = CloudError::UnsupportedDatatype {
+        let e = WireError::UnsupportedDatatype {
             field: "x",
             datatype: 2,
             expected: XYZ_TYPES,
@@ -507,7 +420,7 @@ mod tests {
             e.to_string(),
             "point cloud field 'x': expected datatype FLOAT32 (7) or FLOAT64 (8), found UINT8 (2)"
         );
-        let e = CloudError::RowStepTooSmall {
+        let e = WireError::RowStepTooSmall {
             row_step: 10,
             width: 2,
             point_step: 16,

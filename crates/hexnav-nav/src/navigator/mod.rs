@@ -19,12 +19,13 @@ use super::transforms::{
 };
 use crate::params::Params;
 use hexnav_core::actions::ActionSet;
-use hexnav_core::capability::{CapabilityError, CapabilityModel};
+use hexnav_core::capability::CapabilityModel;
 use hexnav_core::env::CLIMB_TOLERANCE_M;
 use hexnav_core::grid::{Cell, HeightMap};
 use hexnav_core::kernels::{KernelOptions, Kernels, PatchCache, Symmetrise};
-use hexnav_core::planner::{plan_until, PlanError};
+use hexnav_core::planner::plan_until;
 use hexnav_core::value_iteration::{ValueMap, ViOptions};
+use hexnav_core::CoreError;
 use hexnav_msgs::builtin_interfaces::Time;
 use hexnav_msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion};
 use hexnav_msgs::grid_map_msgs::{GridMap, GridMapInfo};
@@ -285,12 +286,12 @@ fn derived(params: &Params) -> (ViOptions, KernelOptions, HeightEstimate) {
 impl Navigator {
     /// A Navigator with `params` (validated) planning with the hexapod
     /// capability `model`, which must match the grid resolution and gait table.
-    pub fn new(params: Params, model: CapabilityModel) -> Result<Self, CapabilityError> {
+    pub fn new(params: Params, model: CapabilityModel) -> Result<Self, CoreError> {
         let resolution = params.grid.resolution_m as f32;
         let actions = ActionSet::hexapod(resolution);
         model.check_compatible("hexapod", &actions, Some(resolution))?;
         if model.num_actions() != 8 * params.gaits.step_length_m.len() {
-            return Err(CapabilityError::Mismatch {
+            return Err(CoreError::WeightMismatch {
                 what: "gait count",
                 found: (model.num_actions() / 8).to_string(),
                 expected: params.gaits.step_length_m.len().to_string(),

@@ -51,7 +51,7 @@ impl Navigator {
             warm.as_ref(),
             &stop,
         ) {
-            Err(PlanError::Cancelled) => {
+            Err(CoreError::Cancelled) => {
                 self.counters.plans -= 1;
                 self.cancelled();
             }
@@ -59,7 +59,7 @@ impl Navigator {
                 let ms = ((self.timer)().saturating_sub(t0)) as f32 / 1e6;
                 self.adopt(now_ns, pm, kernels, result, robot, ms, out);
             }
-            Err(PlanError::NoPath { .. })
+            Err(CoreError::NoPath { .. })
                 if self.params.planner.forget_stalls_on_no_path
                     && !(self.failed.is_empty()
                         && self.disproved.is_empty()
@@ -121,12 +121,12 @@ impl Navigator {
         &mut self,
         now_ns: u64,
         pm: &PlanningMap,
-        e: PlanError,
+        e: CoreError,
         ms: f32,
         out: &mut Vec<Output>,
     ) {
         let reason = match e {
-            PlanError::NoPath { .. } => {
+            CoreError::NoPath { .. } => {
                 format!("no path to the goal through the current grid ({e})")
             }
             e => e.to_string(),

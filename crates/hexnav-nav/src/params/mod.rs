@@ -6,30 +6,8 @@
 //! give any subset (missing keys keep their defaults, unknown keys are an
 //! error, so a typo is never silently ignored).
 
+use crate::NavError;
 use serde::{Deserialize, Serialize};
-use thiserror::Error;
-
-/// A parameter file or value that cannot be used.
-#[derive(Debug, Error)]
-pub enum ParamsError {
-    /// The YAML does not parse or does not match the parameter layout.
-    #[error("parameter file: {0}")]
-    Yaml(String),
-    /// The file has no `ros__parameters` block for this node.
-    #[error("parameter file has no `{node}: ros__parameters:` (nor `/**:`) block")]
-    NoNodeBlock {
-        /// The node name looked for.
-        node: String,
-    },
-    /// A value is out of range.
-    #[error("parameter {name}: {problem}")]
-    Invalid {
-        /// Dotted parameter name, as `ros2 param` shows it.
-        name: String,
-        /// What is wrong.
-        problem: String,
-    },
-}
 
 /// Topic names (relative names are resolved against the node's namespace by
 /// the live node; replay uses them as written).
@@ -455,7 +433,7 @@ mod tests {
         ] {
             let text = format!("hexnav:\n  ros__parameters: {{{yaml}}}\n");
             match Params::from_ros_yaml(&text, "hexnav") {
-                Err(ParamsError::Invalid { name: n, .. }) => assert_eq!(n, name, "{yaml}"),
+                Err(NavError::InvalidParam { name: n, .. }) => assert_eq!(n, name, "{yaml}"),
                 other => panic!("{yaml}: {other:?}"),
             }
         }
@@ -481,11 +459,11 @@ mod tests {
         let typo = "hexnav:\n  ros__parameters:\n    grid: {size_cell: 3}\n";
         assert!(matches!(
             Params::from_ros_yaml(typo, "hexnav"),
-            Err(ParamsError::Yaml(_))
+            Err(NavError::ParamFile(_))
         ));
         assert!(matches!(
             Params::from_ros_yaml("other:\n  ros__parameters: {}\n", "hexnav"),
-            Err(ParamsError::NoNodeBlock { .. })
+            Err(NavError::NoNodeBlock { .. })
         ));
     }
 }

@@ -8,7 +8,7 @@ impl Params {
     /// Parses a ROS 2 parameter file for node `node` (`node:` or `/node:` or
     /// `/**:` at the top, then `ros__parameters:`); values in the node's own
     /// block override the wildcard block. Validates the result.
-    pub fn from_ros_yaml(text: &str, node: &str) -> Result<Self, ParamsError> {
+    pub fn from_ros_yaml(text: &str, node: &str) -> Result<Self, NavError> {
         Self::from_ros_yaml_with(text, node, &[])
     }
 
@@ -19,7 +19,7 @@ impl Params {
         text: &str,
         node: &str,
         overrides: &[(String, String)],
-    ) -> Result<Self, ParamsError> {
+    ) -> Result<Self, NavError> {
         Self::from_ros_files(&[text], node, overrides).map(|(p, _)| p)
     }
 
@@ -31,16 +31,16 @@ impl Params {
         texts: &[&str],
         node: &str,
         overrides: &[(String, String)],
-    ) -> Result<(Self, Option<bool>), ParamsError> {
+    ) -> Result<(Self, Option<bool>), NavError> {
         let node = node.trim_start_matches('/');
         let mut merged = serde_yaml_ng::Value::Mapping(Default::default());
         let mut found = false;
         for text in texts {
             let doc: serde_yaml_ng::Value =
-                serde_yaml_ng::from_str(text).map_err(|e| ParamsError::Yaml(e.to_string()))?;
+                serde_yaml_ng::from_str(text).map_err(|e| NavError::ParamFile(e.to_string()))?;
             let top = doc
                 .as_mapping()
-                .ok_or_else(|| ParamsError::Yaml("the top level must be a mapping".into()))?;
+                .ok_or_else(|| NavError::ParamFile("the top level must be a mapping".into()))?;
             // The wildcard first, then the node's own block on top of it.
             for wanted in ["**", node] {
                 for (key, value) in top {
@@ -60,7 +60,7 @@ impl Params {
             }
         }
         if !found {
-            return Err(ParamsError::NoNodeBlock { node: node.into() });
+            return Err(NavError::NoNodeBlock { node: node.into() });
         }
         for (name, value) in overrides {
             let value: serde_yaml_ng::Value = serde_yaml_ng::from_str(value)
@@ -90,7 +90,7 @@ impl Params {
             }
         };
         let params: Params =
-            serde_yaml_ng::from_value(merged).map_err(|e| ParamsError::Yaml(e.to_string()))?;
+            serde_yaml_ng::from_value(merged).map_err(|e| NavError::ParamFile(e.to_string()))?;
         params.validate()?;
         Ok((params, use_sim_time))
     }

@@ -6,7 +6,7 @@ use super::*;
 
 impl Params {
     /// Checks every value; the error names the parameter and the problem.
-    pub fn validate(&self) -> Result<(), ParamsError> {
+    pub fn validate(&self) -> Result<(), NavError> {
         self.topics.validate()?;
         self.frames.validate()?;
         self.grid.validate()?;
@@ -19,7 +19,7 @@ impl Params {
 }
 
 impl Topics {
-    fn validate(&self) -> Result<(), ParamsError> {
+    fn validate(&self) -> Result<(), NavError> {
         for (name, topic) in [
             ("topics.points", &self.points),
             ("topics.odom", &self.odom),
@@ -41,7 +41,7 @@ impl Topics {
 }
 
 impl Frames {
-    fn validate(&self) -> Result<(), ParamsError> {
+    fn validate(&self) -> Result<(), NavError> {
         for (name, frame) in [("frames.odom", &self.odom), ("frames.base", &self.base)] {
             if frame.trim().is_empty() {
                 return Err(invalid(name, "must not be empty"));
@@ -52,7 +52,7 @@ impl Frames {
 }
 
 impl GridParams {
-    fn validate(&self) -> Result<(), ParamsError> {
+    fn validate(&self) -> Result<(), NavError> {
         let g = self;
         if !(8..=4096).contains(&g.size_cells) {
             return Err(invalid(
@@ -73,7 +73,7 @@ impl GridParams {
 }
 
 impl Filters {
-    fn validate(&self) -> Result<(), ParamsError> {
+    fn validate(&self) -> Result<(), NavError> {
         let f = self;
         non_negative("filters.min_range_m", f.min_range_m)?;
         positive("filters.max_range_m", f.max_range_m)?;
@@ -102,7 +102,7 @@ impl Filters {
 }
 
 impl PlannerParams {
-    fn validate(&self, grid: &GridParams) -> Result<(), ParamsError> {
+    fn validate(&self, grid: &GridParams) -> Result<(), NavError> {
         let p = self;
         if p.weights.trim().is_empty() {
             return Err(invalid("planner.weights", "must name a weight file"));
@@ -159,7 +159,7 @@ impl PlannerParams {
 }
 
 impl Timeouts {
-    fn validate(&self) -> Result<(), ParamsError> {
+    fn validate(&self) -> Result<(), NavError> {
         positive("timeouts.odom_s", self.odom_s)?;
         positive("timeouts.cloud_s", self.cloud_s)?;
         Ok(())
@@ -167,7 +167,7 @@ impl Timeouts {
 }
 
 impl GaitTable {
-    fn validate(&self) -> Result<(), ParamsError> {
+    fn validate(&self) -> Result<(), NavError> {
         let t = self;
         if t.step_length_m.is_empty()
             || t.step_length_m.len() != t.step_height_m.len()
@@ -190,7 +190,7 @@ impl GaitTable {
 }
 
 impl LidarExtrinsic {
-    fn validate(&self) -> Result<(), ParamsError> {
+    fn validate(&self) -> Result<(), NavError> {
         if self
             .xyz_m
             .iter()
@@ -203,14 +203,14 @@ impl LidarExtrinsic {
     }
 }
 
-pub(super) fn invalid(name: &str, problem: impl Into<String>) -> ParamsError {
-    ParamsError::Invalid {
+pub(super) fn invalid(name: &str, problem: impl Into<String>) -> NavError {
+    NavError::InvalidParam {
         name: name.into(),
         problem: problem.into(),
     }
 }
 
-fn positive(name: &str, v: f64) -> Result<(), ParamsError> {
+fn positive(name: &str, v: f64) -> Result<(), NavError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
@@ -218,7 +218,7 @@ fn positive(name: &str, v: f64) -> Result<(), ParamsError> {
     }
 }
 
-fn non_negative(name: &str, v: f64) -> Result<(), ParamsError> {
+fn non_negative(name: &str, v: f64) -> Result<(), NavError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
@@ -228,13 +228,17 @@ fn non_negative(name: &str, v: f64) -> Result<(), ParamsError> {
 
 /// ROS 2 topic name rules (the subset that matters: non-empty, no spaces,
 /// `[A-Za-z0-9_/~{}]`, no `//`, not ending in `/`).
-fn check_topic(name: &str, topic: &str) -> Result<(), ParamsError> {
+fn check_topic(name: &str, topic: &str) -> Result<(), NavError> {
     crate::names::resolve(topic, "/", "hexnav")
         .map(|_| ())
         .map_err(|e| {
+            let problem = match &e {
+                NavError::BadName { problem, .. } => problem.to_string(),
+                other => other.to_string(),
+            };
             invalid(
                 name,
-                format!("{topic:?} is not a valid ROS topic name: {}", e.problem),
+                format!("{topic:?} is not a valid ROS topic name: {problem}"),
             )
         })
 }

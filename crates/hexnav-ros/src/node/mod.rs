@@ -34,10 +34,11 @@ use hexnav_msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
 use hexnav_msgs::nav_msgs::{Odometry, Path};
 use hexnav_msgs::sensor_msgs::PointCloud2;
 use hexnav_msgs::tf2_msgs::TFMessage;
-use hexnav_nav::names::{resolve_and_remap, NameError};
+use hexnav_nav::names::resolve_and_remap;
 use hexnav_nav::navigator::{Input, Navigator, Output};
 use hexnav_nav::params::{Params, Topics};
 use hexnav_nav::report::{note_skip, percentile, SkipEntry};
+use hexnav_nav::NavError;
 
 mod inbox;
 mod outputs;
@@ -110,7 +111,7 @@ pub fn resolve_topics(
     ns: &str,
     name: &str,
     remaps: &[Remap],
-) -> Result<Topics, NameError> {
+) -> Result<Topics, NavError> {
     topics.map_names(|n| resolve_and_remap(n, ns, name, remaps))
 }
 

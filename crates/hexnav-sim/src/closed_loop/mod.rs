@@ -12,6 +12,7 @@
 
 mod types;
 
+use crate::SimError;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -31,7 +32,7 @@ use hexnav_nav::navigator::{Input, Navigator, Output};
 use hexnav_nav::params::Params;
 use hexnav_nav::transforms::{isometry_from_xyz_rpy, pose_from_isometry, transform_from_isometry};
 
-pub use types::{Outcome, SimError, SimMessage, SimParams, SimSummary, Stamped};
+pub use types::{Outcome, SimMessage, SimParams, SimSummary, Stamped};
 
 /// Bag time of the simulation's t = 0 [ns] (2023-11-14, so stamps look
 /// like a recording's).

@@ -5,9 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::hexapod::{HexapodParams, HexapodStats};
-use crate::lidar::{LidarError, LidarModel, RaycastMethod};
-use crate::world::WorldError;
-use hexnav_core::capability::CapabilityError;
+use crate::lidar::{LidarModel, RaycastMethod};
 use hexnav_msgs::geometry_msgs::PoseStamped;
 use hexnav_msgs::nav_msgs::Odometry;
 use hexnav_msgs::sensor_msgs::PointCloud2;
@@ -51,23 +49,6 @@ impl Default for SimParams {
             raycast: RaycastMethod::Dda,
         }
     }
-}
-
-/// Why a simulation cannot start.
-#[derive(Debug, thiserror::Error)]
-pub enum SimError {
-    /// The world's start or goal is unusable.
-    #[error(transparent)]
-    World(#[from] WorldError),
-    /// The lidar model is unusable.
-    #[error("lidar: {0}")]
-    Lidar(#[from] LidarError),
-    /// The capability weights do not fit the parameters.
-    #[error(transparent)]
-    Capability(#[from] CapabilityError),
-    /// A simulation parameter is unusable.
-    #[error("simulation parameter {0}")]
-    Param(String),
 }
 
 /// One message of the run.

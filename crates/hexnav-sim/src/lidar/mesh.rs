@@ -1,6 +1,7 @@
 //! The parry3d reference caster: rays against the terrain's triangle mesh
 //! in `f32`.
 
+use crate::SimError;
 use std::fmt;
 
 use nalgebra::{Point3, Vector3};
@@ -27,11 +28,11 @@ impl fmt::Debug for TerrainMesh {
 
 impl TerrainMesh {
     /// The mesh of `terrain`; fails if it has no ground.
-    pub fn new(terrain: &Terrain) -> Result<Self, LidarError> {
+    pub fn new(terrain: &Terrain) -> Result<Self, SimError> {
         terrain
             .to_trimesh()
             .map(|mesh| Self { mesh })
-            .ok_or(LidarError::NoGround)
+            .ok_or(SimError::NoGround)
     }
 
     /// The first hit of a ray within `max_range_m` (`dir` need not be

@@ -104,7 +104,6 @@ mod raycaster;
 mod scan;
 
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
-use thiserror::Error;
 
 use super::terrain::Terrain;
 use hexnav_msgs::builtin_interfaces::Time;
@@ -120,36 +119,6 @@ pub use scan::ScanStats;
 /// A ray whose horizontal component is below this fraction of its length
 /// is cast as vertical (it moves less than 3e-11 m sideways in 30 m).
 const VERTICAL_TOLERANCE: f64 = 1e-12;
-
-/// Why a lidar model, a ray-caster name or a mesh cannot be used.
-#[derive(Debug, Clone, PartialEq, Error)]
-#[non_exhaustive]
-pub enum LidarError {
-    /// A parameter of the model is out of its range.
-    #[error("lidar model: {field} = {value}, expected {expected}")]
-    InvalidModel {
-        /// The parameter, as named in [`LidarModel`].
-        field: &'static str,
-        /// Its value.
-        value: f64,
-        /// What it should be.
-        expected: &'static str,
-    },
-    /// The model asks for more rays a scan than [`MAX_RAYS_PER_SCAN`].
-    #[error("lidar model: {rays} rays per scan (beams x azimuth steps), at most {max}")]
-    TooManyRays {
-        /// Beams times azimuth steps per revolution.
-        rays: u64,
-        /// [`MAX_RAYS_PER_SCAN`].
-        max: u64,
-    },
-    /// A ray-caster name that is none of `dda`, `dda-per-ray`, `parry`.
-    #[error("unknown ray caster '{0}', expected dda, dda-per-ray or parry")]
-    UnknownRaycaster(String),
-    /// The terrain has no ground to build a triangle mesh of.
-    #[error("terrain: no ground to build a triangle mesh of")]
-    NoGround,
-}
 
 /// Where a ray first meets the ground.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -3,6 +3,7 @@
 //! scan pattern (beams evenly spaced in elevation, azimuth steps of one
 //! revolution).
 
+use crate::SimError;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -66,8 +67,8 @@ impl LidarModel {
     /// (0, 360] deg; a rate that is not positive; a negative minimum range,
     /// a maximum not above it; negative noise; anything NaN or infinite;
     /// more than [`MAX_RAYS_PER_SCAN`] rays a scan.
-    pub fn validate(&self) -> Result<Lidar, LidarError> {
-        let invalid = |field, value: f64, expected| LidarError::InvalidModel {
+    pub fn validate(&self) -> Result<Lidar, SimError> {
+        let invalid = |field, value: f64, expected| SimError::InvalidLidarModel {
             field,
             value,
             expected,
@@ -136,7 +137,7 @@ impl LidarModel {
         let steps = steps as u64;
         let rays = steps.saturating_mul(u64::from(self.beams));
         if rays > MAX_RAYS_PER_SCAN {
-            return Err(LidarError::TooManyRays {
+            return Err(SimError::TooManyRays {
                 rays,
                 max: MAX_RAYS_PER_SCAN,
             });

@@ -1,6 +1,7 @@
 //! Choosing a ray caster: the method by name (`dda`, `dda-per-ray`,
 //! `parry`) and the caster built from it for one terrain.
 
+use crate::SimError;
 use std::fmt;
 use std::str::FromStr;
 
@@ -45,13 +46,13 @@ impl fmt::Display for RaycastMethod {
 }
 
 impl FromStr for RaycastMethod {
-    type Err = LidarError;
+    type Err = SimError;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Self::ALL
             .into_iter()
             .find(|m| m.name() == s)
-            .ok_or_else(|| LidarError::UnknownRaycaster(s.to_owned()))
+            .ok_or_else(|| SimError::UnknownRaycaster(s.to_owned()))
     }
 }
 
@@ -70,7 +71,7 @@ pub enum Raycaster {
 impl Raycaster {
     /// The caster of a method for `terrain` (parry builds the terrain's
     /// mesh; fails only if it has no ground).
-    pub fn new(method: RaycastMethod, terrain: &Terrain) -> Result<Self, LidarError> {
+    pub fn new(method: RaycastMethod, terrain: &Terrain) -> Result<Self, SimError> {
         Ok(match method {
             RaycastMethod::Dda => Self::Dda,
             RaycastMethod::DdaPerRay => Self::DdaPerRay,

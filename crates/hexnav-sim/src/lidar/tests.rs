@@ -3,6 +3,7 @@
 //! ranges, the cloud layout through the crate's decoder, noise, and inputs
 //! that must not panic.
 
+use crate::SimError;
 use std::f64::consts::PI;
 
 use nalgebra::{Point3, Vector3};
@@ -685,8 +686,8 @@ fn models_validate_or_say_what_is_wrong() {
         edit(&mut m);
         m.validate().map(|_| ()).expect_err("invalid")
     };
-    let field = |e: LidarError| match e {
-        LidarError::InvalidModel { field, .. } => field,
+    let field = |e: SimError| match e {
+        SimError::InvalidLidarModel { field, .. } => field,
         other => panic!("{other}"),
     };
     assert_eq!(field(invalid(|m| m.beams = 0)), "beams");
@@ -723,7 +724,7 @@ fn models_validate_or_say_what_is_wrong() {
     assert_eq!(field(invalid(|m| m.range_noise_m = -0.01)), "range_noise_m");
     let too_many = invalid(|m| m.azimuth_step_deg = 1e-9);
     assert!(
-        matches!(too_many, LidarError::TooManyRays { .. }),
+        matches!(too_many, SimError::TooManyRays { .. }),
         "{too_many}"
     );
     assert_eq!(
@@ -775,7 +776,7 @@ fn models_and_methods_read_from_text() {
     assert_eq!(RaycastMethod::default(), RaycastMethod::Dda);
     assert_eq!(
         "embree".parse::<RaycastMethod>(),
-        Err(LidarError::UnknownRaycaster("embree".into()))
+        Err(SimError::UnknownRaycaster("embree".into()))
     );
     let terrain = flat_floor(10, 0.2);
     for method in RaycastMethod::ALL {
@@ -861,7 +862,7 @@ fn bad_inputs_give_empty_results_not_panics() {
     }
     assert_eq!(
         Raycaster::new(RaycastMethod::Parry, &malformed[5]).map(|_| ()),
-        Err(LidarError::NoGround)
+        Err(SimError::NoGround)
     );
 }
 
