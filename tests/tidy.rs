@@ -23,27 +23,6 @@ const LONG_FUNCTIONS: &[(&str, &str, usize)] = &[
         "next_step",
         94,
     ),
-    (
-        "crates/hexnav-core/src/capability/weights.rs",
-        "from_safetensors",
-        184,
-    ),
-    ("crates/hexnav-core/src/env/terrain.rs", "generate", 99),
-    (
-        "crates/hexnav-core/src/kernels/mod.rs",
-        "from_model_except",
-        92,
-    ),
-    (
-        "crates/hexnav-core/src/kernels/overrides.rs",
-        "override_outcomes_keyed",
-        97,
-    ),
-    (
-        "crates/hexnav-core/src/value_iteration.rs",
-        "prioritised",
-        99,
-    ),
     ("crates/hexnav-formats/src/gppn.rs", "parse_split", 121),
     (
         "crates/hexnav-formats/src/map_server.rs",

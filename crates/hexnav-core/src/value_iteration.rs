@@ -254,33 +254,12 @@ impl<'a> Solver<'a> {
         let budget = self.o.max_sweeps.saturating_mul(n_states.max(1));
         let k = self.k;
         let a_count = k.num_actions.max(1);
-        let r = k.radius as isize;
-        let side = 2 * k.radius + 1;
-        let offsets = side * side;
-        let pc = k.padded_cols() as isize;
-        let words = a_count.div_ceil(64);
-        let kernels = k.p_self.len() / a_count;
-        // masks[(kernel * offsets + o) * words + w]: bit `a` set when
-        // action `a` of that kernel can move to offset `o`.
-        let mut masks = vec![0u64; kernels * offsets * words];
-        for kid in 0..kernels {
-            for a in 0..a_count {
-                let ka = kid * a_count + a;
-                if self.inv_move[ka] == 0.0 {
-                    continue;
-                }
-                for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
-                    let d = k.delta[e] as isize;
-                    let dr = (d + r).div_euclid(pc);
-                    let dc = d - dr * pc;
-                    let o = ((dr + r) * side as isize + dc + r) as usize;
-                    masks[(kid * offsets + o) * words + a / 64] |= 1 << (a % 64);
-                }
-            }
-        }
-        let deltas: Vec<isize> = (0..offsets)
-            .map(|o| ((o / side) as isize - r) * pc + (o % side) as isize - r)
-            .collect();
+        let PredecessorMasks {
+            masks,
+            deltas,
+            offsets,
+            words,
+        } = self.predecessor_masks();
 
         // The value each cell is queued with (NaN = not queued): an entry is
         // current while it matches, even if the cell has since risen a little.
@@ -344,6 +323,57 @@ impl<'a> Solver<'a> {
         // kernels as under deterministic ones.
         (backups, true)
     }
+
+    /// For each distinct kernel and neighbourhood offset, the actions that
+    /// can move there (actions that never move are left out).
+    fn predecessor_masks(&self) -> PredecessorMasks {
+        let k = self.k;
+        let a_count = k.num_actions.max(1);
+        let r = k.radius as isize;
+        let side = 2 * k.radius + 1;
+        let offsets = side * side;
+        let pc = k.padded_cols() as isize;
+        let words = a_count.div_ceil(64);
+        let kernels = k.p_self.len() / a_count;
+        let mut masks = vec![0u64; kernels * offsets * words];
+        for kid in 0..kernels {
+            for a in 0..a_count {
+                let ka = kid * a_count + a;
+                if self.inv_move[ka] == 0.0 {
+                    continue;
+                }
+                for e in k.starts[ka] as usize..k.starts[ka + 1] as usize {
+                    let d = k.delta[e] as isize;
+                    let dr = (d + r).div_euclid(pc);
+                    let dc = d - dr * pc;
+                    let o = ((dr + r) * side as isize + dc + r) as usize;
+                    masks[(kid * offsets + o) * words + a / 64] |= 1 << (a % 64);
+                }
+            }
+        }
+        let deltas = (0..offsets)
+            .map(|o| ((o / side) as isize - r) * pc + (o % side) as isize - r)
+            .collect();
+        PredecessorMasks {
+            masks,
+            deltas,
+            offsets,
+            words,
+        }
+    }
+}
+
+/// Which actions of which kernel reach which offset of the neighbourhood.
+struct PredecessorMasks {
+    /// `masks[(kernel * offsets + o) * words + w]`: bit `a` set when action
+    /// `a` of that kernel can move to offset `o`.
+    masks: Vec<u64>,
+    /// The padded-index step of each offset.
+    deltas: Vec<isize>,
+    /// Offsets in the neighbourhood, `(2 radius + 1)^2`.
+    offsets: usize,
+    /// 64-bit words per action mask.
+    words: usize,
 }
 
 /// Runs value iteration toward `goal` over `kernels`. `warm_start`, if given,

@@ -102,183 +102,217 @@ impl CapabilityModel {
             .map_err(|e| CoreError::WeightFormat(e.to_string()))?;
         let tensors =
             SafeTensors::deserialize(bytes).map_err(|e| CoreError::WeightFormat(e.to_string()))?;
-        let meta = header.metadata().clone().unwrap_or_default();
-        let format = meta_get(&meta, "format")?;
-        if format != FORMAT {
-            return Err(CoreError::WeightMetadata {
-                key: "format".into(),
-                problem: format!("expected {FORMAT}, found {format}"),
-            });
-        }
-        let patch_size: usize = meta_parse(&meta, "patch_size")?;
-        if patch_size % 2 == 0 || patch_size == 0 || patch_size > 15 {
-            return Err(CoreError::WeightMetadata {
-                key: "patch_size".into(),
-                problem: format!("must be odd and at most 15, found {patch_size}"),
-            });
-        }
-        let resolution_m = match meta_get(&meta, "resolution_m")? {
-            "unitless" => None,
-            _ => Some(meta_parse::<f32>(&meta, "resolution_m")?),
-        };
-        let scale_text = meta_get(&meta, "height_scale")?;
-        let scale_text = if scale_text == "max_climb" {
-            "max_climb*1"
-        } else {
-            scale_text
-        };
-        let height_scale = match scale_text.strip_prefix("max_climb*") {
-            Some(fraction) => {
-                let f: f32 = fraction.parse().map_err(|_| CoreError::WeightMetadata {
-                    key: "height_scale".into(),
-                    problem: format!("cannot parse the fraction in max_climb*{fraction}"),
-                })?;
-                if !(f.is_finite() && f > 0.0) {
-                    return Err(CoreError::WeightMetadata {
-                        key: "height_scale".into(),
-                        problem: format!("fraction must be positive, found {f}"),
-                    });
-                }
-                HeightScale::MaxClimb(f)
-            }
-            None => {
-                let s: f32 = meta_parse(&meta, "height_scale")?;
-                if !(s.is_finite() && s > 0.0) {
-                    return Err(CoreError::WeightMetadata {
-                        key: "height_scale".into(),
-                        problem: format!("must be positive, found {s}"),
-                    });
-                }
-                HeightScale::Metres(s)
-            }
-        };
-        let clip: f32 = meta_parse(&meta, "clip")?;
-        if !(clip.is_finite() && clip > 0.0) {
-            return Err(CoreError::WeightMetadata {
-                key: "clip".into(),
-                problem: format!("must be positive and finite, found {clip}"),
-            });
-        }
-        if let Some(r) = resolution_m {
-            if !(r.is_finite() && r > 0.0) {
-                return Err(CoreError::WeightMetadata {
-                    key: "resolution_m".into(),
-                    problem: format!("must be positive, found {r}"),
-                });
-            }
-        }
-        let n_layers: usize = meta_parse(&meta, "layers")?;
+        let map = header.metadata().clone().unwrap_or_default();
+        let meta = read_meta(&map)?;
+        let n_layers: usize = meta_parse(&map, "layers")?;
         if n_layers == 0 || n_layers * 2 > tensors.len() {
-            return Err(CoreError::WeightMetadata {
-                key: "layers".into(),
-                problem: format!(
+            return Err(bad_meta(
+                "layers",
+                format!(
                     "{n_layers} layers, but the file holds {} tensors",
                     tensors.len()
                 ),
-            });
+            ));
         }
-        let mut training: Vec<(String, String)> = meta
-            .iter()
-            .filter_map(|(k, v)| k.strip_prefix("train.").map(|k| (k.to_string(), v.clone())))
-            .collect();
-        training.sort();
-        let meta = ModelMeta {
-            environment: meta_get(&meta, "environment")?.into(),
-            mechanism: meta_get(&meta, "mechanism")?.into(),
-            actions: meta_get(&meta, "actions")?.into(),
-            patch_size,
-            resolution_m,
-            height_scale,
-            clip,
-            training,
-        };
-        let read = |name: &str, shape: &[usize]| -> Result<Vec<f32>, CoreError> {
-            let t = tensors.tensor(name).map_err(|_| CoreError::WeightTensor {
-                name: name.into(),
-                problem: "missing".into(),
-            })?;
-            if t.dtype() != Dtype::F32 || t.shape() != shape {
-                return Err(CoreError::WeightTensor {
-                    name: name.into(),
-                    problem: format!(
-                        "expected F32 {shape:?}, found {:?} {:?}",
-                        t.dtype(),
-                        t.shape()
-                    ),
-                });
-            }
-            Ok(t.data()
-                .chunks_exact(4)
-                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-                .collect())
-        };
-        let mut layers = Vec::with_capacity(n_layers);
-        let mut inputs = 2 * patch_size * patch_size;
-        for i in 0..n_layers {
-            let name = format!("layers.{i}.weight");
-            let shape = tensors
-                .tensor(&name)
-                .map_err(|_| CoreError::WeightTensor {
-                    name: name.clone(),
-                    problem: "missing".into(),
-                })?
-                .shape()
-                .to_vec();
-            if shape.len() != 2 || shape[1] != inputs || shape[0] == 0 || shape[0] > MAX_WIDTH {
-                return Err(CoreError::WeightTensor {
-                    name,
-                    problem: format!("expected [_, {inputs}], found {shape:?}"),
-                });
-            }
-            let outputs = shape[0];
-            layers.push(Dense {
-                inputs,
-                outputs,
-                weight: read(&name, &[outputs, inputs])?,
-                bias: read(&format!("layers.{i}.bias"), &[outputs])?,
-            });
-            inputs = outputs;
-        }
+        let layers = read_layers(&tensors, n_layers, meta.patch_size)?;
         let model = Self {
             meta,
             mlp: Mlp { layers },
         };
-        // The mechanism fixes the action set: names, count and patch size must fit it.
-        let set = model
-            .action_set()
-            .ok_or_else(|| CoreError::WeightMetadata {
-                key: "mechanism".into(),
-                problem: format!(
-                    "expected news, moore or hexapod (with a numeric resolution_m), found {}",
-                    model.meta.mechanism
-                ),
-            })?;
-        if set.names() != model.meta.actions {
-            return Err(CoreError::WeightMetadata {
-                key: "actions".into(),
-                problem: format!(
-                    "{} does not match mechanism {}",
-                    model.meta.actions, model.meta.mechanism
-                ),
-            });
-        }
-        if patch_size < 2 * set.reach() + 1 {
-            return Err(CoreError::WeightMetadata {
-                key: "patch_size".into(),
-                problem: format!("{patch_size} cannot hold moves of reach {}", set.reach()),
-            });
-        }
-        let want = model.num_actions() * patch_size * patch_size;
-        if model.mlp.outputs() != want {
-            return Err(CoreError::WeightTensor {
-                name: format!("layers.{}.weight", n_layers.saturating_sub(1)),
-                problem: format!(
-                    "{} outputs, but {} actions x {patch_size}^2 = {want}",
-                    model.mlp.outputs(),
-                    model.num_actions()
-                ),
-            });
-        }
+        model.check_fits_mechanism()?;
         Ok(model)
     }
+
+    /// The mechanism fixes the action set: names, count and patch size must
+    /// fit it, and the last layer must give one patch of logits per action.
+    fn check_fits_mechanism(&self) -> Result<(), CoreError> {
+        let m = &self.meta;
+        let set = self.action_set().ok_or_else(|| {
+            bad_meta(
+                "mechanism",
+                format!(
+                    "expected news, moore or hexapod (with a numeric resolution_m), found {}",
+                    m.mechanism
+                ),
+            )
+        })?;
+        if set.names() != m.actions {
+            return Err(bad_meta(
+                "actions",
+                format!("{} does not match mechanism {}", m.actions, m.mechanism),
+            ));
+        }
+        let patch_size = m.patch_size;
+        if patch_size < 2 * set.reach() + 1 {
+            return Err(bad_meta(
+                "patch_size",
+                format!("{patch_size} cannot hold moves of reach {}", set.reach()),
+            ));
+        }
+        let want = self.num_actions() * patch_size * patch_size;
+        if self.mlp.outputs() != want {
+            return Err(CoreError::WeightTensor {
+                name: format!("layers.{}.weight", self.mlp.layers.len().saturating_sub(1)),
+                problem: format!(
+                    "{} outputs, but {} actions x {patch_size}^2 = {want}",
+                    self.mlp.outputs(),
+                    self.num_actions()
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+fn bad_meta(key: &str, problem: String) -> CoreError {
+    CoreError::WeightMetadata {
+        key: key.into(),
+        problem,
+    }
+}
+
+/// A metadata value that must be positive and finite.
+fn positive(key: &str, value: f32, problem: &str) -> Result<f32, CoreError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(bad_meta(key, format!("{problem}, found {value}")))
+    }
+}
+
+/// The model's metadata, every field checked.
+fn read_meta(map: &HashMap<String, String>) -> Result<ModelMeta, CoreError> {
+    let format = meta_get(map, "format")?;
+    if format != FORMAT {
+        return Err(bad_meta(
+            "format",
+            format!("expected {FORMAT}, found {format}"),
+        ));
+    }
+    let patch_size: usize = meta_parse(map, "patch_size")?;
+    if patch_size % 2 == 0 || patch_size == 0 || patch_size > 15 {
+        return Err(bad_meta(
+            "patch_size",
+            format!("must be odd and at most 15, found {patch_size}"),
+        ));
+    }
+    let resolution_m = match meta_get(map, "resolution_m")? {
+        "unitless" => None,
+        _ => Some(meta_parse::<f32>(map, "resolution_m")?),
+    };
+    let height_scale = read_height_scale(map)?;
+    let clip = positive(
+        "clip",
+        meta_parse(map, "clip")?,
+        "must be positive and finite",
+    )?;
+    if let Some(r) = resolution_m {
+        positive("resolution_m", r, "must be positive")?;
+    }
+    let mut training: Vec<(String, String)> = map
+        .iter()
+        .filter_map(|(k, v)| k.strip_prefix("train.").map(|k| (k.to_string(), v.clone())))
+        .collect();
+    training.sort();
+    Ok(ModelMeta {
+        environment: meta_get(map, "environment")?.into(),
+        mechanism: meta_get(map, "mechanism")?.into(),
+        actions: meta_get(map, "actions")?.into(),
+        patch_size,
+        resolution_m,
+        height_scale,
+        clip,
+        training,
+    })
+}
+
+/// `height_scale`: `max_climb` (a fraction of 1), `max_climb*<fraction>` or
+/// metres.
+fn read_height_scale(map: &HashMap<String, String>) -> Result<HeightScale, CoreError> {
+    let text = meta_get(map, "height_scale")?;
+    let text = if text == "max_climb" {
+        "max_climb*1"
+    } else {
+        text
+    };
+    match text.strip_prefix("max_climb*") {
+        Some(fraction) => {
+            let f: f32 = fraction.parse().map_err(|_| {
+                bad_meta(
+                    "height_scale",
+                    format!("cannot parse the fraction in max_climb*{fraction}"),
+                )
+            })?;
+            positive("height_scale", f, "fraction must be positive").map(HeightScale::MaxClimb)
+        }
+        None => positive(
+            "height_scale",
+            meta_parse(map, "height_scale")?,
+            "must be positive",
+        )
+        .map(HeightScale::Metres),
+    }
+}
+
+/// One F32 tensor of exactly `shape`.
+fn read_tensor(
+    tensors: &SafeTensors<'_>,
+    name: &str,
+    shape: &[usize],
+) -> Result<Vec<f32>, CoreError> {
+    let t = tensors.tensor(name).map_err(|_| CoreError::WeightTensor {
+        name: name.into(),
+        problem: "missing".into(),
+    })?;
+    if t.dtype() != Dtype::F32 || t.shape() != shape {
+        return Err(CoreError::WeightTensor {
+            name: name.into(),
+            problem: format!(
+                "expected F32 {shape:?}, found {:?} {:?}",
+                t.dtype(),
+                t.shape()
+            ),
+        });
+    }
+    Ok(t.data()
+        .chunks_exact(4)
+        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect())
+}
+
+/// The dense layers, each taking the previous one's outputs (the first the
+/// `2 * F * F` patch inputs).
+fn read_layers(
+    tensors: &SafeTensors<'_>,
+    n_layers: usize,
+    patch_size: usize,
+) -> Result<Vec<Dense>, CoreError> {
+    let mut layers = Vec::with_capacity(n_layers);
+    let mut inputs = 2 * patch_size * patch_size;
+    for i in 0..n_layers {
+        let name = format!("layers.{i}.weight");
+        let shape = tensors
+            .tensor(&name)
+            .map_err(|_| CoreError::WeightTensor {
+                name: name.clone(),
+                problem: "missing".into(),
+            })?
+            .shape()
+            .to_vec();
+        if shape.len() != 2 || shape[1] != inputs || shape[0] == 0 || shape[0] > MAX_WIDTH {
+            return Err(CoreError::WeightTensor {
+                name,
+                problem: format!("expected [_, {inputs}], found {shape:?}"),
+            });
+        }
+        let outputs = shape[0];
+        layers.push(Dense {
+            inputs,
+            outputs,
+            weight: read_tensor(tensors, &name, &[outputs, inputs])?,
+            bias: read_tensor(tensors, &format!("layers.{i}.bias"), &[outputs])?,
+        });
+        inputs = outputs;
+    }
+    Ok(layers)
 }

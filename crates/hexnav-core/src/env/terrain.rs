@@ -69,10 +69,26 @@ fn quantise(h: &mut [f32], quantum_m: Option<f32>) {
 /// raised steps, walls with gaps and holes, and a goal on ground.
 pub fn generate(m: usize, options: TerrainOptions, rng: &mut impl Rng) -> Terrain {
     let c = options.climb_m;
-    let mf = m as f32;
     let mut h = vec![0.0f32; m * m];
+    add_hills(&mut h, m, c, rng);
+    // Terraces: quantise the hills into flat levels.
+    if rng.random_bool(0.35) {
+        let level = rng.random_range(0.4..2.0) * c;
+        for v in &mut h {
+            *v = (*v / level).round() * level;
+        }
+    }
+    add_steps(&mut h, m, c, rng);
+    add_walls(&mut h, m, c, rng);
+    add_holes(&mut h, m, rng);
+    quantise(&mut h, options.quantum_m);
+    with_goal_on_ground(h, m, rng)
+}
 
-    // Smooth hills: a few Gaussian bumps and dips whose slopes straddle the limit.
+/// Smooth hills: a few Gaussian bumps and dips whose slopes straddle the
+/// limit `c`.
+fn add_hills(h: &mut [f32], m: usize, c: f32, rng: &mut impl Rng) {
+    let mf = m as f32;
     let hills = rng.random_range(0..=(2 + m / 6).min(12));
     for _ in 0..hills {
         let (cr, cc) = (rng.random_range(0.0..mf), rng.random_range(0.0..mf));
@@ -87,16 +103,10 @@ pub fn generate(m: usize, options: TerrainOptions, rng: &mut impl Rng) -> Terrai
             }
         }
     }
+}
 
-    // Terraces: quantise the hills into flat levels.
-    if rng.random_bool(0.35) {
-        let level = rng.random_range(0.4..2.0) * c;
-        for v in &mut h {
-            *v = (*v / level).round() * level;
-        }
-    }
-
-    // Raised or sunken rectangular steps.
+/// Raised or sunken rectangular steps.
+fn add_steps(h: &mut [f32], m: usize, c: f32, rng: &mut impl Rng) {
     let steps = rng.random_range(0..=(1 + m / 5).min(10));
     for _ in 0..steps {
         let (r0, c0) = (rng.random_range(0..m), rng.random_range(0..m));
@@ -111,8 +121,10 @@ pub fn generate(m: usize, options: TerrainOptions, rng: &mut impl Rng) -> Terrai
             }
         }
     }
+}
 
-    // Walls with gaps: straight runs far above the limit, with 1-2 openings.
+/// Walls with gaps: straight runs far above the limit, with 1-2 openings.
+fn add_walls(h: &mut [f32], m: usize, c: f32, rng: &mut impl Rng) {
     let walls = rng.random_range(0..=(m / 10).min(4));
     for _ in 0..walls {
         let horizontal = rng.random_bool(0.5);
@@ -134,8 +146,11 @@ pub fn generate(m: usize, options: TerrainOptions, rng: &mut impl Rng) -> Terrai
             h[idx] += 8.0 * c;
         }
     }
+}
 
-    // Holes: patches with no ground.
+/// Holes: round patches with no ground.
+fn add_holes(h: &mut [f32], m: usize, rng: &mut impl Rng) {
+    let mf = m as f32;
     let holes = rng.random_range(0..=(m / 8).min(6));
     for _ in 0..holes {
         let (cr, cc) = (rng.random_range(0..m) as f32, rng.random_range(0..m) as f32);
@@ -148,10 +163,11 @@ pub fn generate(m: usize, options: TerrainOptions, rng: &mut impl Rng) -> Terrai
             }
         }
     }
+}
 
-    quantise(&mut h, options.quantum_m);
-
-    // A goal on ground (if the holes ate everything, restore one cell).
+/// The terrain with a goal on ground (if the holes ate everything, one cell
+/// is restored).
+fn with_goal_on_ground(mut h: Vec<f32>, m: usize, rng: &mut impl Rng) -> Terrain {
     let ground: Vec<usize> = (0..m * m).filter(|&i| h[i].is_finite()).collect();
     let goal_index = if ground.is_empty() {
         let i = rng.random_range(0..m * m);

@@ -228,44 +228,9 @@ impl Kernels {
             cache.clear();
         }
         let old_slots = cache.index.len();
-        cache.hits = 0;
-        cache.misses = 0;
-
-        // Encode every state's patch; new distinct patches get the next slots.
-        let mut scratch = vec![0.0f32; len];
-        let mut cell_slot: Vec<(Cell, u32)> = Vec::with_capacity(map.len());
-        let mut collided: Vec<(Cell, Vec<f32>)> = Vec::new();
-        let mut placeholders: Vec<Cell> = Vec::new();
-        for i in 0..map.len() {
-            let cell = map.cell(i);
-            if !map[cell].is_finite() {
-                continue;
-            }
-            if placeholder.get(i).copied().unwrap_or(false) {
-                placeholders.push(cell);
-                continue;
-            }
-            encoding.encode_level(map, cell, level, &mut scratch);
-            let h = patch_hash(&scratch);
-            let next = cache.index.len() as u32;
-            let slot = *cache.index.entry(h).or_insert(next);
-            if slot == next {
-                cache.inputs.extend_from_slice(&scratch);
-            } else {
-                let s = slot as usize;
-                if !same_bits(&cache.inputs[s * len..(s + 1) * len], &scratch) {
-                    // A hash collision with a different patch: evaluate it alone.
-                    collided.push((cell, scratch.clone()));
-                    continue;
-                }
-                if s < old_slots {
-                    cache.hits += 1;
-                }
-            }
-            cell_slot.push((cell, slot));
-        }
+        let states = encode_states(map, &encoding, cache, placeholder, level);
         let new_slots = cache.index.len() - old_slots;
-        cache.misses = new_slots + collided.len();
+        cache.misses = new_slots + states.collided.len();
         let fresh = infer_sparse(model, &cache.inputs[old_slots * len..], new_slots, options);
         let kernels = cache
             .kernels
@@ -274,19 +239,19 @@ impl Kernels {
 
         // One table entry per distinct patch.
         let mut placed = vec![NOT_A_STATE; kernels.len()];
-        for (cell, slot) in cell_slot {
+        for (cell, slot) in states.cell_slot {
             let id = &mut placed[slot as usize];
             if *id == NOT_A_STATE {
                 *id = builder.push(kernels.get(slot as usize));
             }
             builder.assign(cell, *id);
         }
-        for (cell, input) in &collided {
+        for (cell, input) in &states.collided {
             let alone = infer_sparse(model, input, 1, options);
             let id = builder.push(alone.get(0));
             builder.assign(*cell, id);
         }
-        if !placeholders.is_empty() {
+        if !states.placeholders.is_empty() {
             let centre = ((2 * radius + 1) * (2 * radius + 1) / 2) as u8;
             let entries = vec![(centre, 1.0f32); a_count];
             let starts: Vec<u32> = (0..=a_count as u32).collect();
@@ -294,12 +259,72 @@ impl Kernels {
                 starts: &starts,
                 entries: &entries,
             });
-            for cell in placeholders {
+            for cell in states.placeholders {
                 builder.assign(cell, id);
             }
         }
         builder.finish()
     }
+}
+
+/// Every state's patch, encoded and looked up in the cache.
+struct EncodedStates {
+    /// States whose patch has a cache slot (new patches got the next slots).
+    cell_slot: Vec<(Cell, u32)>,
+    /// States whose patch collided in hash with a different one, with the
+    /// patch: evaluated alone.
+    collided: Vec<(Cell, Vec<f32>)>,
+    /// States that share the placeholder kernel.
+    placeholders: Vec<Cell>,
+}
+
+/// Encodes every state's patch; new distinct patches get the next cache
+/// slots (their inputs appended to the cache), repeats count as hits.
+fn encode_states(
+    map: &HeightMap,
+    encoding: &crate::capability::PatchEncoding,
+    cache: &mut PatchCache,
+    placeholder: &[bool],
+    level: &[bool],
+) -> EncodedStates {
+    let len = encoding.input_len();
+    let old_slots = cache.index.len();
+    cache.hits = 0;
+    cache.misses = 0;
+    let mut scratch = vec![0.0f32; len];
+    let mut out = EncodedStates {
+        cell_slot: Vec::with_capacity(map.len()),
+        collided: Vec::new(),
+        placeholders: Vec::new(),
+    };
+    for i in 0..map.len() {
+        let cell = map.cell(i);
+        if !map[cell].is_finite() {
+            continue;
+        }
+        if placeholder.get(i).copied().unwrap_or(false) {
+            out.placeholders.push(cell);
+            continue;
+        }
+        encoding.encode_level(map, cell, level, &mut scratch);
+        let h = patch_hash(&scratch);
+        let next = cache.index.len() as u32;
+        let slot = *cache.index.entry(h).or_insert(next);
+        if slot == next {
+            cache.inputs.extend_from_slice(&scratch);
+        } else {
+            let s = slot as usize;
+            if !same_bits(&cache.inputs[s * len..(s + 1) * len], &scratch) {
+                out.collided.push((cell, scratch.clone()));
+                continue;
+            }
+            if s < old_slots {
+                cache.hits += 1;
+            }
+        }
+        out.cell_slot.push((cell, slot));
+    }
+    out
 }
 
 #[cfg(test)]

@@ -27,12 +27,9 @@ impl Kernels {
         class: impl Fn(Cell) -> Option<u64>,
         outcome: impl Fn(Cell, usize) -> Option<Option<(i32, i32)>>,
     ) {
-        let a_count = self.num_actions;
-        let pc = self.padded_cols() as i64;
         let mut interned: FxHashMap<u64, u32> = FxHashMap::default();
         let mut by_class: FxHashMap<u64, u32> = FxHashMap::default();
-        let mut rows: Vec<(usize, usize, f32)> = Vec::with_capacity(a_count);
-        let mut entries: Vec<(i32, f32)> = Vec::new();
+        let mut new = NewKernel::default();
         for &cell in cells {
             if cell.row >= self.rows || cell.col >= self.cols {
                 continue;
@@ -47,75 +44,112 @@ impl Kernels {
                 self.kernel_of[p] = *id;
                 continue;
             }
-            // The new kernel: per action a range of `entries` and p_self.
-            rows.clear();
-            entries.clear();
-            let mut changed = false;
-            for a in 0..a_count {
-                let ka = k as usize * a_count + a;
-                let first = entries.len();
-                let p_self = match outcome(cell, a) {
-                    Some(Some((dr, dc))) => {
-                        entries.push((dr * pc as i32 + dc, 1.0));
-                        changed = true;
-                        0.0
-                    }
-                    Some(None) => {
-                        changed = true;
-                        1.0
-                    }
-                    None => {
-                        for e in self.starts[ka] as usize..self.starts[ka + 1] as usize {
-                            entries.push((self.delta[e], self.prob[e]));
-                        }
-                        self.p_self[ka]
-                    }
-                };
-                rows.push((first, entries.len(), p_self));
-            }
-            if !changed {
+            if !new.build(self, k, |a| outcome(cell, a)) {
                 continue;
             }
-            let mut hasher = FxHasher::default();
-            for &(a, b, p_self) in &rows {
-                (b - a, p_self.to_bits()).hash(&mut hasher);
-            }
-            for &(d, pr) in &entries {
-                (d, pr.to_bits()).hash(&mut hasher);
-            }
-            let key = hasher.finish();
-            let same = |id: u32| {
-                rows.iter().enumerate().all(|(a, &(first, end, p_self))| {
-                    let ka = id as usize * a_count + a;
-                    let (s0, s1) = (self.starts[ka] as usize, self.starts[ka + 1] as usize);
-                    self.p_self[ka].to_bits() == p_self.to_bits()
-                        && s1 - s0 == end - first
-                        && (s0..s1).zip(first..end).all(|(e, i)| {
-                            self.delta[e] == entries[i].0
-                                && self.prob[e].to_bits() == entries[i].1.to_bits()
-                        })
-                })
-            };
-            let id = match interned.get(&key) {
-                Some(&id) if same(id) => id,
+            let hash = new.hash();
+            let id = match interned.get(&hash) {
+                Some(&id) if new.equals(self, id) => id,
                 _ => {
-                    let id = self.num_kernels() as u32;
-                    for &(first, end, p_self) in &rows {
-                        for &(d, pr) in &entries[first..end] {
-                            self.delta.push(d);
-                            self.prob.push(pr);
-                        }
-                        self.starts.push(self.delta.len() as u32);
-                        self.p_self.push(p_self);
-                    }
-                    interned.entry(key).or_insert(id);
+                    let id = new.push_into(self);
+                    interned.entry(hash).or_insert(id);
                     id
                 }
             };
             self.kernel_of[p] = id;
-            if let Some(c) = class(cell) {
+            if let Some(c) = key {
                 by_class.insert(c, id);
             }
         }
+    }
+}
+
+/// A kernel being built by an override: per action a range of `entries`
+/// (offset, probability) and the probability of staying.
+#[derive(Default)]
+struct NewKernel {
+    rows: Vec<(usize, usize, f32)>,
+    entries: Vec<(i32, f32)>,
+}
+
+impl NewKernel {
+    /// Kernel `k` with `outcome` applied; whether any action changed.
+    fn build(
+        &mut self,
+        kernels: &Kernels,
+        k: u32,
+        outcome: impl Fn(usize) -> Option<Option<(i32, i32)>>,
+    ) -> bool {
+        let a_count = kernels.num_actions;
+        let pc = kernels.padded_cols() as i32;
+        self.rows.clear();
+        self.entries.clear();
+        let mut changed = false;
+        for a in 0..a_count {
+            let ka = k as usize * a_count + a;
+            let first = self.entries.len();
+            let p_self = match outcome(a) {
+                Some(Some((dr, dc))) => {
+                    self.entries.push((dr * pc + dc, 1.0));
+                    changed = true;
+                    0.0
+                }
+                Some(None) => {
+                    changed = true;
+                    1.0
+                }
+                None => {
+                    for e in kernels.starts[ka] as usize..kernels.starts[ka + 1] as usize {
+                        self.entries.push((kernels.delta[e], kernels.prob[e]));
+                    }
+                    kernels.p_self[ka]
+                }
+            };
+            self.rows.push((first, self.entries.len(), p_self));
+        }
+        changed
+    }
+
+    fn hash(&self) -> u64 {
+        let mut hasher = FxHasher::default();
+        for &(a, b, p_self) in &self.rows {
+            (b - a, p_self.to_bits()).hash(&mut hasher);
+        }
+        for &(d, pr) in &self.entries {
+            (d, pr.to_bits()).hash(&mut hasher);
+        }
+        hasher.finish()
+    }
+
+    /// Whether kernel `id` of `kernels` is this one, bit for bit.
+    fn equals(&self, kernels: &Kernels, id: u32) -> bool {
+        let a_count = kernels.num_actions;
+        self.rows
+            .iter()
+            .enumerate()
+            .all(|(a, &(first, end, p_self))| {
+                let ka = id as usize * a_count + a;
+                let (s0, s1) = (kernels.starts[ka] as usize, kernels.starts[ka + 1] as usize);
+                kernels.p_self[ka].to_bits() == p_self.to_bits()
+                    && s1 - s0 == end - first
+                    && (s0..s1).zip(first..end).all(|(e, i)| {
+                        kernels.delta[e] == self.entries[i].0
+                            && kernels.prob[e].to_bits() == self.entries[i].1.to_bits()
+                    })
+            })
+    }
+
+    /// Appends this kernel to `kernels`; its id.
+    fn push_into(&self, kernels: &mut Kernels) -> u32 {
+        let id = kernels.num_kernels() as u32;
+        for &(first, end, p_self) in &self.rows {
+            for &(d, pr) in &self.entries[first..end] {
+                kernels.delta.push(d);
+                kernels.prob.push(pr);
+            }
+            kernels.starts.push(kernels.delta.len() as u32);
+            kernels.p_self.push(p_self);
+        }
+        id
     }
 }
