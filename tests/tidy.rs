@@ -40,8 +40,6 @@ const LONG_FUNCTIONS: &[(&str, &str, usize)] = &[
         "parse_terrain_npz",
         85,
     ),
-    ("crates/hexnav-ros/src/node/mod.rs", "run", 194),
-    ("crates/hexnav-ros/src/peer.rs", "play", 83),
     ("crates/hexnav-train/src/from_bags.rs", "collect_bag", 137),
     ("crates/hexnav-train/src/imitation/mod.rs", "train", 116),
     (

@@ -150,21 +150,17 @@ pub struct PlaySummary {
     pub wall_seconds: f64,
 }
 
-/// Publishes the messages of the bag at `path` on `node`, in log-time
-/// order, paced by their log times (divided by `options.rate`).
-pub async fn play(
+/// A publisher for each of the bag's topics that `only` names (every topic
+/// if empty), with the QoS it was recorded with; `None` for a type with no
+/// wire type here.
+fn open_publishers(
     node: &mut Node,
-    path: &std::path::Path,
-    options: &PlayOptions,
-) -> Result<PlaySummary, anyhow::Error> {
-    if !(options.rate.is_finite() && options.rate > 0.0) {
-        anyhow::bail!("--rate must be a positive number, not {}", options.rate);
-    }
-    let reader = BagReader::open(path)?;
-    let mut publishers: BTreeMap<String, Option<AnyPublisher>> = BTreeMap::new();
-    let mut summary = PlaySummary::default();
+    reader: &BagReader,
+    only: &[String],
+) -> anyhow::Result<BTreeMap<String, Option<AnyPublisher>>> {
+    let mut publishers = BTreeMap::new();
     for t in reader.topics() {
-        if !options.topics.is_empty() && !options.topics.contains(&t.name) {
+        if !only.is_empty() && !only.contains(&t.name) {
             continue;
         }
         let publisher = AnyPublisher::new(node, &t.type_name, &t.name, &recorded_qos(t))?;
@@ -177,6 +173,22 @@ pub async fn play(
         }
         publishers.insert(t.name.clone(), publisher);
     }
+    Ok(publishers)
+}
+
+/// Publishes the messages of the bag at `path` on `node`, in log-time
+/// order, paced by their log times (divided by `options.rate`).
+pub async fn play(
+    node: &mut Node,
+    path: &std::path::Path,
+    options: &PlayOptions,
+) -> Result<PlaySummary, anyhow::Error> {
+    if !(options.rate.is_finite() && options.rate > 0.0) {
+        anyhow::bail!("--rate must be a positive number, not {}", options.rate);
+    }
+    let reader = BagReader::open(path)?;
+    let publishers = open_publishers(node, &reader, &options.topics)?;
+    let mut summary = PlaySummary::default();
     let clock = if options.clock {
         Some(dds::publisher::<Clock>(
             node,

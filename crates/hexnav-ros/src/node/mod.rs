@@ -41,10 +41,12 @@ use hexnav_nav::report::{note_skip, percentile, SkipEntry};
 use hexnav_nav::NavError;
 
 mod inbox;
+mod intake;
 mod outputs;
 mod worker;
 
 use inbox::*;
+use intake::Subscriptions;
 pub use outputs::*;
 use worker::*;
 
@@ -142,35 +144,7 @@ pub async fn run(
         .with_timer(move || clock.elapsed().as_nanos() as u64)
         .with_cancel(Arc::clone(&inbox.cancel));
 
-    // Every parameter, checked on set by the same rules as a file.
-    let current = Arc::new(Mutex::new(params.clone()));
-    let mut options = NodeOptions::new().enable_rosout(true);
-    for (pname, value) in flatten(&params) {
-        options = options.declare_parameter(&pname, value);
-    }
-    let validate_with = Arc::clone(&current);
-    let apply_with = Arc::clone(&current);
-    let apply_inbox = Arc::clone(&inbox);
-    options = options
-        .parameter_validator(Box::new(move |pname, value| {
-            let cur = validate_with
-                .lock()
-                .map_err(|_| "parameters poisoned".to_string())?;
-            check_set(&cur, pname, value).map(|_| ())
-        }))
-        .parameter_set_action(Box::new(move |pname, value| {
-            let mut cur = apply_with
-                .lock()
-                .map_err(|_| "parameters poisoned".to_string())?;
-            let next = check_set(&cur, pname, value)?;
-            if next == *cur {
-                return Ok(());
-            }
-            *cur = next.clone();
-            apply_inbox.with(|s| s.params = Some(next));
-            tracing::info!("parameter {pname} set to {value:?}");
-            Ok(())
-        }));
+    let options = node_options(&params, &inbox);
     let mut node = dds::node(domain, &namespace, &name, options)?;
     if use_sim_time {
         node.set_parameter("use_sim_time", ParameterValue::Boolean(true))
@@ -179,39 +153,8 @@ pub async fn run(
     let spinning = dds::Spinning::start(&mut node)?;
 
     let t = &topics;
-    let points_sub = dds::subscription::<PointCloud2>(&mut node, &t.points, &dds::sensor_data())?;
-    let odom_sub = dds::subscription::<Odometry>(&mut node, &t.odom, &dds::best_effort(50))?;
-    let goal_sub = dds::subscription::<PoseStamped>(&mut node, &t.goal, &dds::reliable(10))?;
-    let tf_sub = dds::subscription::<TFMessage>(&mut node, &t.tf, &dds::best_effort(100))?;
-    let tf_static_sub =
-        dds::subscription::<TFMessage>(&mut node, &t.tf_static, &dds::latched(100))?;
-    let outputs = Outputs {
-        path: Gated::new(
-            dds::publisher(&mut node, &t.path, &dds::latched(1))?,
-            &t.path,
-        ),
-        gait: Gated::new(
-            dds::publisher(&mut node, &t.gait_plan, &dds::latched(1))?,
-            &t.gait_plan,
-        ),
-        map: Gated::new(
-            dds::publisher(&mut node, &t.height_map, &dds::latched(1))?,
-            &t.height_map,
-        ),
-        status: Gated::new(
-            dds::publisher(&mut node, &t.status, &dds::reliable(10))?,
-            &t.status,
-        ),
-        cmd_vel: if t.cmd_vel.is_empty() {
-            None
-        } else {
-            Some(Gated::new(
-                dds::publisher(&mut node, &t.cmd_vel, &dds::reliable(10))?,
-                &t.cmd_vel,
-            ))
-        },
-        cycle_s: params.gaits.cycle_s,
-    };
+    let subs = Subscriptions::open(&mut node, t)?;
+    let outputs = Outputs::open(&mut node, t, params.gaits.cycle_s)?;
     let reader_counts = outputs.reader_counts();
     tracing::info!(
         "node {} on domain {}{}: {} -> {}, {}",
@@ -243,63 +186,9 @@ pub async fn run(
         .name("hexnav-navigator".into())
         .spawn(move || worker.run(worker_inbox))?;
 
-    let mut received: BTreeMap<String, u64> = BTreeMap::new();
-    let mut malformed: BTreeMap<String, SkipEntry> = BTreeMap::new();
-    {
-        let points = points_sub.async_stream();
-        futures::pin_mut!(points);
-        let odom = odom_sub.async_stream();
-        futures::pin_mut!(odom);
-        let goal = goal_sub.async_stream();
-        futures::pin_mut!(goal);
-        let tf = tf_sub.async_stream();
-        futures::pin_mut!(tf);
-        let tf_static = tf_static_sub.async_stream();
-        futures::pin_mut!(tf_static);
-        let mut ticks = tokio::time::interval(tick);
-        ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
-        tokio::pin!(shutdown);
-        loop {
-            // One event per turn; the intake never plans.
-            let (topic, result) = tokio::select! {
-                m = points.next() => (&t.points, m.map(|r| r.map(|(m, _)| Intake::Cloud(m)))),
-                m = odom.next() => (&t.odom, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Odometry(Box::new(m)))))),
-                m = goal.next() => (&t.goal, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Goal(m))))),
-                m = tf.next() => (&t.tf, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Transforms(m, false))))),
-                m = tf_static.next() => (&t.tf_static, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Transforms(m, true))))),
-                _ = ticks.tick() => {
-                    for (topic, count) in &reader_counts {
-                        count.store(node.subscription_count(topic), Ordering::Relaxed);
-                    }
-                    let now = ros_now(&node);
-                    if now > 0 {
-                        inbox.with(|s| s.tick = Some(now));
-                    }
-                    continue;
-                }
-                _ = &mut shutdown => break,
-            };
-            let now = ros_now(&node);
-            match result {
-                None => {
-                    tracing::error!("the {topic} subscription ended");
-                    break;
-                }
-                Some(Err(e)) => {
-                    if note_skip(&mut malformed, topic, || format!("{e:?}")) {
-                        tracing::warn!("{topic}: a message that does not decode, skipped: {e:?}");
-                    }
-                }
-                Some(Ok(msg)) => {
-                    *received.entry(topic.clone()).or_default() += 1;
-                    match msg {
-                        Intake::Cloud(c) => inbox.cloud(now, c),
-                        Intake::Q(q) => inbox.push(now, q),
-                    }
-                }
-            }
-        }
-    }
+    let (received, malformed) = subs
+        .intake(&node, t, &inbox, &reader_counts, tick, shutdown)
+        .await;
     // Shutdown: the Navigator thread publishes a stop and ends.
     let now = ros_now(&node);
     inbox.stop(now);
@@ -311,9 +200,43 @@ pub async fn run(
     // Let the stop reach reliable readers before the writers go.
     tokio::time::sleep(Duration::from_millis(200)).await;
     spinning.stop(&node).await;
-    drop((points_sub, odom_sub, goal_sub, tf_sub, tf_static_sub));
+    drop(subs);
     drop(node);
     Ok(summary)
+}
+
+/// The node's options: every parameter declared, and checked on set by the
+/// same rules as a file; an accepted change reaches the Navigator through
+/// the inbox.
+fn node_options(params: &Params, inbox: &Arc<Inbox>) -> NodeOptions {
+    let current = Arc::new(Mutex::new(params.clone()));
+    let mut options = NodeOptions::new().enable_rosout(true);
+    for (pname, value) in flatten(params) {
+        options = options.declare_parameter(&pname, value);
+    }
+    let validate_with = Arc::clone(&current);
+    let apply_with = current;
+    let apply_inbox = Arc::clone(inbox);
+    options
+        .parameter_validator(Box::new(move |pname, value| {
+            let cur = validate_with
+                .lock()
+                .map_err(|_| "parameters poisoned".to_string())?;
+            check_set(&cur, pname, value).map(|_| ())
+        }))
+        .parameter_set_action(Box::new(move |pname, value| {
+            let mut cur = apply_with
+                .lock()
+                .map_err(|_| "parameters poisoned".to_string())?;
+            let next = check_set(&cur, pname, value)?;
+            if next == *cur {
+                return Ok(());
+            }
+            *cur = next.clone();
+            apply_inbox.with(|s| s.params = Some(next));
+            tracing::info!("parameter {pname} set to {value:?}");
+            Ok(())
+        }))
 }
 
 /// An intake event's payload.

@@ -72,6 +72,39 @@ pub(super) struct Outputs {
 }
 
 impl Outputs {
+    /// Advertises every output topic with its QoS (`cmd_vel` only when its
+    /// topic is set).
+    pub(super) fn open(
+        node: &mut ros2_client::Node,
+        t: &Topics,
+        cycle_s: f64,
+    ) -> anyhow::Result<Self> {
+        Ok(Self {
+            path: Gated::new(dds::publisher(node, &t.path, &dds::latched(1))?, &t.path),
+            gait: Gated::new(
+                dds::publisher(node, &t.gait_plan, &dds::latched(1))?,
+                &t.gait_plan,
+            ),
+            map: Gated::new(
+                dds::publisher(node, &t.height_map, &dds::latched(1))?,
+                &t.height_map,
+            ),
+            status: Gated::new(
+                dds::publisher(node, &t.status, &dds::reliable(10))?,
+                &t.status,
+            ),
+            cmd_vel: if t.cmd_vel.is_empty() {
+                None
+            } else {
+                Some(Gated::new(
+                    dds::publisher(node, &t.cmd_vel, &dds::reliable(10))?,
+                    &t.cmd_vel,
+                ))
+            },
+            cycle_s,
+        })
+    }
+
     /// Each output topic and its reader count, for the intake loop to keep
     /// current.
     pub(super) fn reader_counts(&self) -> Vec<(String, Arc<AtomicUsize>)> {

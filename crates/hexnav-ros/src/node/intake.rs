@@ -1,0 +1,98 @@
+//! The intake: the node's subscriptions and the one `select!` loop that
+//! stamps, counts and queues what they deliver. It never plans.
+
+use super::*;
+
+/// The node's readers.
+pub(super) struct Subscriptions {
+    points: ros2_client::Subscription<PointCloud2>,
+    odom: ros2_client::Subscription<Odometry>,
+    goal: ros2_client::Subscription<PoseStamped>,
+    tf: ros2_client::Subscription<TFMessage>,
+    tf_static: ros2_client::Subscription<TFMessage>,
+}
+
+/// Messages received per topic, and those that did not decode.
+type IntakeCounts = (BTreeMap<String, u64>, BTreeMap<String, SkipEntry>);
+
+impl Subscriptions {
+    /// Subscribes to every input topic with its QoS.
+    pub(super) fn open(node: &mut ros2_client::Node, t: &Topics) -> anyhow::Result<Self> {
+        Ok(Self {
+            points: dds::subscription(node, &t.points, &dds::sensor_data())?,
+            odom: dds::subscription(node, &t.odom, &dds::best_effort(50))?,
+            goal: dds::subscription(node, &t.goal, &dds::reliable(10))?,
+            tf: dds::subscription(node, &t.tf, &dds::best_effort(100))?,
+            tf_static: dds::subscription(node, &t.tf_static, &dds::latched(100))?,
+        })
+    }
+
+    /// One event per turn until `shutdown` completes (or a subscription
+    /// ends): messages go to the inbox, ticks refresh the output reader
+    /// counts and the inbox's clock.
+    pub(super) async fn intake(
+        &self,
+        node: &ros2_client::Node,
+        t: &Topics,
+        inbox: &Inbox,
+        reader_counts: &[(String, Arc<AtomicUsize>)],
+        tick: Duration,
+        shutdown: impl std::future::Future<Output = ()>,
+    ) -> IntakeCounts {
+        let mut received: BTreeMap<String, u64> = BTreeMap::new();
+        let mut malformed: BTreeMap<String, SkipEntry> = BTreeMap::new();
+        let points = self.points.async_stream();
+        futures::pin_mut!(points);
+        let odom = self.odom.async_stream();
+        futures::pin_mut!(odom);
+        let goal = self.goal.async_stream();
+        futures::pin_mut!(goal);
+        let tf = self.tf.async_stream();
+        futures::pin_mut!(tf);
+        let tf_static = self.tf_static.async_stream();
+        futures::pin_mut!(tf_static);
+        let mut ticks = tokio::time::interval(tick);
+        ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+        tokio::pin!(shutdown);
+        loop {
+            let (topic, result) = tokio::select! {
+                m = points.next() => (&t.points, m.map(|r| r.map(|(m, _)| Intake::Cloud(m)))),
+                m = odom.next() => (&t.odom, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Odometry(Box::new(m)))))),
+                m = goal.next() => (&t.goal, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Goal(m))))),
+                m = tf.next() => (&t.tf, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Transforms(m, false))))),
+                m = tf_static.next() => (&t.tf_static, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Transforms(m, true))))),
+                _ = ticks.tick() => {
+                    for (topic, count) in reader_counts {
+                        count.store(node.subscription_count(topic), Ordering::Relaxed);
+                    }
+                    let now = ros_now(node);
+                    if now > 0 {
+                        inbox.with(|s| s.tick = Some(now));
+                    }
+                    continue;
+                }
+                _ = &mut shutdown => break,
+            };
+            let now = ros_now(node);
+            match result {
+                None => {
+                    tracing::error!("the {topic} subscription ended");
+                    break;
+                }
+                Some(Err(e)) => {
+                    if note_skip(&mut malformed, topic, || format!("{e:?}")) {
+                        tracing::warn!("{topic}: a message that does not decode, skipped: {e:?}");
+                    }
+                }
+                Some(Ok(msg)) => {
+                    *received.entry(topic.clone()).or_default() += 1;
+                    match msg {
+                        Intake::Cloud(c) => inbox.cloud(now, c),
+                        Intake::Q(q) => inbox.push(now, q),
+                    }
+                }
+            }
+        }
+        (received, malformed)
+    }
+}
