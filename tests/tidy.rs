@@ -47,11 +47,7 @@ const LONG_FUNCTIONS: &[(&str, &str, usize)] = &[
         "train_with_recorded",
         193,
     ),
-    ("src/commands/eval.rs", "run", 184),
     ("src/commands/learning_curves.rs", "run", 95),
-    ("src/commands/plan.rs", "run", 174),
-    ("src/commands/sim.rs", "run", 123),
-    ("src/commands/train.rs", "run", 175),
     ("src/plot.rs", "learning_curves_png", 106),
     ("src/render.rs", "render_run", 81),
 ];

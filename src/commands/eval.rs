@@ -133,6 +133,10 @@ struct Row {
     policies: Vec<Grid<i8>>,
 }
 
+mod table;
+
+use table::{write_policies, Table};
+
 pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
     let mechanism: Mechanism = args.mechanism.into();
     let env_name = match args.env {
@@ -150,59 +154,27 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
         _ => Dynamics::terrain(1.0),
     };
     let planners = load_planners(&args, env_name, &reference)?;
-    let schedule = match args.schedule {
-        ScheduleName::Prioritised => Schedule::Prioritised,
-        ScheduleName::Jacobi => Schedule::Jacobi,
-    };
+    check_args(&args)?;
     let vi = ViOptions {
-        schedule,
+        schedule: match args.schedule {
+            ScheduleName::Prioritised => Schedule::Prioritised,
+            ScheduleName::Jacobi => Schedule::Jacobi,
+        },
         ..ViOptions::default()
     };
     let kernel_options = KernelOptions {
         prune_below: args.prune.unwrap_or(KernelOptions::default().prune_below),
         symmetrise: args.symmetrise.into(),
     };
-
-    if args.dataset.is_none() {
-        if args.sizes.is_empty() || args.sizes.iter().any(|m| !(4..=2000).contains(m)) {
-            return Err(CliError::Usage(format!(
-                "--sizes must be between 4 and 2000, got {:?}",
-                args.sizes
-            ))
-            .into());
-        }
-        if !(1..=1_000_000).contains(&args.n) {
-            return Err(CliError::Usage(format!(
-                "--n must be between 1 and 1000000, got {}",
-                args.n
-            ))
-            .into());
-        }
-        if !(args.max_climb.is_finite() && args.max_climb > 0.0) {
-            return Err(CliError::Usage(format!(
-                "--max-climb must be positive, got {}",
-                args.max_climb
-            ))
-            .into());
-        }
-        if args.policies_out.is_some() && args.sizes.len() != 1 {
-            return Err(CliError::Usage(
-                "--policies-out needs one test set: a single --sizes value or --dataset".into(),
-            )
-            .into());
-        }
-    }
-    if let Some(p) = args
-        .prune
-        .filter(|p| !(p.is_finite() && (0.0..1.0).contains(p)))
-    {
-        return Err(CliError::Usage(format!("--prune must be in [0, 1), got {p}")).into());
-    }
-
-    let mechanism_label = if args.env == EnvName::Maze {
-        mechanism.name()
-    } else {
-        "moore"
+    let table = Table {
+        env_name,
+        mechanism_label: if args.env == EnvName::Maze {
+            mechanism.name()
+        } else {
+            "moore"
+        },
+        json: args.json,
+        schedule: vi.schedule,
     };
     if !args.json {
         emit("| env | mechanism | m | n | %Opt | %Suc | plan ms (median) | kernels |\n|---|---|---|---|---|---|---|---|")?;
@@ -211,7 +183,6 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
         return Err(CliError::Usage("--policies-out needs one --weights file".into()).into());
     }
     for planner in &planners {
-        let kernels_label = planner.label();
         let setting = Setting {
             env: args.env,
             mechanism,
@@ -230,92 +201,94 @@ pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
             keep_policies: args.policies_out.is_some(),
             quiet,
         };
-        // One test set at a time; generated maps are scored as they are made.
-        let rows: Box<dyn Iterator<Item = anyhow::Result<Row>>> = match &args.dataset {
-            Some(path) => {
-                let (size, climb, maps) = load_dataset(path, args.env, mechanism)?;
-                if maps.is_empty() {
-                    return Err(CliError::Input(format!(
-                        "{}: the test split is empty",
-                        path.display()
-                    ))
-                    .into());
-                }
-                let n = maps.len();
-                Box::new(std::iter::once(evaluate(
-                    size,
-                    climb,
-                    n,
-                    maps.into_iter(),
-                    &setting,
-                )))
-            }
-            None => Box::new(args.sizes.iter().map(|&m| {
-                let maps = generate(
-                    args.env,
-                    mechanism,
-                    m,
-                    args.n,
-                    args.seed,
-                    args.max_climb,
-                    args.continuous,
-                );
-                evaluate((m, m), args.max_climb, args.n, maps, &setting)
-            })),
-        };
-        for row in rows {
+        for row in rows(&args, &setting)? {
             let row = row?;
-            let (rows_m, cols_m) = row.size;
-            if args.json {
-                emit(
-                &serde_json::json!({
-                    "env": env_name,
-                    "mechanism": mechanism_label,
-                    "size": rows_m,
-                    "cols": cols_m,
-                    "n": row.n,
-                    "states": row.score.states,
-                    "pct_opt": row.score.pct_opt(),
-                    "pct_suc": row.score.pct_suc(),
-                    "plan_ms_median": row.plan_ms_median,
-                    "kernels": kernels_label,
-                    "prune": matches!(planner, Planner::Cin(_)).then_some(setting.kernel_options.prune_below),
-                    "schedule": format!("{:?}", schedule).to_lowercase(),
-                })
-                .to_string(),
-            )?;
-            } else {
-                let m = if rows_m == cols_m {
-                    rows_m.to_string()
-                } else {
-                    format!("{rows_m}x{cols_m}")
-                };
-                emit(&format!(
-                "| {env_name} | {mechanism_label} | {m} | {} | {:.2} | {:.2} | {:.3} | {kernels_label}{} |",
-                row.n,
-                row.score.pct_opt(),
-                row.score.pct_suc(),
-                row.plan_ms_median,
-                match planner {
-                    Planner::Cin(_) if setting.kernel_options.prune_below != KernelOptions::default().prune_below =>
-                        format!(" (prune {})", setting.kernel_options.prune_below),
-                    _ => String::new(),
-                }
-            ))?;
-            }
+            table.emit_row(&row, &setting)?;
             if let Some(out) = &args.policies_out {
-                let flat: Vec<i8> = row
-                    .policies
-                    .iter()
-                    .flat_map(|p| p.as_slice().iter().copied())
-                    .collect();
-                let bytes =
-                    formats::npy::write_npy_i8(&[row.policies.len(), rows_m, cols_m], &flat);
-                std::fs::write(out, bytes).with_context(|| format!("writing {}", out.display()))?;
+                write_policies(out, &row)?;
             }
         }
     }
     Ok(())
+}
+
+/// The command-line values clap cannot check.
+fn check_args(args: &EvalArgs) -> Result<(), CliError> {
+    if args.dataset.is_none() {
+        if args.sizes.is_empty() || args.sizes.iter().any(|m| !(4..=2000).contains(m)) {
+            return Err(CliError::Usage(format!(
+                "--sizes must be between 4 and 2000, got {:?}",
+                args.sizes
+            )));
+        }
+        if !(1..=1_000_000).contains(&args.n) {
+            return Err(CliError::Usage(format!(
+                "--n must be between 1 and 1000000, got {}",
+                args.n
+            )));
+        }
+        if !(args.max_climb.is_finite() && args.max_climb > 0.0) {
+            return Err(CliError::Usage(format!(
+                "--max-climb must be positive, got {}",
+                args.max_climb
+            )));
+        }
+        if args.policies_out.is_some() && args.sizes.len() != 1 {
+            return Err(CliError::Usage(
+                "--policies-out needs one test set: a single --sizes value or --dataset".into(),
+            ));
+        }
+    }
+    if let Some(p) = args
+        .prune
+        .filter(|p| !(p.is_finite() && (0.0..1.0).contains(p)))
+    {
+        return Err(CliError::Usage(format!(
+            "--prune must be in [0, 1), got {p}"
+        )));
+    }
+    Ok(())
+}
+
+/// The scored rows of one planner: one test set at a time (the dataset's,
+/// or one generated set per size, scored as its maps are made).
+fn rows<'a>(
+    args: &'a EvalArgs,
+    setting: &'a Setting<'a>,
+) -> anyhow::Result<Box<dyn Iterator<Item = anyhow::Result<Row>> + 'a>> {
+    let mechanism = setting.mechanism;
+    Ok(match &args.dataset {
+        Some(path) => {
+            let (size, climb, maps) = load_dataset(path, args.env, mechanism)?;
+            if maps.is_empty() {
+                return Err(CliError::Input(format!(
+                    "{}: the test split is empty",
+                    path.display()
+                ))
+                .into());
+            }
+            let n = maps.len();
+            Box::new(std::iter::once(evaluate(
+                size,
+                climb,
+                n,
+                maps.into_iter(),
+                setting,
+            )))
+        }
+        None => Box::new(args.sizes.iter().map(move |&m| {
+            let maps = generate(
+                args.env,
+                mechanism,
+                m,
+                args.n,
+                args.seed,
+                args.max_climb,
+                args.continuous,
+            );
+            evaluate((m, m), args.max_climb, args.n, maps, setting)
+        })),
+    })
 }
 
 /// The pruning threshold an end-to-end module was calibrated with, if any.

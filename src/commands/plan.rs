@@ -138,20 +138,8 @@ fn load_map(path: &Path, resolution_m: f32) -> anyhow::Result<LoadedMap> {
 
 pub fn run(args: PlanArgs) -> anyhow::Result<()> {
     let started = Instant::now();
-    if !(args.resolution.is_finite() && args.resolution > 0.0) {
-        return Err(CliError::Usage(format!(
-            "--resolution must be positive, got {}",
-            args.resolution
-        ))
-        .into());
-    }
-    if !(args.max_climb.is_finite() && args.max_climb > 0.0) {
-        return Err(CliError::Usage(format!(
-            "--max-climb must be positive, got {}",
-            args.max_climb
-        ))
-        .into());
-    }
+    check_positive("--resolution", args.resolution)?;
+    check_positive("--max-climb", args.max_climb)?;
     let (map_path, start_text, goal_text) = match &args.map {
         Some(p) => (
             p.clone(),
@@ -170,66 +158,20 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
     };
     let map = load_map(&map_path, args.resolution)?;
     let env = args.env.unwrap_or(map.default_env);
-    let to_cell = |(x, y): (f64, f64), what: &str| -> anyhow::Result<Cell> {
-        let (cx, cy) = if args.metres {
-            (
-                ((x - map.origin.0) / map.resolution_m).floor(),
-                ((y - map.origin.1) / map.resolution_m).floor(),
-            )
-        } else {
-            if x.fract() != 0.0 || y.fract() != 0.0 {
-                return Err(CliError::Usage(format!(
-                    "--{what} {x},{y}: cells are whole numbers (use --metres for metres)"
-                ))
-                .into());
-            }
-            (x, y)
-        };
-        let (cols, rows) = (map.heights.cols() as f64, map.heights.rows() as f64);
-        if cx < 0.0 || cy < 0.0 || cx >= cols || cy >= rows {
-            return Err(CliError::OffMap(format!(
-                "--{what} {x},{y} is outside the {} x {} cell map",
-                map.heights.cols(),
-                map.heights.rows()
-            ))
-            .into());
-        }
-        Ok(Cell::new(cy as usize, cx as usize))
-    };
-    let start = to_cell(parse_xy(&start_text, "start")?, "start")?;
-    let goal = to_cell(parse_xy(&goal_text, "goal")?, "goal")?;
+    let start = cell_of(&map, parse_xy(&start_text, "start")?, "start", args.metres)?;
+    let goal = cell_of(&map, parse_xy(&goal_text, "goal")?, "goal", args.metres)?;
 
-    let (dynamics, env_name, default_weights, climb, resolution) = match env {
-        EnvName::Hexapod => (
-            Dynamics::hexapod(map.resolution_m as f32, 0.0),
-            "hexapod",
-            "capability-hexapod.safetensors".to_string(),
-            f32::INFINITY,
-            Some(map.resolution_m as f32),
-        ),
-        EnvName::Terrain => (
-            Dynamics::terrain(args.max_climb),
-            "terrain",
-            "capability-terrain.safetensors".into(),
-            args.max_climb,
-            None,
-        ),
-        EnvName::Maze => {
-            let m: Mechanism = args.mechanism.into();
-            (
-                Dynamics::maze(m),
-                "maze",
-                format!("capability-maze-{}.safetensors", m.name()),
-                f32::INFINITY,
-                None,
-            )
-        }
-    };
+    let setup = EnvSetup::new(env, &args, map.resolution_m);
     let weights = args
         .weights
         .clone()
-        .unwrap_or_else(|| super::params_dir().join(default_weights));
-    let model = super::load_model(&weights, env_name, &dynamics.actions, resolution)?;
+        .unwrap_or_else(|| super::params_dir().join(&setup.default_weights));
+    let model = super::load_model(
+        &weights,
+        setup.env_name,
+        &setup.dynamics.actions,
+        setup.resolution,
+    )?;
     let loaded_ms = started.elapsed().as_secs_f64() * 1e3;
 
     let t = Instant::now();
@@ -237,7 +179,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
     let kernels = Kernels::from_model(
         &map.heights,
         &model,
-        climb,
+        setup.climb,
         KernelOptions::default(),
         &mut cache,
     );
@@ -254,21 +196,47 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
     let plan_ms = t.elapsed().as_secs_f64() * 1e3;
     let result = result.with_context(|| format!("planning on {}", map_path.display()))?;
 
+    let timings = [loaded_ms, kernels_ms, plan_ms];
+    let out = plan_json(
+        &map_path,
+        &map,
+        &setup,
+        (start, goal),
+        &result,
+        cache.misses,
+        timings,
+    );
+    emit(&serde_json::to_string_pretty(&out)?)?;
+    if let Some(png) = &args.png {
+        write_png(png, &map, &result, start, goal)?;
+    }
+    Ok(())
+}
+
+/// The plan as `hexnav plan` prints it: the path in cells and metres, its
+/// actions and cost, the value iteration's effort and the timings (load,
+/// kernels, value iteration and path) [ms].
+fn plan_json(
+    map_path: &std::path::Path,
+    map: &LoadedMap,
+    setup: &EnvSetup,
+    (start, goal): (Cell, Cell),
+    result: &hexnav::core::planner::Plan,
+    distinct_patches: usize,
+    [loaded_ms, kernels_ms, plan_ms]: [f64; 3],
+) -> serde_json::Value {
     let path = &result.path;
-    let cost: f32 = path
-        .actions
-        .iter()
-        .map(|&a| dynamics.actions.actions[a].cost)
-        .sum();
+    let actions = &setup.dynamics.actions.actions;
+    let cost: f32 = path.actions.iter().map(|&a| actions[a].cost).sum();
     let centre = |c: &Cell| {
         [
             map.origin.0 + (c.col as f64 + 0.5) * map.resolution_m,
             map.origin.1 + (c.row as f64 + 0.5) * map.resolution_m,
         ]
     };
-    let out = serde_json::json!({
+    serde_json::json!({
         "map": map_path.display().to_string(),
-        "env": env_name,
+        "env": setup.env_name,
         "rows": map.heights.rows(),
         "cols": map.heights.cols(),
         "resolution_m": map.resolution_m,
@@ -278,35 +246,127 @@ pub fn run(args: PlanArgs) -> anyhow::Result<()> {
         "cost": cost,
         "path": path.cells.iter().map(|c| [c.col, c.row]).collect::<Vec<_>>(),
         "path_m": path.cells.iter().map(centre).collect::<Vec<_>>(),
-        "actions": path.actions.iter().map(|&a| dynamics.actions.actions[a].name.clone()).collect::<Vec<_>>(),
+        "actions": path.actions.iter().map(|&a| actions[a].name.clone()).collect::<Vec<_>>(),
         "iterations": result.value_map.iterations,
         "backups": result.value_map.backups,
         "converged": result.value_map.converged,
-        "distinct_patches": cache.misses,
+        "distinct_patches": distinct_patches,
         "timings_ms": {
             "load": loaded_ms,
             "kernels": kernels_ms,
             "value_iteration_and_path": plan_ms,
             "plan": kernels_ms + plan_ms,
         },
-    });
-    emit(&serde_json::to_string_pretty(&out)?)?;
-    if let Some(png) = &args.png {
-        let scale = (600 / map.heights.rows().max(map.heights.cols()).max(1)).clamp(1, 16) as u32;
-        let img = render_plan(
-            &map.heights,
-            &result.value_map.values,
-            result.value_map.floor,
-            &path.cells,
-            start,
-            goal,
-            RenderOptions {
-                scale,
-                row0_at_bottom: true,
-            },
-        );
-        img.save(png)
-            .with_context(|| format!("writing {}", png.display()))?;
+    })
+}
+
+fn check_positive(flag: &str, v: f32) -> Result<(), CliError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(CliError::Usage(format!("{flag} must be positive, got {v}")))
     }
-    Ok(())
+}
+
+/// The cell at `(x, y)`: cell indices (whole numbers), or metres in the
+/// map's frame with `metres`; off the map is a planning failure.
+fn cell_of(map: &LoadedMap, (x, y): (f64, f64), what: &str, metres: bool) -> anyhow::Result<Cell> {
+    let (cx, cy) = if metres {
+        (
+            ((x - map.origin.0) / map.resolution_m).floor(),
+            ((y - map.origin.1) / map.resolution_m).floor(),
+        )
+    } else {
+        if x.fract() != 0.0 || y.fract() != 0.0 {
+            return Err(CliError::Usage(format!(
+                "--{what} {x},{y}: cells are whole numbers (use --metres for metres)"
+            ))
+            .into());
+        }
+        (x, y)
+    };
+    let (cols, rows) = (map.heights.cols() as f64, map.heights.rows() as f64);
+    if cx < 0.0 || cy < 0.0 || cx >= cols || cy >= rows {
+        return Err(CliError::OffMap(format!(
+            "--{what} {x},{y} is outside the {} x {} cell map",
+            map.heights.cols(),
+            map.heights.rows()
+        ))
+        .into());
+    }
+    Ok(Cell::new(cy as usize, cx as usize))
+}
+
+/// What an environment plans with: its dynamics (for the action set and
+/// costs), its default weights, and the climb limit and resolution the
+/// module is given.
+struct EnvSetup {
+    dynamics: Dynamics,
+    env_name: &'static str,
+    default_weights: String,
+    climb: f32,
+    resolution: Option<f32>,
+}
+
+impl EnvSetup {
+    fn new(env: EnvName, args: &PlanArgs, resolution_m: f64) -> Self {
+        let (dynamics, env_name, default_weights, climb, resolution) = match env {
+            EnvName::Hexapod => (
+                Dynamics::hexapod(resolution_m as f32, 0.0),
+                "hexapod",
+                "capability-hexapod.safetensors".to_string(),
+                f32::INFINITY,
+                Some(resolution_m as f32),
+            ),
+            EnvName::Terrain => (
+                Dynamics::terrain(args.max_climb),
+                "terrain",
+                "capability-terrain.safetensors".into(),
+                args.max_climb,
+                None,
+            ),
+            EnvName::Maze => {
+                let m: Mechanism = args.mechanism.into();
+                (
+                    Dynamics::maze(m),
+                    "maze",
+                    format!("capability-maze-{}.safetensors", m.name()),
+                    f32::INFINITY,
+                    None,
+                )
+            }
+        };
+        Self {
+            dynamics,
+            env_name,
+            default_weights,
+            climb,
+            resolution,
+        }
+    }
+}
+
+/// The map, the values and the path as a PNG, scaled to about 600 pixels.
+fn write_png(
+    png: &std::path::Path,
+    map: &LoadedMap,
+    result: &hexnav::core::planner::Plan,
+    start: Cell,
+    goal: Cell,
+) -> anyhow::Result<()> {
+    let scale = (600 / map.heights.rows().max(map.heights.cols()).max(1)).clamp(1, 16) as u32;
+    let img = render_plan(
+        &map.heights,
+        &result.value_map.values,
+        result.value_map.floor,
+        &result.path.cells,
+        start,
+        goal,
+        RenderOptions {
+            scale,
+            row0_at_bottom: true,
+        },
+    );
+    img.save(png)
+        .with_context(|| format!("writing {}", png.display()))
 }

@@ -152,46 +152,10 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     let wall = Instant::now();
     let world = world(&args)?;
     let params = load_params(args.params.as_deref(), &args.overrides)?;
-    if (params.grid.resolution_m - world.terrain.resolution()).abs() > 1e-9 {
-        return Err(CliError::Usage(format!(
-            "grid.resolution_m must be the worlds' {} m",
-            world.terrain.resolution()
-        ))
-        .into());
-    }
-    let model = if args.live {
-        None
-    } else {
-        Some(load_hexapod_model(&params)?.1)
-    };
-    let mut sim_params = SimParams {
-        raycast: match args.raycast {
-            RaycastName::Dda => RaycastMethod::Dda,
-            RaycastName::Parry => RaycastMethod::Parry,
-        },
-        ..SimParams::default()
-    };
-    if let Some(v) = args.lidar_azimuth_step_deg {
-        sim_params.lidar.azimuth_step_deg = v;
-    }
-    if let Some(v) = args.lidar_rate_hz {
-        sim_params.lidar.rate_hz = v;
-    }
-    if let Some(v) = args.lidar_max_range_m {
-        sim_params.lidar.max_range_m = v;
-    }
     let topics = params.topics.in_root_namespace();
     let limit = world.time_limit_s;
     let name = world.name.clone();
-    let built = match model {
-        Some(model) => Sim::new(world, sim_params, params, model, args.seed),
-        None => Sim::new_external(world, sim_params, params, args.seed),
-    };
-    let mut sim = match built {
-        Ok(sim) => sim,
-        Err(e @ SimError::Capability(_)) => return Err(e.into()),
-        Err(e) => return Err(CliError::Usage(e.to_string()).into()),
-    };
+    let mut sim = build(&args, world, params)?;
 
     let is_default = args.out.is_none();
     let out = args
@@ -237,18 +201,7 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
         .clone()
         .unwrap_or_else(|| out.with_extension("png"));
     if png.as_os_str() != "none" {
-        let t = &sim.world().terrain;
-        let img = hexnav::render::render_run(
-            t.heights(),
-            t.resolution(),
-            t.origin(),
-            sim.trajectory(),
-            sim.last_path(),
-            sim.world().goal,
-            4,
-        );
-        img.save(&png)
-            .with_context(|| format!("writing {}", png.display()))?;
+        write_png(&png, &sim)?;
     }
     let wall_s = wall.elapsed().as_secs_f64();
     if args.json {
@@ -259,6 +212,73 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     } else {
         print_summary(&summary, wall_s, &out)?;
     }
+    outcome(&summary)
+}
+
+/// The simulator for `world`, with the bundled (or configured) module
+/// unless the Navigator runs outside (`--live`).
+fn build(args: &SimArgs, world: World, params: hexnav::nav::params::Params) -> anyhow::Result<Sim> {
+    if (params.grid.resolution_m - world.terrain.resolution()).abs() > 1e-9 {
+        return Err(CliError::Usage(format!(
+            "grid.resolution_m must be the worlds' {} m",
+            world.terrain.resolution()
+        ))
+        .into());
+    }
+    let sim_params = sim_params(args);
+    let built = if args.live {
+        Sim::new_external(world, sim_params, params, args.seed)
+    } else {
+        let model = load_hexapod_model(&params)?.1;
+        Sim::new(world, sim_params, params, model, args.seed)
+    };
+    match built {
+        Ok(sim) => Ok(sim),
+        Err(e @ SimError::Capability(_)) => Err(e.into()),
+        Err(e) => Err(CliError::Usage(e.to_string()).into()),
+    }
+}
+
+/// The simulation's parameters from the command line.
+fn sim_params(args: &SimArgs) -> SimParams {
+    let mut sim_params = SimParams {
+        raycast: match args.raycast {
+            RaycastName::Dda => RaycastMethod::Dda,
+            RaycastName::Parry => RaycastMethod::Parry,
+        },
+        ..SimParams::default()
+    };
+    if let Some(v) = args.lidar_azimuth_step_deg {
+        sim_params.lidar.azimuth_step_deg = v;
+    }
+    if let Some(v) = args.lidar_rate_hz {
+        sim_params.lidar.rate_hz = v;
+    }
+    if let Some(v) = args.lidar_max_range_m {
+        sim_params.lidar.max_range_m = v;
+    }
+    sim_params
+}
+
+/// The run drawn: terrain, the robot's trajectory, the last path and the
+/// goal.
+fn write_png(png: &std::path::Path, sim: &Sim) -> anyhow::Result<()> {
+    let t = &sim.world().terrain;
+    let img = hexnav::render::render_run(
+        t.heights(),
+        t.resolution(),
+        t.origin(),
+        sim.trajectory(),
+        sim.last_path(),
+        sim.world().goal,
+        4,
+    );
+    img.save(png)
+        .with_context(|| format!("writing {}", png.display()))
+}
+
+/// The run's end as an exit: ok when the goal was reached.
+fn outcome(summary: &SimSummary) -> anyhow::Result<()> {
     match summary.outcome {
         Some(Outcome::Reached) => Ok(()),
         _ => Err(CliError::OffMap(format!(

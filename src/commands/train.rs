@@ -105,13 +105,50 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
             slip: args.slip,
         },
     };
-    if !(0.0..0.9).contains(&args.slip) {
-        return Err(super::CliError::Usage(format!(
-            "--slip must be in [0, 0.9), got {}",
-            args.slip
-        ))
-        .into());
+    let options = supervised_options(&args, env)?;
+    let (recorded, heldout, bag_stats) = recorded_walks(&args, env)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| super::params_dir().join(env.file_name()));
+    let bar = super::progress_bar(options.steps as u64, quiet, "train");
+    let started = std::time::Instant::now();
+    let n_recorded = recorded.len();
+    let (model, report) =
+        supervised::train_with_recorded(&options, recorded, args.recorded_share, |p| {
+            bar.set_position(p.step as u64);
+            bar.set_message(format!("loss {:.2e} stage {}", p.loss, p.stage));
+            tracing::info!(step = p.step, loss = p.loss, stage = p.stage, "training");
+        })?;
+    bar.finish_and_clear();
+    let bytes = model.to_safetensors()?;
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
+    std::fs::write(&out, bytes).with_context(|| format!("writing {}", out.display()))?;
+    let recorded_report = match bag_stats {
+        None => serde_json::Value::Null,
+        Some(stats) => recorded_report(&args, stats, &model, &heldout, n_recorded),
+    };
+    let summary = serde_json::json!({
+        "recorded": recorded_report,
+        "env": env.name(),
+        "mechanism": model.meta.mechanism,
+        "out": out.display().to_string(),
+        "steps": options.steps,
+        "samples": report.samples,
+        "final_loss": report.final_loss,
+        "heldout_pairs": report.heldout_pairs,
+        "heldout_accuracy": report.heldout_accuracy,
+        "heldout_boundary_accuracy": report.heldout_boundary_accuracy,
+        "seconds": started.elapsed().as_secs_f64(),
+    });
+    super::emit(&summary.to_string())?;
+    Ok(())
+}
+
+/// The training options from the command line, every value checked.
+fn supervised_options(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<SupervisedOptions> {
     let mut options = SupervisedOptions::for_env(env);
     if let Some(b) = args.batch {
         options.batch = b;
@@ -121,13 +158,20 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
         LossName::Mse => supervised::Loss::Mse,
         LossName::Ce => supervised::Loss::CrossEntropy,
     };
+    if !(0.0..0.9).contains(&args.slip) {
+        return Err(super::CliError::Usage(format!(
+            "--slip must be in [0, 0.9), got {}",
+            args.slip
+        ))
+        .into());
+    }
     if let Some(lr) = args.lr {
         if !(lr.is_finite() && lr > 0.0) {
             return Err(super::CliError::Usage(format!("--lr must be positive, got {lr}")).into());
         }
         options.learning_rate = lr;
     }
-    if let Some(h) = args.hidden {
+    if let Some(h) = args.hidden.clone() {
         if h.is_empty() || h.iter().any(|&w| w == 0 || w > 4096) {
             return Err(super::CliError::Usage(format!(
                 "--hidden widths must be 1..4096, got {h:?}"
@@ -181,7 +225,14 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
         ))
         .into());
     }
-    let (recorded, heldout, bag_stats) = if args.from_bags.is_empty() {
+    Ok(options)
+}
+
+/// The transitions of `--from-bags` split into training and held-out ones
+/// (a fixed tenth, spread over the walks), with the bags' counts; none
+/// without bags.
+fn recorded_walks(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<RecordedWalks> {
+    Ok(if args.from_bags.is_empty() {
         (Vec::new(), Vec::new(), None)
     } else {
         let (dynamics, encoding, _) = supervised::setup(env);
@@ -207,66 +258,48 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
         tracing::info!(?stats, "recorded transitions");
         let strip = |v: Vec<(usize, _)>| v.into_iter().map(|(_, s)| s).collect::<Vec<_>>();
         (strip(train), strip(heldout), Some(stats))
-    };
-    let out = args
-        .out
-        .unwrap_or_else(|| super::params_dir().join(env.file_name()));
-    let bar = super::progress_bar(options.steps as u64, quiet, "train");
-    let started = std::time::Instant::now();
-    let n_recorded = recorded.len();
-    let (model, report) =
-        supervised::train_with_recorded(&options, recorded, args.recorded_share, |p| {
-            bar.set_position(p.step as u64);
-            bar.set_message(format!("loss {:.2e} stage {}", p.loss, p.stage));
-            tracing::info!(step = p.step, loss = p.loss, stage = p.stage, "training");
-        })?;
-    bar.finish_and_clear();
-    let bytes = model.to_safetensors()?;
-    if let Some(dir) = out.parent() {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    std::fs::write(&out, bytes).with_context(|| format!("writing {}", out.display()))?;
-    let recorded_report = match bag_stats {
-        None => serde_json::Value::Null,
-        Some(stats) => {
-            let compare = args.compare.clone().unwrap_or_else(|| {
-                super::replay::weights_path(&hexnav::nav::params::Params::default())
-            });
-            let actions = hexnav::core::actions::ActionSet::hexapod(HEXAPOD_RESOLUTION_M);
-            let resolution = Some(HEXAPOD_RESOLUTION_M);
-            let baseline = match super::load_model(&compare, "hexapod", &actions, resolution) {
-                Ok(m) => Some(supervised::recorded_accuracy(&m, &heldout)),
-                Err(e) => {
-                    tracing::warn!("--compare {}: {e:#}", compare.display());
-                    None
-                }
-            };
-            serde_json::json!({
-                "bags": args.from_bags.len(),
-                "transitions": stats,
-                "train": n_recorded,
-                "heldout": heldout.len(),
-                "heldout_accuracy": supervised::recorded_accuracy(&model, &heldout),
-                "compare": compare.display().to_string(),
-                "compare_heldout_accuracy": baseline,
-            })
+    })
+}
+
+/// The recorded walks' training and held-out transitions, and the bags'
+/// counts.
+type RecordedWalks = (
+    Vec<supervised::Sample>,
+    Vec<supervised::Sample>,
+    Option<from_bags::FromBagsStats>,
+);
+
+/// How the model and the `--compare` weights do on the held-out recorded
+/// transitions.
+fn recorded_report(
+    args: &TrainArgs,
+    stats: from_bags::FromBagsStats,
+    model: &hexnav::core::capability::CapabilityModel,
+    heldout: &[supervised::Sample],
+    n_recorded: usize,
+) -> serde_json::Value {
+    let compare = args
+        .compare
+        .clone()
+        .unwrap_or_else(|| super::replay::weights_path(&hexnav::nav::params::Params::default()));
+    let actions = hexnav::core::actions::ActionSet::hexapod(HEXAPOD_RESOLUTION_M);
+    let resolution = Some(HEXAPOD_RESOLUTION_M);
+    let baseline = match super::load_model(&compare, "hexapod", &actions, resolution) {
+        Ok(m) => Some(supervised::recorded_accuracy(&m, heldout)),
+        Err(e) => {
+            tracing::warn!("--compare {}: {e:#}", compare.display());
+            None
         }
     };
-    let summary = serde_json::json!({
-        "recorded": recorded_report,
-        "env": env.name(),
-        "mechanism": model.meta.mechanism,
-        "out": out.display().to_string(),
-        "steps": options.steps,
-        "samples": report.samples,
-        "final_loss": report.final_loss,
-        "heldout_pairs": report.heldout_pairs,
-        "heldout_accuracy": report.heldout_accuracy,
-        "heldout_boundary_accuracy": report.heldout_boundary_accuracy,
-        "seconds": started.elapsed().as_secs_f64(),
-    });
-    super::emit(&summary.to_string())?;
-    Ok(())
+    serde_json::json!({
+        "bags": args.from_bags.len(),
+        "transitions": stats,
+        "train": n_recorded,
+        "heldout": heldout.len(),
+        "heldout_accuracy": supervised::recorded_accuracy(model, heldout),
+        "compare": compare.display().to_string(),
+        "compare_heldout_accuracy": baseline,
+    })
 }
 
 /// `--end-to-end`: one model, one seed, trained by imitation on mazes.

@@ -170,17 +170,7 @@ pub async fn run(
         t.gait_plan
     );
 
-    let worker = Worker {
-        nav,
-        out: outputs,
-        summary: NodeSummary {
-            topics: Some(topics.clone()),
-            final_state: "idle".into(),
-            ..NodeSummary::default()
-        },
-        latencies: Vec::new(),
-        unplanned_cloud: None,
-    };
+    let worker = Worker::new(nav, outputs, &topics);
     let worker_inbox = Arc::clone(&inbox);
     let worker = std::thread::Builder::new()
         .name("hexnav-navigator".into())

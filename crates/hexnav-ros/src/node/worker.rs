@@ -15,6 +15,21 @@ pub(super) struct Worker {
 pub(super) const MAX_LATENCY_SAMPLES: usize = 1 << 20;
 
 impl Worker {
+    /// A worker for `nav`, publishing on `out`, its summary naming `topics`.
+    pub(super) fn new(nav: Navigator, out: Outputs, topics: &Topics) -> Self {
+        Self {
+            nav,
+            out,
+            summary: NodeSummary {
+                topics: Some(topics.clone()),
+                final_state: "idle".into(),
+                ..NodeSummary::default()
+            },
+            latencies: Vec::new(),
+            unplanned_cloud: None,
+        }
+    }
+
     /// Publishes the Navigator's outputs; true if a plan (path or gait
     /// plan) went out.
     pub(super) fn emit(&mut self, outputs: Vec<Output>) -> bool {
