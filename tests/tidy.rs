@@ -5,6 +5,8 @@
 //! - No function is longer than [`MAX_FN_LINES`] lines, except those in
 //!   [`LONG_FUNCTIONS`]: the ones left to cut, none longer than it is listed
 //!   at (a listed function that is short now must leave the list).
+//! - Each crate (and the binary) has one public error type: an enum of
+//!   kinds, not a family of types.
 
 use std::path::{Path, PathBuf};
 
@@ -263,6 +265,58 @@ fn no_function_is_over_80_lines_but_the_listed_ones() {
         stale.is_empty(),
         "listed as long but now short (or gone): take them off LONG_FUNCTIONS: {stale:?}"
     );
+}
+
+/// The public error types declared in `lines` (`pub enum|struct ...Error`
+/// that derive or implement an error: a name ending in `Error`).
+fn error_types(lines: &[&str]) -> Vec<String> {
+    lines
+        .iter()
+        .filter_map(|l| {
+            let rest = l.trim_start().strip_prefix("pub ")?;
+            let rest = rest
+                .strip_prefix("enum ")
+                .or_else(|| rest.strip_prefix("struct "))?;
+            let name: String = rest
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
+            name.ends_with("Error").then_some(name)
+        })
+        .collect()
+}
+
+#[test]
+fn each_crate_has_one_error_type() {
+    let mut by_crate: std::collections::BTreeMap<String, Vec<String>> = Default::default();
+    for path in sources() {
+        let rel = relative(&path);
+        let krate = match rel.strip_prefix("crates/") {
+            Some(rest) => rest.split('/').next().unwrap_or_default().to_string(),
+            None => "hexnav (src)".to_string(),
+        };
+        let text = std::fs::read_to_string(&path).unwrap();
+        let names = error_types(&code_lines(&text));
+        by_crate.entry(krate).or_default().extend(names);
+    }
+    assert!(
+        by_crate.values().any(|v| v.len() == 1),
+        "no error types found at all: {by_crate:?}"
+    );
+    let many: Vec<_> = by_crate.iter().filter(|(_, v)| v.len() > 1).collect();
+    assert!(many.is_empty(), "crates with more than one error type: {many:?}");
+}
+
+#[test]
+fn the_error_type_finder_sees_declarations() {
+    let lines = [
+        "pub enum BagError {",
+        "    pub struct ErrorLog;",
+        "pub(crate) enum HiddenError {",
+        "pub struct NameError {",
+        "// pub enum CommentError",
+    ];
+    assert_eq!(error_types(&lines), ["BagError", "NameError"]);
 }
 
 #[test]
