@@ -196,30 +196,18 @@ struct ParsedSplit {
     policy_shape: Vec<usize>,
 }
 
+/// Reads and checks one split (`arr_<base>` to `arr_<base + 2>`): its mazes,
+/// then the goals on them, then the optimal policies.
 fn parse_split(
     npz: &mut NpzArchive<'_>,
     split: &str,
     base: usize,
 ) -> Result<ParsedSplit, FormatError> {
-    let (maze_name, goal_name, policy_name) =
-        (arr_name(base), arr_name(base + 1), arr_name(base + 2));
-
+    let maze_name = arr_name(base);
     let mazes_arr = npz.read_required(&maze_name, &format!("{split} mazes (N, m, m)"))?;
     let maze_shape = mazes_arr.shape.clone();
     if mazes_arr.is_empty() {
-        // Empty split: the other two arrays must be empty too.
-        for name in [&goal_name, &policy_name] {
-            let a = npz.read_required(name, &format!("{split} split array"))?;
-            if !a.is_empty() {
-                return Err(FormatError::Shape {
-                    array: name.clone(),
-                    expected: format!(
-                        "an empty array, since the {split} mazes ({maze_name}) are empty"
-                    ),
-                    found: a.shape,
-                });
-            }
-        }
+        check_empty_split(npz, split, base)?;
         return Ok(ParsedSplit {
             split: GppnSplit::default(),
             base,
@@ -239,7 +227,55 @@ fn parse_split(
     };
     let mazes = binary_grids(&mazes_arr, &maze_name, m, "0 (wall) or 1 (free)")?;
     drop(mazes_arr);
+    let goals = read_goals(npz, split, base, (n, m), &mazes)?;
+    let policies = read_policies(npz, split, base, n, m)?;
+    Ok(ParsedSplit {
+        split: GppnSplit {
+            size: m,
+            num_actions: policies.num_actions,
+            mazes,
+            goals,
+            opt_policies: policies.grids,
+        },
+        base,
+        maze_shape,
+        policy_shape: policies.shape,
+    })
+}
 
+/// For a split whose mazes are empty: its goal maps and policies must be
+/// empty too.
+fn check_empty_split(
+    npz: &mut NpzArchive<'_>,
+    split: &str,
+    base: usize,
+) -> Result<(), FormatError> {
+    for name in [arr_name(base + 1), arr_name(base + 2)] {
+        let a = npz.read_required(&name, &format!("{split} split array"))?;
+        if !a.is_empty() {
+            return Err(FormatError::Shape {
+                array: name,
+                expected: format!(
+                    "an empty array, since the {split} mazes ({}) are empty",
+                    arr_name(base)
+                ),
+                found: a.shape,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The goal cell of each of the split's `n` mazes of `m x m`,
+/// from its one-hot goal maps (`arr_<base + 1>`).
+fn read_goals(
+    npz: &mut NpzArchive<'_>,
+    split: &str,
+    base: usize,
+    (n, m): (usize, usize),
+    mazes: &[Grid<u8>],
+) -> Result<Vec<Cell>, FormatError> {
+    let (maze_name, goal_name) = (arr_name(base), arr_name(base + 1));
     let goals_arr = npz.read_required(&goal_name, &format!("{split} goal maps (N, 1, m, m)"))?;
     if goals_arr.shape != [n, 1, m, m] {
         return Err(FormatError::Shape {
@@ -250,35 +286,67 @@ fn parse_split(
     }
     let goal_maps = binary_grids(&goals_arr, &goal_name, m, "0 or 1 (one-hot goal map)")?;
     drop(goals_arr);
-    let mut goals = Vec::with_capacity(n);
-    for (i, (goal_map, maze)) in goal_maps.iter().zip(&mazes).enumerate() {
-        let mut ones = goal_map
-            .as_slice()
-            .iter()
-            .enumerate()
-            .filter(|(_, &v)| v == 1)
-            .map(|(k, _)| goal_map.cell(k));
-        let (Some(goal), None) = (ones.next(), ones.next()) else {
-            let count = goal_map.as_slice().iter().filter(|&&v| v == 1).count();
-            return Err(FormatError::InvalidValue {
-                array: goal_name,
-                index: vec![i],
-                expected: "exactly one goal cell (value 1) per map".to_owned(),
-                found: format!("{count} goal cells"),
-            });
-        };
-        if maze.get(goal) != Some(&1) {
-            return Err(FormatError::InvalidValue {
-                array: goal_name,
-                index: vec![i],
-                expected: format!("the goal on a free cell of {maze_name}"),
-                found: format!("goal at {goal}, which is a wall"),
-            });
-        }
-        goals.push(goal);
-    }
-    drop(goal_maps);
+    goal_maps
+        .iter()
+        .zip(mazes)
+        .enumerate()
+        .map(|(i, (goal_map, maze))| goal_cell(i, goal_map, maze, &goal_name, &maze_name))
+        .collect()
+}
 
+/// The single goal cell of goal map `i`, which must be a free cell of its maze.
+fn goal_cell(
+    i: usize,
+    goal_map: &Grid<u8>,
+    maze: &Grid<u8>,
+    goal_name: &str,
+    maze_name: &str,
+) -> Result<Cell, FormatError> {
+    let mut ones = goal_map
+        .as_slice()
+        .iter()
+        .enumerate()
+        .filter(|(_, &v)| v == 1)
+        .map(|(k, _)| goal_map.cell(k));
+    let (Some(goal), None) = (ones.next(), ones.next()) else {
+        let count = goal_map.as_slice().iter().filter(|&&v| v == 1).count();
+        return Err(FormatError::InvalidValue {
+            array: goal_name.to_owned(),
+            index: vec![i],
+            expected: "exactly one goal cell (value 1) per map".to_owned(),
+            found: format!("{count} goal cells"),
+        });
+    };
+    if maze.get(goal) != Some(&1) {
+        return Err(FormatError::InvalidValue {
+            array: goal_name.to_owned(),
+            index: vec![i],
+            expected: format!("the goal on a free cell of {maze_name}"),
+            found: format!("goal at {goal}, which is a wall"),
+        });
+    }
+    Ok(goal)
+}
+
+/// A split's optimal policies.
+struct Policies {
+    /// The array's shape, `[N, A, 1, m, m]`.
+    shape: Vec<usize>,
+    /// `A`: 4 or 8.
+    num_actions: usize,
+    /// For each maze, one `m x m` grid per action.
+    grids: Vec<Vec<Grid<u8>>>,
+}
+
+/// The split's optimal policies (`arr_<base + 2>`, `N x A x 1 x m x m`).
+fn read_policies(
+    npz: &mut NpzArchive<'_>,
+    split: &str,
+    base: usize,
+    n: usize,
+    m: usize,
+) -> Result<Policies, FormatError> {
+    let (maze_name, policy_name) = (arr_name(base), arr_name(base + 2));
     let policy_arr = npz.read_required(
         &policy_name,
         &format!("{split} optimal policies (N, A, 1, m, m)"),
@@ -303,18 +371,10 @@ fn parse_split(
     for _ in 0..n {
         opt_policies.push(grids.by_ref().take(a).collect::<Vec<_>>());
     }
-
-    Ok(ParsedSplit {
-        split: GppnSplit {
-            size: m,
-            num_actions: a,
-            mazes,
-            goals,
-            opt_policies,
-        },
-        base,
-        maze_shape,
-        policy_shape,
+    Ok(Policies {
+        shape: policy_shape,
+        num_actions: a,
+        grids: opt_policies,
     })
 }
 

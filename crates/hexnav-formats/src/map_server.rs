@@ -150,6 +150,39 @@ where
 
 /// Parses and validates map YAML text.
 pub fn parse_map_yaml(text: &str) -> Result<MapYaml, FormatError> {
+    let doc = yaml_mapping(text)?;
+    let image = match doc.get("image") {
+        Some(Value::String(s)) if !s.is_empty() => s.clone(),
+        other => return Err(field_err("image", "a non-empty image file name", other)),
+    };
+    let resolution_m = number(&doc, "resolution", "a number > 0 (metres per cell)")?;
+    if !(resolution_m.is_finite() && resolution_m > 0.0) {
+        return Err(field_err(
+            "resolution",
+            "a number > 0 (metres per cell)",
+            doc.get("resolution"),
+        ));
+    }
+    let [origin_x_m, origin_y_m, origin_yaw] = parse_origin(&doc)?;
+    let negate = parse_negate(&doc)?;
+    let (occupied_thresh, free_thresh) = parse_thresholds(&doc)?;
+    let mode = parse_mode(&doc)?;
+    check_threshold_order(mode, occupied_thresh, free_thresh)?;
+    Ok(MapYaml {
+        image,
+        resolution_m,
+        origin_x_m,
+        origin_y_m,
+        origin_yaw,
+        negate,
+        occupied_thresh,
+        free_thresh,
+        mode,
+    })
+}
+
+/// The YAML document, which must be a mapping.
+fn yaml_mapping(text: &str) -> Result<Value, FormatError> {
     let doc: Value = serde_yaml_ng::from_str(text).map_err(|e| FormatError::Yaml {
         reason: one_line(e),
     })?;
@@ -161,21 +194,11 @@ pub fn parse_map_yaml(text: &str) -> Result<MapYaml, FormatError> {
             ),
         });
     }
+    Ok(doc)
+}
 
-    let image = match doc.get("image") {
-        Some(Value::String(s)) if !s.is_empty() => s.clone(),
-        other => return Err(field_err("image", "a non-empty image file name", other)),
-    };
-
-    let resolution_m = number(&doc, "resolution", "a number > 0 (metres per cell)")?;
-    if !(resolution_m.is_finite() && resolution_m > 0.0) {
-        return Err(field_err(
-            "resolution",
-            "a number > 0 (metres per cell)",
-            doc.get("resolution"),
-        ));
-    }
-
+/// The `origin: [x, y, yaw]` key: three finite numbers, yaw 0.
+fn parse_origin(doc: &Value) -> Result<[f64; 3], FormatError> {
     let origin_expected = "a list of 3 finite numbers [x, y, yaw]";
     let origin: Vec<f64> = match doc.get("origin") {
         Some(Value::Sequence(items)) if items.len() == 3 => items
@@ -186,7 +209,7 @@ pub fn parse_map_yaml(text: &str) -> Result<MapYaml, FormatError> {
             .ok_or_else(|| field_err("origin", origin_expected, doc.get("origin")))?,
         other => return Err(field_err("origin", origin_expected, other)),
     };
-    let (origin_x_m, origin_y_m, origin_yaw) = (origin[0], origin[1], origin[2]);
+    let origin_yaw = origin[2];
     if origin_yaw.abs() > YAW_TOLERANCE {
         return Err(FormatError::YamlField {
             field: "origin".to_owned(),
@@ -194,8 +217,12 @@ pub fn parse_map_yaml(text: &str) -> Result<MapYaml, FormatError> {
             found: format!("yaw {origin_yaw}"),
         });
     }
+    Ok([origin[0], origin[1], origin_yaw])
+}
 
-    let negate = match doc.get("negate") {
+/// The `negate` key: a bool, an integer (non-zero = true), or a string of either.
+fn parse_negate(doc: &Value) -> Result<bool, FormatError> {
+    Ok(match doc.get("negate") {
         Some(Value::Bool(b)) => *b,
         Some(Value::Number(n)) if n.as_i64().is_some() || n.as_u64().is_some() => {
             n.as_i64() != Some(0)
@@ -209,10 +236,13 @@ pub fn parse_map_yaml(text: &str) -> Result<MapYaml, FormatError> {
             },
         },
         other => return Err(field_err("negate", "0, 1 or a bool", other)),
-    };
+    })
+}
 
-    let occupied_thresh = number(&doc, "occupied_thresh", "a number in [0, 1]")?;
-    let free_thresh = number(&doc, "free_thresh", "a number in [0, 1]")?;
+/// `(occupied_thresh, free_thresh)`, each in [0, 1].
+fn parse_thresholds(doc: &Value) -> Result<(f64, f64), FormatError> {
+    let occupied_thresh = number(doc, "occupied_thresh", "a number in [0, 1]")?;
+    let free_thresh = number(doc, "free_thresh", "a number in [0, 1]")?;
     for (field, v) in [
         ("occupied_thresh", occupied_thresh),
         ("free_thresh", free_thresh),
@@ -221,8 +251,12 @@ pub fn parse_map_yaml(text: &str) -> Result<MapYaml, FormatError> {
             return Err(field_err(field, "a number in [0, 1]", doc.get(field)));
         }
     }
+    Ok((occupied_thresh, free_thresh))
+}
 
-    let mode = match doc.get("mode") {
+/// The `mode` key (`trinary` if absent).
+fn parse_mode(doc: &Value) -> Result<MapMode, FormatError> {
+    Ok(match doc.get("mode") {
         None => MapMode::Trinary,
         Some(Value::String(s)) => match s.as_str() {
             "trinary" => MapMode::Trinary,
@@ -231,8 +265,16 @@ pub fn parse_map_yaml(text: &str) -> Result<MapYaml, FormatError> {
             _ => return Err(field_err("mode", "trinary, scale or raw", doc.get("mode"))),
         },
         other => return Err(field_err("mode", "trinary, scale or raw", other)),
-    };
+    })
+}
 
+/// `free_thresh` at most `occupied_thresh` (strictly below in scale mode,
+/// which divides by their difference).
+fn check_threshold_order(
+    mode: MapMode,
+    occupied_thresh: f64,
+    free_thresh: f64,
+) -> Result<(), FormatError> {
     let strict = mode == MapMode::Scale;
     if free_thresh > occupied_thresh || (strict && free_thresh == occupied_thresh) {
         return Err(FormatError::YamlField {
@@ -244,18 +286,7 @@ pub fn parse_map_yaml(text: &str) -> Result<MapYaml, FormatError> {
             found: free_thresh.to_string(),
         });
     }
-
-    Ok(MapYaml {
-        image,
-        resolution_m,
-        origin_x_m,
-        origin_y_m,
-        origin_yaw,
-        negate,
-        occupied_thresh,
-        free_thresh,
-        mode,
-    })
+    Ok(())
 }
 
 /// Decodes a PGM/PPM/PNG image and converts it to an occupancy grid following

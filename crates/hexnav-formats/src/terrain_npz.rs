@@ -45,24 +45,7 @@ impl TerrainDataset {
 /// `N = 0` is accepted (an empty dataset); its `goals` may then be any empty array.
 pub fn parse_terrain_npz(bytes: &[u8]) -> Result<TerrainDataset, FormatError> {
     let mut npz = NpzArchive::new(bytes)?;
-
-    let climb = npz.read_required("max_climb", "max climb () float32")?;
-    if !(climb.shape.is_empty() || climb.shape == [1]) {
-        return Err(FormatError::Shape {
-            array: "max_climb".to_owned(),
-            expected: "a single value: shape () or (1,)".to_owned(),
-            found: climb.shape,
-        });
-    }
-    let max_climb = climb.iter_f64().next().unwrap_or(f64::NAN) as f32;
-    if !(max_climb.is_finite() && max_climb > 0.0) {
-        return Err(FormatError::InvalidValue {
-            array: "max_climb".to_owned(),
-            index: Vec::new(),
-            expected: "a finite climb height > 0 (metres)".to_owned(),
-            found: max_climb.to_string(),
-        });
-    }
+    let max_climb = read_max_climb(&mut npz)?;
 
     let heights = npz.read_required("heights", "height maps (N, H, W) float32")?;
     let (n, rows, cols) = match heights.shape.as_slice() {
@@ -98,35 +81,66 @@ pub fn parse_terrain_npz(bytes: &[u8]) -> Result<TerrainDataset, FormatError> {
             expected: format!("{n} maps of {rows} x {cols}"),
             found: vec![n, rows, cols],
         })?;
-        let (r, c) = (goal_values[2 * i], goal_values[2 * i + 1]);
-        let cell = match (usize::try_from(r), usize::try_from(c)) {
-            (Ok(r), Ok(c)) if r < rows && c < cols => Cell::new(r, c),
-            _ => {
-                return Err(FormatError::InvalidValue {
-                    array: "goals".to_owned(),
-                    index: vec![i],
-                    expected: format!("a cell inside the {rows} x {cols} map"),
-                    found: format!("(row {r}, col {c})"),
-                })
-            }
-        };
-        let h = map[cell];
-        if !h.is_finite() {
-            return Err(FormatError::InvalidValue {
-                array: "goals".to_owned(),
-                index: vec![i],
-                expected: "a goal on finite ground".to_owned(),
-                found: format!("height {h} at {cell}"),
-            });
-        }
+        goals.push(goal_cell(
+            i,
+            (goal_values[2 * i], goal_values[2 * i + 1]),
+            &map,
+        )?);
         maps.push(map);
-        goals.push(cell);
     }
     Ok(TerrainDataset {
         maps,
         goals,
         max_climb,
     })
+}
+
+/// The `max_climb` array: a single finite value > 0.
+fn read_max_climb(npz: &mut NpzArchive<'_>) -> Result<f32, FormatError> {
+    let climb = npz.read_required("max_climb", "max climb () float32")?;
+    if !(climb.shape.is_empty() || climb.shape == [1]) {
+        return Err(FormatError::Shape {
+            array: "max_climb".to_owned(),
+            expected: "a single value: shape () or (1,)".to_owned(),
+            found: climb.shape,
+        });
+    }
+    let max_climb = climb.iter_f64().next().unwrap_or(f64::NAN) as f32;
+    if !(max_climb.is_finite() && max_climb > 0.0) {
+        return Err(FormatError::InvalidValue {
+            array: "max_climb".to_owned(),
+            index: Vec::new(),
+            expected: "a finite climb height > 0 (metres)".to_owned(),
+            found: max_climb.to_string(),
+        });
+    }
+    Ok(max_climb)
+}
+
+/// The goal `(r, c)` of map `i`: a cell inside `map`, on finite ground.
+fn goal_cell(i: usize, (r, c): (i64, i64), map: &HeightMap) -> Result<Cell, FormatError> {
+    let (rows, cols) = (map.rows(), map.cols());
+    let cell = match (usize::try_from(r), usize::try_from(c)) {
+        (Ok(r), Ok(c)) if r < rows && c < cols => Cell::new(r, c),
+        _ => {
+            return Err(FormatError::InvalidValue {
+                array: "goals".to_owned(),
+                index: vec![i],
+                expected: format!("a cell inside the {rows} x {cols} map"),
+                found: format!("(row {r}, col {c})"),
+            })
+        }
+    };
+    let h = map[cell];
+    if !h.is_finite() {
+        return Err(FormatError::InvalidValue {
+            array: "goals".to_owned(),
+            index: vec![i],
+            expected: "a goal on finite ground".to_owned(),
+            found: format!("height {h} at {cell}"),
+        });
+    }
+    Ok(cell)
 }
 
 #[cfg(test)]

@@ -169,134 +169,207 @@ pub fn collect_bag(
     out: &mut Vec<Sample>,
 ) -> Result<FromBagsStats, BagError> {
     let reader = BagReader::open(path)?;
-    let actions = &dynamics.actions;
-    let mut stats = FromBagsStats::default();
-    let mut map: Option<Rc<MapFrame>> = None;
-    // The current plan's steps: global cell and action, start first.
-    let mut path: Vec<((i64, i64), usize)> = Vec::new();
-    let mut robot: Option<(i64, i64)> = None;
-    // The cell odometry last put the base in, without the entry margin.
-    let mut raw: Option<(i64, i64)> = None;
-    let mut step: Option<Step> = None;
     let t = &options.topics.in_root_namespace();
-    let finish = |step: Step, to: (i64, i64), stats: &mut FromBagsStats, out: &mut Vec<Sample>| {
+    let mut cutter = Cutter::new(encoding, dynamics, options, out);
+    for msg in reader.messages()? {
+        let name = msg.topic.name.as_str();
+        if name == t.height_map {
+            cutter.on_height_map(&msg.data);
+        } else if name == t.gait_plan {
+            cutter.on_gait_plan(&msg.data, msg.log_time_ns);
+        } else if name == t.odom {
+            cutter.on_odom(&msg.data, msg.log_time_ns);
+        }
+    }
+    Ok(cutter.stats)
+}
+
+/// The state of the walk through one recording: the current map, plan,
+/// robot cell and step, and what was found so far.
+struct Cutter<'a> {
+    encoding: &'a PatchEncoding,
+    dynamics: &'a Dynamics,
+    options: &'a FromBagsOptions,
+    out: &'a mut Vec<Sample>,
+    stats: FromBagsStats,
+    map: Option<Rc<MapFrame>>,
+    /// The current plan's steps: global cell and action, start first.
+    path: Vec<((i64, i64), usize)>,
+    /// The cell the robot counts as in (entered past the margin).
+    robot: Option<(i64, i64)>,
+    /// The cell odometry last put the base in, without the entry margin.
+    raw: Option<(i64, i64)>,
+    step: Option<Step>,
+}
+
+impl<'a> Cutter<'a> {
+    fn new(
+        encoding: &'a PatchEncoding,
+        dynamics: &'a Dynamics,
+        options: &'a FromBagsOptions,
+        out: &'a mut Vec<Sample>,
+    ) -> Self {
+        Self {
+            encoding,
+            dynamics,
+            options,
+            out,
+            stats: FromBagsStats::default(),
+            map: None,
+            path: Vec::new(),
+            robot: None,
+            raw: None,
+            step: None,
+        }
+    }
+
+    /// A height map: the frame of the steps that start from now on.
+    fn on_height_map(&mut self, data: &[u8]) {
+        match decode::<GridMap>(data) {
+            Ok(m) => match MapFrame::of(&m) {
+                Some(frame) => self.map = Some(Rc::new(frame)),
+                None => self.stats.bad_maps += 1,
+            },
+            Err(_) => self.stats.bad_messages += 1,
+        }
+    }
+
+    /// A gait plan: the new path; the step under way goes on unless the
+    /// plan gives its cell another action.
+    fn on_gait_plan(&mut self, data: &[u8], now: u64) {
+        let Ok(p) = decode::<GaitPlan>(data) else {
+            self.stats.bad_messages += 1;
+            return;
+        };
+        let num_actions = self.dynamics.actions.len();
+        self.path = self
+            .map
+            .as_deref()
+            .map_or(Vec::new(), |m| expand(&p, m.resolution, num_actions));
+        let first = self.path.first().copied();
+        if let Some(s) = self.step.take() {
+            match first {
+                Some(f) if f == (s.cell, s.action) => self.step = Some(s),
+                // hexnav follows the cell odometry puts the robot in
+                // at once; whether the robot entered it is odometry's
+                // call (past the margin), so the step goes on.
+                Some((cell, _)) if Some(cell) == self.raw && cell != s.cell => self.step = Some(s),
+                // Another action for this cell: the step starts again
+                // with it (the robot walks the newest plan).
+                _ => self.stats.replanned += 1,
+            }
+        }
+        if self.step.is_none() {
+            self.restart(now);
+        }
+    }
+
+    /// An odometry message: a cell entered ends the step under way, and so
+    /// does a step that has taken too long.
+    fn on_odom(&mut self, data: &[u8], now: u64) {
+        let Ok(o) = decode::<Odometry>(data) else {
+            self.stats.bad_messages += 1;
+            return;
+        };
+        let Some(res) = self.map.as_ref().map(|m| m.resolution) else {
+            return;
+        };
+        let (x, y) = (o.pose.pose.position.x, o.pose.pose.position.y);
+        if !(x.is_finite() && y.is_finite()) {
+            self.stats.bad_messages += 1;
+            return;
+        }
+        let cell = ((x / res).floor() as i64, (y / res).floor() as i64);
+        self.raw = Some(cell);
+        let entered = match self.robot {
+            None => true,
+            Some(r) => r != cell && well_inside(x, y, res, self.options.enter_margin_m),
+        };
+        if entered {
+            self.on_entered(cell, now);
+        } else if let Some(s) = self.step.take() {
+            self.check_stall(s, now);
+        }
+    }
+
+    /// The robot entered `cell`: the step under way ends there (unless
+    /// `cell` is the side cell a diagonal step passes) and the next starts.
+    fn on_entered(&mut self, cell: (i64, i64), now: u64) {
+        self.robot = Some(cell);
+        if let Some(s) = self.step.take() {
+            let act = &self.dynamics.actions.actions[s.action];
+            let (dc, dr) = (cell.0 - s.cell.0, cell.1 - s.cell.1);
+            let (ac, ar) = (act.dcol as i64, act.drow as i64);
+            // A diagonal step passes a side cell on its way.
+            let side = ac != 0 && ar != 0 && ((dc, dr) == (ac, 0) || (dc, dr) == (0, ar));
+            if side {
+                self.step = Some(s);
+                return;
+            }
+            self.finish(s, cell);
+        }
+        self.restart(now);
+    }
+
+    /// Step `s` still in its cell at `now`: past the action's cycles plus
+    /// the margin it ends as "stayed", else it goes on.
+    fn check_stall(&mut self, s: Step, now: u64) {
+        let cycle_s = self.options.cycle_s;
+        let act = &self.dynamics.actions.actions[s.action];
+        let limit_s = (act.cost as f64).ceil().max(1.0) * cycle_s
+            + self.options.stall_margin_cycles * cycle_s;
+        if now.saturating_sub(s.start_ns) as f64 / 1e9 > limit_s {
+            let cell = self.robot.unwrap_or(s.cell);
+            self.finish(s, cell);
+            self.restart(now);
+        } else {
+            self.step = Some(s);
+        }
+    }
+
+    /// The next step, from the robot's cell on the current plan, if any.
+    fn restart(&mut self, now: u64) {
+        self.step = start(&self.path, self.robot, now, &self.map);
+    }
+
+    /// Step `step` ended in global cell `to`: counts it, and keeps it as a
+    /// sample unless it jumped or left the map.
+    fn finish(&mut self, step: Step, to: (i64, i64)) {
         let (dc, dr) = (to.0 - step.cell.0, to.1 - step.cell.1);
         if dc.abs() > 1 || dr.abs() > 1 {
-            stats.jumped += 1;
+            self.stats.jumped += 1;
             return;
         }
         let frame = &step.map;
         let (Some(from), Some(dest)) = (frame.local(step.cell), frame.local(to)) else {
-            stats.off_map += 1;
+            self.stats.off_map += 1;
             return;
         };
         if !frame.heights[from].is_finite() {
-            stats.off_map += 1;
+            self.stats.off_map += 1;
             return;
         }
-        let act = &actions.actions[step.action];
+        let act = &self.dynamics.actions.actions[step.action];
         if to == step.cell {
-            stats.stayed += 1;
+            self.stats.stayed += 1;
         } else if (dc, dr) == (act.dcol as i64, act.drow as i64) {
-            stats.moved += 1;
+            self.stats.moved += 1;
         } else {
-            stats.other += 1;
+            self.stats.other += 1;
         }
+        let encoding = self.encoding;
         let mut input = vec![0.0; encoding.input_len()];
         encoding.encode(&frame.heights, from, &mut input);
-        out.push(Sample {
+        self.out.push(Sample {
             input,
             action: step.action,
             label: encoding.index_of(from, dest),
-            margin: dynamics
+            margin: self
+                .dynamics
                 .margin(&frame.heights, from, step.action)
                 .unwrap_or(f32::INFINITY),
         });
-    };
-    for msg in reader.messages()? {
-        let name = msg.topic.name.as_str();
-        if name == t.height_map {
-            match decode::<GridMap>(&msg.data) {
-                Ok(m) => match MapFrame::of(&m) {
-                    Some(frame) => map = Some(Rc::new(frame)),
-                    None => stats.bad_maps += 1,
-                },
-                Err(_) => stats.bad_messages += 1,
-            }
-        } else if name == t.gait_plan {
-            let Ok(p) = decode::<GaitPlan>(&msg.data) else {
-                stats.bad_messages += 1;
-                continue;
-            };
-            path = map
-                .as_deref()
-                .map_or(Vec::new(), |m| expand(&p, m.resolution, actions.len()));
-            let first = path.first().copied();
-            if let Some(s) = step.take() {
-                match first {
-                    Some(f) if f == (s.cell, s.action) => step = Some(s),
-                    // hexnav follows the cell odometry puts the robot in
-                    // at once; whether the robot entered it is odometry's
-                    // call (past the margin), so the step goes on.
-                    Some((cell, _)) if Some(cell) == raw && cell != s.cell => step = Some(s),
-                    // Another action for this cell: the step starts again
-                    // with it (the robot walks the newest plan).
-                    _ => stats.replanned += 1,
-                }
-            }
-            if step.is_none() {
-                step = start(&path, robot, msg.log_time_ns, &map);
-            }
-        } else if name == t.odom {
-            let Ok(o) = decode::<Odometry>(&msg.data) else {
-                stats.bad_messages += 1;
-                continue;
-            };
-            let Some(res) = map.as_ref().map(|m| m.resolution) else {
-                continue;
-            };
-            let (x, y) = (o.pose.pose.position.x, o.pose.pose.position.y);
-            if !(x.is_finite() && y.is_finite()) {
-                stats.bad_messages += 1;
-                continue;
-            }
-            let cell = ((x / res).floor() as i64, (y / res).floor() as i64);
-            raw = Some(cell);
-            let entered = match robot {
-                None => true,
-                Some(r) => r != cell && well_inside(x, y, res, options.enter_margin_m),
-            };
-            let now = msg.log_time_ns;
-            if entered {
-                robot = Some(cell);
-                if let Some(s) = step.take() {
-                    let act = &actions.actions[s.action];
-                    let (dc, dr) = (cell.0 - s.cell.0, cell.1 - s.cell.1);
-                    let (ac, ar) = (act.dcol as i64, act.drow as i64);
-                    // A diagonal step passes a side cell on its way.
-                    let side = ac != 0 && ar != 0 && ((dc, dr) == (ac, 0) || (dc, dr) == (0, ar));
-                    if side {
-                        step = Some(s);
-                        continue;
-                    }
-                    finish(s, cell, &mut stats, out);
-                }
-                step = start(&path, robot, now, &map);
-            } else if let Some(s) = step.take() {
-                let act = &actions.actions[s.action];
-                let limit_s = (act.cost as f64).ceil().max(1.0) * options.cycle_s
-                    + options.stall_margin_cycles * options.cycle_s;
-                if now.saturating_sub(s.start_ns) as f64 / 1e9 > limit_s {
-                    let cell = robot.unwrap_or(s.cell);
-                    finish(s, cell, &mut stats, out);
-                    step = start(&path, robot, now, &map);
-                } else {
-                    step = Some(s);
-                }
-            }
-        }
     }
-    Ok(stats)
 }
 
 /// A plan as (global cell, action) per path cell, its commands expanded

@@ -51,40 +51,80 @@ pub(crate) fn read_npy_from<R: Read>(
     mut reader: R,
     total_len: Option<u64>,
 ) -> Result<NpyArray, FormatError> {
-    let header_err = |reason: String| FormatError::NpyHeader {
+    let head = read_head(name, &mut reader, total_len)?;
+    let extents = Extents::scan(name, &head.bytes[head.prefix_len..])?;
+    let header_end = head.bytes.len() as u64;
+
+    // Let npyz parse the header for real (dtype, order), then check it agrees.
+    let file = NpyFile::new(Cursor::new(head.bytes).chain(&mut reader))
+        .map_err(|e| header_err(name, one_line(e)))?;
+    if file.shape() != extents.shape_u64.as_slice() {
+        return Err(header_err(
+            name,
+            format!(
+                "ambiguous header: shape read as {:?} and as {:?}",
+                extents.shape_u64,
+                file.shape()
+            ),
+        ));
+    }
+    let (kind, dtype_str) = element_kind(name, &file)?;
+    let data_len = extents.data_len(name, kind, &dtype_str, total_len.map(|t| t - header_end))?;
+
+    let data = decode_data(name, file, kind, &dtype_str, &extents.shape, data_len)?;
+    if data.len() != extents.count_usize {
+        return Err(FormatError::NpyData {
+            array: name.to_owned(),
+            reason: format!(
+                "expected {} elements, decoded {}",
+                extents.count,
+                data.len()
+            ),
+        });
+    }
+    expect_end(name, &mut reader, data_len)?;
+    Ok(NpyArray {
+        shape: extents.shape,
+        data,
+    })
+}
+
+/// The element type of `file`, and its dtype as written.
+fn element_kind<R: Read>(name: &str, file: &NpyFile<R>) -> Result<(Kind, String), FormatError> {
+    let dtype = file.dtype();
+    let dtype_str = dtype.descr().trim_matches('\'').to_owned();
+    let kind = Kind::from_dtype(&dtype).ok_or_else(|| FormatError::UnsupportedDtype {
+        array: name.to_owned(),
+        dtype: dtype_str.clone(),
+    })?;
+    Ok((kind, dtype_str))
+}
+
+/// A `FormatError::NpyHeader` for array `name`.
+fn header_err(name: &str, reason: String) -> FormatError {
+    FormatError::NpyHeader {
         array: name.to_owned(),
         reason,
-    };
-
-    // Preamble: magic, version, header length.
-    let mut preamble = [0u8; 12];
-    read_fully(&mut reader, &mut preamble[..8]).map_err(|got| {
-        header_err(format!(
-            "expected at least 10 bytes (magic, version, header length), found {got}"
-        ))
-    })?;
-    if &preamble[..6] != MAGIC {
-        return Err(header_err(format!(
-            "expected magic \\x93NUMPY, found {}",
-            escape_bytes(&preamble[..6])
-        )));
     }
-    let (major, minor) = (preamble[6], preamble[7]);
-    let prefix_len = match (major, minor) {
-        (1, 0) => 10,
-        (2, 0) | (3, 0) => 12,
-        _ => {
-            return Err(header_err(format!(
-                "expected format version 1.0, 2.0 or 3.0, found {major}.{minor}"
-            )))
-        }
-    };
-    read_fully(&mut reader, &mut preamble[8..prefix_len]).map_err(|_| {
-        header_err(format!(
-            "expected a {}-byte header length after the version, found end of file",
-            prefix_len - 8
-        ))
-    })?;
+}
+
+/// The head of a `.npy` file as read: preamble (magic, version, header
+/// length) and header text, checked against the file's length.
+struct Head {
+    /// The preamble followed by the header.
+    bytes: Vec<u8>,
+    /// Length of the preamble: where the header starts.
+    prefix_len: usize,
+}
+
+/// Reads the preamble and the header, checking the magic, the version and
+/// the header's length (against [`MAX_HEADER_LEN`] and `total_len`).
+fn read_head<R: Read>(
+    name: &str,
+    reader: &mut R,
+    total_len: Option<u64>,
+) -> Result<Head, FormatError> {
+    let (preamble, prefix_len) = read_preamble(name, reader)?;
     let header_len = if prefix_len == 10 {
         usize::from(u16::from_le_bytes([preamble[8], preamble[9]]))
     } else {
@@ -92,90 +132,175 @@ pub(crate) fn read_npy_from<R: Read>(
         usize::try_from(n).unwrap_or(usize::MAX)
     };
     if header_len > MAX_HEADER_LEN {
-        return Err(header_err(format!(
-            "expected a header of at most {MAX_HEADER_LEN} bytes, found a length of {header_len}"
-        )));
+        return Err(header_err(
+            name,
+            format!(
+                "expected a header of at most {MAX_HEADER_LEN} bytes, found a length of {header_len}"
+            ),
+        ));
     }
-    let header_end = (prefix_len + header_len) as u64;
     if let Some(total) = total_len {
-        if header_end > total {
-            return Err(header_err(format!(
-                "header length {header_len} runs past the end of the {total}-byte file"
-            )));
+        if (prefix_len + header_len) as u64 > total {
+            return Err(header_err(
+                name,
+                format!("header length {header_len} runs past the end of the {total}-byte file"),
+            ));
         }
     }
-    let mut header = vec![0u8; header_len];
-    read_fully(&mut reader, &mut header).map_err(|got| {
-        header_err(format!(
-            "expected {header_len} header bytes, found {got} before end of file"
-        ))
+    let mut bytes = preamble[..prefix_len].to_vec();
+    bytes.resize(prefix_len + header_len, 0);
+    read_fully(reader, &mut bytes[prefix_len..]).map_err(|got| {
+        header_err(
+            name,
+            format!("expected {header_len} header bytes, found {got} before end of file"),
+        )
     })?;
+    Ok(Head { bytes, prefix_len })
+}
 
-    // Our own look at the header: the shape, so that npyz never multiplies
-    // extents that overflow.
-    let text = std::str::from_utf8(&header)
-        .map_err(|_| header_err("expected ASCII/UTF-8 header text, found invalid bytes".into()))?;
-    let shape_u64 = scan_shape(text).map_err(header_err)?;
-    let too_large = || FormatError::TooLarge {
-        array: name.to_owned(),
-        shape: shape_u64.clone(),
-    };
-    let count = shape_u64
-        .iter()
-        .try_fold(1u64, |acc, &d| acc.checked_mul(d))
-        .ok_or_else(too_large)?;
-    let shape: Vec<usize> = shape_u64
-        .iter()
-        .map(|&d| usize::try_from(d))
-        .collect::<Result<_, _>>()
-        .map_err(|_| too_large())?;
-    let count_usize = usize::try_from(count).map_err(|_| too_large())?;
-
-    // Let npyz parse the header for real (dtype, order), then check it agrees.
-    let mut head_bytes = preamble[..prefix_len].to_vec();
-    head_bytes.extend_from_slice(&header);
-    let file = NpyFile::new(Cursor::new(head_bytes).chain(&mut reader))
-        .map_err(|e| header_err(one_line(e)))?;
-    if file.shape() != shape_u64.as_slice() {
-        return Err(header_err(format!(
-            "ambiguous header: shape read as {shape_u64:?} and as {:?}",
-            file.shape()
-        )));
+/// Reads the magic, the version and the header length: the preamble's
+/// bytes (10 of them used for version 1.0, else 12) and its length.
+fn read_preamble<R: Read>(name: &str, reader: &mut R) -> Result<([u8; 12], usize), FormatError> {
+    let mut preamble = [0u8; 12];
+    read_fully(reader, &mut preamble[..8]).map_err(|got| {
+        header_err(
+            name,
+            format!("expected at least 10 bytes (magic, version, header length), found {got}"),
+        )
+    })?;
+    if &preamble[..6] != MAGIC {
+        return Err(header_err(
+            name,
+            format!(
+                "expected magic \\x93NUMPY, found {}",
+                escape_bytes(&preamble[..6])
+            ),
+        ));
     }
-    let dtype = file.dtype();
-    let dtype_str = dtype.descr().trim_matches('\'').to_owned();
-    let kind = Kind::from_dtype(&dtype).ok_or_else(|| FormatError::UnsupportedDtype {
-        array: name.to_owned(),
-        dtype: dtype_str.clone(),
+    let (major, minor) = (preamble[6], preamble[7]);
+    let prefix_len = match (major, minor) {
+        (1, 0) => 10,
+        (2, 0) | (3, 0) => 12,
+        _ => {
+            return Err(header_err(
+                name,
+                format!("expected format version 1.0, 2.0 or 3.0, found {major}.{minor}"),
+            ))
+        }
+    };
+    read_fully(reader, &mut preamble[8..prefix_len]).map_err(|_| {
+        header_err(
+            name,
+            format!(
+                "expected a {}-byte header length after the version, found end of file",
+                prefix_len - 8
+            ),
+        )
     })?;
-    let order = file.order();
-    let data_len = count.checked_mul(kind.item_size()).ok_or_else(too_large)?;
-    if let Some(total) = total_len {
-        let found = total - header_end;
-        if found != data_len {
-            return Err(FormatError::DataLength {
+    Ok((preamble, prefix_len))
+}
+
+/// The shape as our own scan of the header reads it (so that npyz never
+/// multiplies extents that overflow), with its element count.
+struct Extents {
+    shape_u64: Vec<u64>,
+    shape: Vec<usize>,
+    count: u64,
+    count_usize: usize,
+}
+
+impl Extents {
+    /// Scans the header text for its shape and checks that the shape and
+    /// its element count fit.
+    fn scan(name: &str, header: &[u8]) -> Result<Self, FormatError> {
+        let text = std::str::from_utf8(header).map_err(|_| {
+            header_err(
+                name,
+                "expected ASCII/UTF-8 header text, found invalid bytes".into(),
+            )
+        })?;
+        let shape_u64 = scan_shape(text).map_err(|reason| header_err(name, reason))?;
+        let too_large = || FormatError::TooLarge {
+            array: name.to_owned(),
+            shape: shape_u64.clone(),
+        };
+        let count = shape_u64
+            .iter()
+            .try_fold(1u64, |acc, &d| acc.checked_mul(d))
+            .ok_or_else(too_large)?;
+        let shape: Vec<usize> = shape_u64
+            .iter()
+            .map(|&d| usize::try_from(d))
+            .collect::<Result<_, _>>()
+            .map_err(|_| too_large())?;
+        let count_usize = usize::try_from(count).map_err(|_| too_large())?;
+        Ok(Self {
+            shape_u64,
+            shape,
+            count,
+            count_usize,
+        })
+    }
+
+    /// The number of data bytes of elements of `kind`, checked against the
+    /// `found` bytes after the header, when known.
+    fn data_len(
+        &self,
+        name: &str,
+        kind: Kind,
+        dtype_str: &str,
+        found: Option<u64>,
+    ) -> Result<u64, FormatError> {
+        let data_len = self
+            .count
+            .checked_mul(kind.item_size())
+            .ok_or_else(|| self.too_large(name))?;
+        match found {
+            Some(found) if found != data_len => Err(FormatError::DataLength {
                 array: name.to_owned(),
-                shape,
-                dtype: dtype_str,
+                shape: self.shape.clone(),
+                dtype: dtype_str.to_owned(),
                 expected: data_len,
                 found,
-            });
+            }),
+            _ => Ok(data_len),
         }
     }
 
-    let data_err = |e: std::io::Error| {
-        if e.kind() == std::io::ErrorKind::UnexpectedEof {
-            FormatError::NpyData {
-                array: name.to_owned(),
-                reason: format!("expected {data_len} data bytes, found end of data before that"),
-            }
-        } else {
-            FormatError::NpyData {
-                array: name.to_owned(),
-                reason: one_line(e),
-            }
+    /// A `FormatError::TooLarge` for this shape.
+    fn too_large(&self, name: &str) -> FormatError {
+        FormatError::TooLarge {
+            array: name.to_owned(),
+            shape: self.shape_u64.clone(),
         }
-    };
+    }
+}
+
+/// A `FormatError::NpyData` for a read of the `data_len` data bytes that failed.
+fn data_err(name: &str, data_len: u64, e: std::io::Error) -> FormatError {
+    if e.kind() == std::io::ErrorKind::UnexpectedEof {
+        FormatError::NpyData {
+            array: name.to_owned(),
+            reason: format!("expected {data_len} data bytes, found end of data before that"),
+        }
+    } else {
+        FormatError::NpyData {
+            array: name.to_owned(),
+            reason: one_line(e),
+        }
+    }
+}
+
+/// Decodes the data of `file` as `kind`, in C order.
+fn decode_data<R: Read>(
+    name: &str,
+    file: NpyFile<R>,
+    kind: Kind,
+    dtype_str: &str,
+    shape: &[usize],
+    data_len: u64,
+) -> Result<NpyData, FormatError> {
+    let order = file.order();
     let type_err = |e: npyz::DTypeError| FormatError::UnsupportedDtype {
         array: name.to_owned(),
         dtype: format!("{dtype_str} ({})", one_line(e)),
@@ -186,15 +311,15 @@ pub(crate) fn read_npy_from<R: Read>(
                 .data::<$t>()
                 .map_err(type_err)?
                 .collect::<Result<_, _>>()
-                .map_err(data_err)?;
+                .map_err(|e| data_err(name, data_len, e))?;
             NpyData::$variant(if order == Order::Fortran {
-                fortran_to_c(&shape, v)
+                fortran_to_c(shape, v)
             } else {
                 v
             })
         }};
     }
-    let data = match kind {
+    Ok(match kind {
         Kind::F32 => decode!(F32, f32),
         Kind::F64 => decode!(F64, f64),
         Kind::I64 => decode!(I64, i64),
@@ -202,27 +327,21 @@ pub(crate) fn read_npy_from<R: Read>(
         Kind::I8 => decode!(I8, i8),
         Kind::U8 => decode!(U8, u8),
         Kind::Bool => decode!(Bool, bool),
-    };
-    if data.len() != count_usize {
-        return Err(FormatError::NpyData {
-            array: name.to_owned(),
-            reason: format!("expected {count} elements, decoded {}", data.len()),
-        });
-    }
-    // The reader must end here. Reading once more also makes a zip member
-    // reader verify its checksum.
+    })
+}
+
+/// Checks that `reader` ends right after the data. Reading once more also
+/// makes a zip member reader verify its checksum.
+fn expect_end<R: Read>(name: &str, reader: &mut R, data_len: u64) -> Result<(), FormatError> {
     let mut probe = [0u8; 1];
     match reader.read(&mut probe) {
-        Ok(0) => {}
-        Ok(_) => {
-            return Err(FormatError::NpyData {
-                array: name.to_owned(),
-                reason: format!("expected the data to end after {data_len} bytes, found more"),
-            })
-        }
-        Err(e) => return Err(data_err(e)),
+        Ok(0) => Ok(()),
+        Ok(_) => Err(FormatError::NpyData {
+            array: name.to_owned(),
+            reason: format!("expected the data to end after {data_len} bytes, found more"),
+        }),
+        Err(e) => Err(data_err(name, data_len, e)),
     }
-    Ok(NpyArray { shape, data })
 }
 
 /// Fills `buf` from `reader`; on a short read returns how many bytes were found.

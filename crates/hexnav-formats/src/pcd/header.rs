@@ -48,12 +48,26 @@ pub(super) fn too_large(width: u32, height: u32) -> FormatError {
     }
 }
 
-/// The header entries by keyword (indexed like [`KEYWORDS`]), the bytes after
-/// the `DATA` line, and the 1-based line number the data starts on.
-#[allow(clippy::type_complexity)]
-pub(super) fn split_header(
-    bytes: &[u8],
-) -> Result<([Option<Entry<'_>>; KEYWORDS.len()], &[u8], usize), FormatError> {
+/// The header's lines by keyword, each keyword at most once.
+#[derive(Debug, Clone)]
+pub(super) struct Header<'h> {
+    /// Indexed like [`KEYWORDS`].
+    entries: [Option<Entry<'h>>; KEYWORDS.len()],
+}
+
+impl<'h> Header<'h> {
+    /// The line of keyword `key`, if the header has one.
+    pub(super) fn get(&self, key: &str) -> Option<&Entry<'h>> {
+        KEYWORDS
+            .iter()
+            .position(|k| *k == key)
+            .and_then(|i| self.entries[i].as_ref())
+    }
+}
+
+/// The header, the bytes after the `DATA` line, and the 1-based line number
+/// the data starts on.
+pub(super) fn split_header(bytes: &[u8]) -> Result<(Header<'_>, &[u8], usize), FormatError> {
     let mut entries: [Option<Entry<'_>>; KEYWORDS.len()] = Default::default();
     let mut pos = 0;
     let mut line = 0;
@@ -100,7 +114,7 @@ pub(super) fn split_header(
             values: words.collect(),
         });
         if key == "DATA" {
-            return Ok((entries, &bytes[pos..], line + 1));
+            return Ok((Header { entries }, &bytes[pos..], line + 1));
         }
     }
 }

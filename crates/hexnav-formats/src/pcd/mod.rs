@@ -98,19 +98,41 @@ impl PcdCloud<'_> {
 
 /// Parses a PCD file held in memory.
 pub fn parse_pcd(bytes: &[u8]) -> Result<PcdCloud<'_>, FormatError> {
-    let (entries, data, data_line) = split_header(bytes)?;
-    let get = |key: &str| {
-        KEYWORDS
-            .iter()
-            .position(|k| *k == key)
-            .and_then(|i| entries[i].as_ref())
-    };
-
-    let version = match get("VERSION") {
+    let (header, data, data_line) = split_header(bytes)?;
+    let version = match header.get("VERSION") {
         Some(e) => one_value("VERSION", e)?.to_owned(),
         None => String::new(),
     };
-    let names = get("FIELDS")
+    let (fields, point_step) = parse_fields(&header)?;
+    let (width, height) = parse_dims(&header, point_step)?;
+    let viewpoint = parse_viewpoint(&header)?;
+    let data_entry = header
+        .get("DATA")
+        .ok_or_else(|| err("DATA", None, "a DATA line", "none"))?;
+    let encoding = parse_encoding(data_entry)?;
+    let section = DataSection {
+        stored: one_value("DATA", data_entry).unwrap_or(""),
+        bytes: data,
+        line: data_line,
+    };
+    let data = section.read(encoding, &fields, (width, height), point_step)?;
+    Ok(PcdCloud {
+        version,
+        fields,
+        width,
+        height,
+        viewpoint,
+        encoding,
+        point_step: point_step as u32,
+        data,
+    })
+}
+
+/// The fields of the `FIELDS`, `SIZE`, `TYPE` and `COUNT` lines, packed in
+/// header order from offset 0, and the bytes per point.
+fn parse_fields(header: &Header<'_>) -> Result<(Vec<FieldDesc>, u64), FormatError> {
+    let names = header
+        .get("FIELDS")
         .filter(|e| !e.values.is_empty())
         .ok_or_else(|| {
             err(
@@ -122,7 +144,7 @@ pub fn parse_pcd(bytes: &[u8]) -> Result<PcdCloud<'_>, FormatError> {
         })?;
     let n = names.values.len();
     let per_field = |key: &'static str| -> Result<Option<&Entry>, FormatError> {
-        match get(key) {
+        match header.get(key) {
             Some(e) if e.values.len() != n => Err(err(
                 key,
                 Some(e.line),
@@ -138,26 +160,9 @@ pub fn parse_pcd(bytes: &[u8]) -> Result<PcdCloud<'_>, FormatError> {
 
     let mut fields = Vec::with_capacity(n);
     let mut point_step: u64 = 0;
-    for i in 0..n {
+    for (i, &name) in names.values.iter().enumerate() {
         let size: u32 = parse_int("SIZE", sizes.line, sizes.values[i])?;
-        let code = match (types.values[i], size) {
-            ("I", 1) => datatype::INT8,
-            ("U", 1) => datatype::UINT8,
-            ("I", 2) => datatype::INT16,
-            ("U", 2) => datatype::UINT16,
-            ("I", 4) => datatype::INT32,
-            ("U", 4) => datatype::UINT32,
-            ("F", 4) => datatype::FLOAT32,
-            ("F", 8) => datatype::FLOAT64,
-            (t, s) => {
-                return Err(err(
-                    "TYPE",
-                    Some(types.line),
-                    "I or U with SIZE 1, 2 or 4, or F with SIZE 4 or 8",
-                    format!("TYPE {t} SIZE {s} for field '{}'", names.values[i]),
-                ))
-            }
-        };
+        let code = field_datatype(types, i, size, name)?;
         let count: u32 = match counts {
             Some(c) => parse_int("COUNT", c.line, c.values[i])?,
             None => 1,
@@ -167,20 +172,49 @@ pub fn parse_pcd(bytes: &[u8]) -> Result<PcdCloud<'_>, FormatError> {
                 "COUNT",
                 counts.map(|c| c.line),
                 "a count >= 1",
-                format!("0 for field '{}'", names.values[i]),
+                format!("0 for field '{name}'"),
             ));
         }
         let offset = u32::try_from(point_step).map_err(|_| too_large(0, 0))?;
-        fields.push(FieldDesc::new(names.values[i], offset, code, count));
+        fields.push(FieldDesc::new(name, offset, code, count));
         point_step += u64::from(size) * u64::from(count);
     }
+    Ok((fields, point_step))
+}
 
-    let points_entry = get("POINTS");
+/// The `PointField` datatype of field `i` (named `name`), from its `TYPE`
+/// and its `SIZE`.
+fn field_datatype(types: &Entry<'_>, i: usize, size: u32, name: &str) -> Result<u8, FormatError> {
+    Ok(match (types.values[i], size) {
+        ("I", 1) => datatype::INT8,
+        ("U", 1) => datatype::UINT8,
+        ("I", 2) => datatype::INT16,
+        ("U", 2) => datatype::UINT16,
+        ("I", 4) => datatype::INT32,
+        ("U", 4) => datatype::UINT32,
+        ("F", 4) => datatype::FLOAT32,
+        ("F", 8) => datatype::FLOAT64,
+        (t, s) => {
+            return Err(err(
+                "TYPE",
+                Some(types.line),
+                "I or U with SIZE 1, 2 or 4, or F with SIZE 4 or 8",
+                format!("TYPE {t} SIZE {s} for field '{name}'"),
+            ))
+        }
+    })
+}
+
+/// `(WIDTH, HEIGHT)` (or, for PCD 0.5, `POINTS` x 1), checked against
+/// `POINTS` and against [`MAX_POINTS`], and with rows of `point_step`-byte
+/// points that fit a `u32`.
+fn parse_dims(header: &Header<'_>, point_step: u64) -> Result<(u32, u32), FormatError> {
+    let points_entry = header.get("POINTS");
     let points_value: Option<u64> = match points_entry {
         Some(e) => Some(parse_int("POINTS", e.line, one_value("POINTS", e)?)?),
         None => None,
     };
-    let (width, height): (u32, u32) = match (get("WIDTH"), get("HEIGHT")) {
+    let (width, height): (u32, u32) = match (header.get("WIDTH"), header.get("HEIGHT")) {
         (Some(w), h) => (
             parse_int("WIDTH", w.line, one_value("WIDTH", w)?)?,
             match h {
@@ -218,30 +252,34 @@ pub fn parse_pcd(bytes: &[u8]) -> Result<PcdCloud<'_>, FormatError> {
     if u32::try_from(point_step).is_err() || u32::try_from(row_step).is_err() {
         return Err(too_large(width, height));
     }
+    Ok((width, height))
+}
 
-    let viewpoint = match get("VIEWPOINT") {
-        None => [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
-        Some(e) => {
-            let mut v = [0.0; 7];
-            if e.values.len() != 7 {
-                return Err(err(
-                    "VIEWPOINT",
-                    Some(e.line),
-                    "7 numbers (tx ty tz qw qx qy qz)",
-                    format!("{} values", e.values.len()),
-                ));
-            }
-            for (v, s) in v.iter_mut().zip(&e.values) {
-                *v = s
-                    .parse()
-                    .map_err(|_| err("VIEWPOINT", Some(e.line), "a number", *s))?;
-            }
-            v
-        }
+/// The `VIEWPOINT` line's seven numbers, `0 0 0 1 0 0 0` if there is none.
+fn parse_viewpoint(header: &Header<'_>) -> Result<[f64; 7], FormatError> {
+    let Some(e) = header.get("VIEWPOINT") else {
+        return Ok([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
     };
+    let mut v = [0.0; 7];
+    if e.values.len() != 7 {
+        return Err(err(
+            "VIEWPOINT",
+            Some(e.line),
+            "7 numbers (tx ty tz qw qx qy qz)",
+            format!("{} values", e.values.len()),
+        ));
+    }
+    for (v, s) in v.iter_mut().zip(&e.values) {
+        *v = s
+            .parse()
+            .map_err(|_| err("VIEWPOINT", Some(e.line), "a number", *s))?;
+    }
+    Ok(v)
+}
 
-    let data_entry = get("DATA").ok_or_else(|| err("DATA", None, "a DATA line", "none"))?;
-    let encoding = match one_value("DATA", data_entry)? {
+/// The encoding the `DATA` line names.
+fn parse_encoding(data_entry: &Entry<'_>) -> Result<PcdEncoding, FormatError> {
+    Ok(match one_value("DATA", data_entry)? {
         "ascii" => PcdEncoding::Ascii,
         "binary" => PcdEncoding::Binary,
         "binary_compressed" => PcdEncoding::BinaryCompressed,
@@ -253,41 +291,55 @@ pub fn parse_pcd(bytes: &[u8]) -> Result<PcdCloud<'_>, FormatError> {
                 other,
             ))
         }
-    };
-    // points <= 2^28 and row_step fits a u32, so this is far below u64::MAX.
-    let need = points * point_step;
-    let shape = vec![height as usize, width as usize];
-    let data_length = |found: usize| FormatError::DataLength {
-        array: format!("PCD DATA {}", one_value("DATA", data_entry).unwrap_or("")),
-        shape: shape.clone(),
-        dtype: format!("{point_step}-byte points"),
-        expected: need,
-        found: found as u64,
-    };
-    let data: Cow<'_, [u8]> = match encoding {
-        PcdEncoding::Binary => {
-            let need = usize::try_from(need)
-                .ok()
-                .filter(|&need| need <= data.len())
-                .ok_or_else(|| data_length(data.len()))?;
-            Cow::Borrowed(&data[..need])
-        }
-        PcdEncoding::Ascii => Cow::Owned(parse_ascii(data, data_line, &fields, points, need)?),
-        PcdEncoding::BinaryCompressed => {
-            Cow::Owned(unpack_compressed(data, &fields, points, need, data_length)?)
-        }
-    };
-
-    Ok(PcdCloud {
-        version,
-        fields,
-        width,
-        height,
-        viewpoint,
-        encoding,
-        point_step: point_step as u32,
-        data,
     })
+}
+
+/// The data section: what follows the `DATA` line.
+struct DataSection<'a> {
+    /// The `DATA` line's value, as written.
+    stored: &'a str,
+    /// The bytes after it.
+    bytes: &'a [u8],
+    /// The 1-based line number they start on.
+    line: usize,
+}
+
+impl<'a> DataSection<'a> {
+    /// The `width x height` points of `point_step` bytes each, unpacked
+    /// from `encoding` into little-endian `fields`.
+    fn read(
+        &self,
+        encoding: PcdEncoding,
+        fields: &[FieldDesc],
+        (width, height): (u32, u32),
+        point_step: u64,
+    ) -> Result<Cow<'a, [u8]>, FormatError> {
+        let points = u64::from(width) * u64::from(height);
+        // points <= 2^28 and row_step fits a u32, so this is far below u64::MAX.
+        let need = points * point_step;
+        let data = self.bytes;
+        let shape = vec![height as usize, width as usize];
+        let data_length = |found: usize| FormatError::DataLength {
+            array: format!("PCD DATA {}", self.stored),
+            shape: shape.clone(),
+            dtype: format!("{point_step}-byte points"),
+            expected: need,
+            found: found as u64,
+        };
+        Ok(match encoding {
+            PcdEncoding::Binary => {
+                let need = usize::try_from(need)
+                    .ok()
+                    .filter(|&need| need <= data.len())
+                    .ok_or_else(|| data_length(data.len()))?;
+                Cow::Borrowed(&data[..need])
+            }
+            PcdEncoding::Ascii => Cow::Owned(parse_ascii(data, self.line, fields, points, need)?),
+            PcdEncoding::BinaryCompressed => {
+                Cow::Owned(unpack_compressed(data, fields, points, need, data_length)?)
+            }
+        })
+    }
 }
 
 #[cfg(test)]

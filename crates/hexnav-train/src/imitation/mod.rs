@@ -227,6 +227,55 @@ pub fn train(
     valid: &MazeSet,
     mut progress: impl FnMut(ImitationProgress),
 ) -> Result<(Trained, Vec<EpochStats>), TrainError> {
+    check_options(options, train, valid)?;
+    let device = Device::Cpu;
+    let g = Geometry::new(train.size, train.mechanism, &device)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(options.seed ^ 0x1E2E_0000);
+    let model = match options.model {
+        ModelKind::Cin => Model::Cin(CinNet::new(options, train.mechanism, &mut rng, &device)?),
+        ModelKind::Vin => Model::Vin(VinNet::new(
+            options.vin_hidden,
+            options.vin_q,
+            g.actions,
+            &mut rng,
+            &device,
+        )?),
+    };
+    let opt = AdamW::new(
+        model.vars(),
+        ParamsAdamW {
+            lr: options.learning_rate,
+            weight_decay: 0.0,
+            ..Default::default()
+        },
+    )?;
+    let mut run = Run {
+        options,
+        train,
+        g,
+        device,
+        model,
+        opt,
+    };
+    let mut order: Vec<usize> = (0..train.mazes.len()).collect();
+    let mut curve = Vec::with_capacity(options.epochs);
+    for epoch in 1..=options.epochs {
+        order.shuffle(&mut rng);
+        let stats = run.epoch(epoch, &order, valid, &mut progress)?;
+        progress(ImitationProgress::Epoch(stats));
+        curve.push(stats);
+    }
+    let facts = training_facts(options, train, curve.last());
+    let trained = export_trained(run.model, options, train, valid, facts)?;
+    Ok((trained, curve))
+}
+
+/// Refuses settings and sets training cannot run on.
+fn check_options(
+    options: &ImitationOptions,
+    train: &MazeSet,
+    valid: &MazeSet,
+) -> Result<(), TrainError> {
     if options.epochs == 0 || options.batch == 0 || options.k == 0 {
         return Err(TrainError::Options(
             "epochs, batch and K must be positive".into(),
@@ -242,42 +291,35 @@ pub fn train(
             "training and validation mazes differ in size or mechanism".into(),
         ));
     }
-    let device = Device::Cpu;
-    let mechanism = train.mechanism;
-    let g = Geometry::new(train.size, mechanism, &device)?;
-    let mut rng = ChaCha8Rng::seed_from_u64(options.seed ^ 0x1E2E_0000);
-    let model = match options.model {
-        ModelKind::Cin => Model::Cin(CinNet::new(options, mechanism, &mut rng, &device)?),
-        ModelKind::Vin => Model::Vin(VinNet::new(
-            options.vin_hidden,
-            options.vin_q,
-            g.actions,
-            &mut rng,
-            &device,
-        )?),
-    };
-    let mut opt = AdamW::new(
-        model.vars(),
-        ParamsAdamW {
-            lr: options.learning_rate,
-            weight_decay: 0.0,
-            ..Default::default()
-        },
-    )?;
-    let mut order: Vec<usize> = (0..train.mazes.len()).collect();
-    let batches = order.len().div_ceil(options.batch);
-    let mut curve = Vec::with_capacity(options.epochs);
-    for epoch in 1..=options.epochs {
-        order.shuffle(&mut rng);
+    Ok(())
+}
+
+/// A run under way: the model, its optimiser, and the batch geometry.
+struct Run<'a> {
+    options: &'a ImitationOptions,
+    train: &'a MazeSet,
+    g: Geometry,
+    device: Device,
+    model: Model,
+    opt: AdamW,
+}
+
+impl Run<'_> {
+    /// One pass over the training mazes in `order`, reporting every batch,
+    /// then the validation score.
+    fn epoch(
+        &mut self,
+        epoch: usize,
+        order: &[usize],
+        valid: &MazeSet,
+        progress: &mut impl FnMut(ImitationProgress),
+    ) -> Result<EpochStats, TrainError> {
+        let (k, batch) = (self.options.k, self.options.batch);
+        let batches = order.len().div_ceil(batch);
         let started = std::time::Instant::now();
         let mut sum = 0.0f64;
-        for (done, chunk) in order.chunks(options.batch).enumerate() {
-            let refs: Vec<&LabelledMaze> = chunk.iter().map(|&i| &train.mazes[i]).collect();
-            let bt = g.batch(&refs, &device)?;
-            let q = model.q(&g, &bt, options.k)?;
-            let l = loss(&q, &bt)?;
-            opt.backward_step(&l)?;
-            let lv = l.to_dtype(DType::F32)?.to_scalar::<f32>()?;
+        for (done, chunk) in order.chunks(batch).enumerate() {
+            let lv = self.step(chunk)?;
             sum += lv as f64;
             progress(ImitationProgress::Batch {
                 epoch,
@@ -287,19 +329,34 @@ pub fn train(
             });
         }
         let train_seconds = started.elapsed().as_secs_f64();
-        let valid_error = error_pct(&model, &g, valid, options.k, options.batch, &device)?;
-        let stats = EpochStats {
+        let valid_error = error_pct(&self.model, &self.g, valid, k, batch, &self.device)?;
+        Ok(EpochStats {
             epoch,
             train_loss: (sum / batches as f64) as f32,
             valid_error,
             train_seconds,
-            mazes_per_s: train.mazes.len() as f64 / train_seconds.max(1e-9),
-        };
-        progress(ImitationProgress::Epoch(stats));
-        curve.push(stats);
+            mazes_per_s: self.train.mazes.len() as f64 / train_seconds.max(1e-9),
+        })
     }
-    let last = curve.last().copied();
-    let facts = vec![
+
+    /// One optimiser step on the training mazes `chunk`; its loss.
+    fn step(&mut self, chunk: &[usize]) -> Result<f32, TrainError> {
+        let refs: Vec<&LabelledMaze> = chunk.iter().map(|&i| &self.train.mazes[i]).collect();
+        let bt = self.g.batch(&refs, &self.device)?;
+        let q = self.model.q(&self.g, &bt, self.options.k)?;
+        let l = loss(&q, &bt)?;
+        self.opt.backward_step(&l)?;
+        Ok(l.to_dtype(DType::F32)?.to_scalar::<f32>()?)
+    }
+}
+
+/// The run's settings and result, for the weight file's metadata.
+fn training_facts(
+    options: &ImitationOptions,
+    train: &MazeSet,
+    last: Option<&EpochStats>,
+) -> Vec<(String, String)> {
+    vec![
         ("method".to_string(), "end-to-end imitation".to_string()),
         ("model".into(), options.model.name().into()),
         ("maze_size".into(), train.size.to_string()),
@@ -313,8 +370,19 @@ pub fn train(
             "valid_error_pct".into(),
             last.map_or(String::new(), |s| format!("{:.3}", s.valid_error)),
         ),
-    ];
-    let trained = match model {
+    ]
+}
+
+/// The trained planner with `facts`: CIN's capability module (its pruning
+/// threshold chosen on `valid` if `options.calibrate`), or VIN's weights.
+fn export_trained(
+    model: Model,
+    options: &ImitationOptions,
+    train: &MazeSet,
+    valid: &MazeSet,
+    facts: Vec<(String, String)>,
+) -> Result<Trained, TrainError> {
+    Ok(match model {
         Model::Cin(net) if !options.calibrate => Trained::Cin(net.export(facts)?),
         Model::Cin(net) => {
             let mut module = net.export(facts)?;
@@ -333,7 +401,8 @@ pub fn train(
             ));
             Trained::Cin(module)
         }
-        Model::Vin(net) => Trained::Vin(net.export(mechanism, train.size, options.k, facts)?),
-    };
-    Ok((trained, curve))
+        Model::Vin(net) => {
+            Trained::Vin(net.export(train.mechanism, train.size, options.k, facts)?)
+        }
+    })
 }

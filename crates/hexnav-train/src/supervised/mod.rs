@@ -16,10 +16,12 @@ use hexnav_core::grid::{Cell, HeightMap};
 use hexnav_core::most_likely;
 
 mod data;
+mod fit;
 mod net;
 mod score;
 
 pub use data::*;
+use fit::*;
 pub(crate) use net::*;
 pub use score::*;
 
@@ -200,17 +202,8 @@ pub fn train_with_recorded(
     share: f64,
     mut progress: impl FnMut(Progress),
 ) -> Result<(CapabilityModel, TrainReport), TrainError> {
-    if options.steps == 0 || options.batch == 0 || options.maps == 0 {
-        return Err(TrainError::Options(
-            "steps, batch and maps must be positive".into(),
-        ));
-    }
-    if !(0.0..=1.0).contains(&share) {
-        return Err(TrainError::Options(format!(
-            "recorded share must be in [0, 1], got {share}"
-        )));
-    }
-    let (dynamics, encoding, mut meta) = setup(options.env);
+    check_options(options, share)?;
+    let (dynamics, encoding, meta) = setup(options.env);
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
     let mut samples = collect(options.env, &dynamics, &encoding, options, &mut rng);
     if samples.is_empty() {
@@ -229,121 +222,13 @@ pub fn train_with_recorded(
         ));
     }
     samples.extend(recorded);
-    let recorded_pool: Vec<usize> = (generated..samples.len()).collect();
-    let a_count = dynamics.actions.len();
-    let f2 = encoding.size * encoding.size;
-    let in_len = encoding.input_len();
 
-    // Curriculum pools: far from the limit, not near it, and near it.
-    let far: Vec<usize> = (0..generated)
-        .filter(|&i| samples[i].margin > 0.5)
-        .collect();
-    let mid: Vec<usize> = (0..generated)
-        .filter(|&i| samples[i].margin > 0.15)
-        .collect();
-    let near: Vec<usize> = (0..generated)
-        .filter(|&i| samples[i].margin <= 0.2)
-        .collect();
-    let all: Vec<usize> = (0..generated).collect();
-    let curriculum =
-        !matches!(options.env, TrainEnv::Maze(_)) && !near.is_empty() && !far.is_empty();
-
-    let device = Device::Cpu;
-    let mut dims = vec![in_len];
-    dims.extend(&options.hidden);
-    dims.push(a_count * f2);
-    let net = Net::new(&dims, options.logit_gain as f64, &mut rng, &device)?;
-    let vars = net.vars();
-    let mut opt = AdamW::new(
-        vars,
-        ParamsAdamW {
-            lr: options.learning_rate,
-            weight_decay: 0.0,
-            ..Default::default()
-        },
-    )?;
-
-    let symmetries = dynamics.actions.symmetries(encoding.size);
-    let mut x = vec![0.0f32; options.batch * in_len];
-    let mut action_mask = vec![0.0f32; options.batch * a_count];
-    let mut target = vec![0.0f32; options.batch * f2];
-    let mut final_loss = f32::NAN;
-    // Hard-example mining in the last stage: samples the network currently
-    // gets wrong are drawn again, so rare contexts are not outvoted.
-    let mut hard: Vec<usize> = Vec::new();
-    for step in 0..options.steps {
-        let t = step as f64 / options.steps as f64;
-        let stage = if !curriculum {
-            3
-        } else if t < 0.25 {
-            1
-        } else if t < 0.5 {
-            2
-        } else {
-            3
-        };
-        // Cosine decay to 5% of the peak rate.
-        let lr =
-            options.learning_rate * (0.05 + 0.95 * 0.5 * (1.0 + (std::f64::consts::PI * t).cos()));
-        opt.set_learning_rate(lr);
-        if stage == 3 && step % 250 == 0 {
-            hard = mine_hard(&net, &samples, &mut rng, a_count, f2, in_len)?;
-        }
-        action_mask.iter_mut().for_each(|v| *v = 0.0);
-        target.iter_mut().for_each(|v| *v = 0.0);
-        for b in 0..options.batch {
-            let pool = match stage {
-                _ if !recorded_pool.is_empty() && rng.random_bool(share) => &recorded_pool,
-                1 => &far,
-                2 => &mid,
-                _ if !hard.is_empty() && rng.random_bool(0.25) => &hard,
-                _ if curriculum && rng.random_bool(options.near_share) => &near,
-                _ => &all,
-            };
-            let s = &samples[pool[rng.random_range(0..pool.len())]];
-            // A random symmetry of the observed transition.
-            let (perm, amap) = &symmetries[rng.random_range(0..symmetries.len())];
-            let row = &mut x[b * in_len..(b + 1) * in_len];
-            for k in 0..f2 {
-                row[perm[k]] = s.input[k];
-                row[f2 + perm[k]] = s.input[f2 + k];
-            }
-            action_mask[b * a_count + amap[s.action]] = 1.0;
-            target[b * f2 + perm[s.label]] = 1.0;
-        }
-        let xt = Tensor::from_slice(&x, (options.batch, in_len), &device)?;
-        let mt = Tensor::from_slice(&action_mask, (options.batch, a_count, 1), &device)?;
-        let yt = Tensor::from_slice(&target, (options.batch, f2), &device)?;
-        let logits = net.forward(&xt)?.reshape((options.batch, a_count, f2))?;
-        let loss = match options.loss {
-            Loss::Mse => {
-                // softmax, not softmax_last_dim: the latter has no backward pass.
-                let p = candle_nn::ops::softmax(&logits, D::Minus1)?;
-                let chosen = p.broadcast_mul(&mt)?.sum(1)?;
-                (chosen - &yt)?.sqr()?.mean_all()?
-            }
-            Loss::CrossEntropy => {
-                let lp = candle_nn::ops::log_softmax(&logits, D::Minus1)?;
-                let chosen = lp.broadcast_mul(&mt)?.sum(1)?;
-                (chosen * &yt)?.sum(1)?.neg()?.mean_all()?
-            }
-        };
-        opt.backward_step(&loss)?;
-        if step % 50 == 0 || step + 1 == options.steps {
-            final_loss = loss.to_dtype(DType::F32)?.to_scalar::<f32>()?;
-            progress(Progress {
-                step: step + 1,
-                steps: options.steps,
-                loss: final_loss,
-                stage,
-            });
-        }
-    }
-
-    let mlp = net.export()?;
+    let pools = Pools::new(&samples, generated, options, share);
+    let mut trainer = Trainer::new(options, (&dynamics, &encoding), &samples, &pools, &mut rng)?;
+    let final_loss = trainer.run(&mut rng, &mut progress)?;
     let mut model = CapabilityModel {
-        meta: meta.clone(),
-        mlp,
+        meta,
+        mlp: trainer.net.export()?,
     };
     let report = heldout(
         options,
@@ -353,37 +238,76 @@ pub fn train_with_recorded(
         samples.len(),
         final_loss,
     );
-    meta.training = vec![
-        (
-            "method".into(),
-            format!(
-                "supervised random-policy transitions{}, {} on the softmax, Adam, symmetry augmentation{}",
-                if n_recorded > 0 { " and recorded walks" } else { "" },
-                match options.loss {
-                    Loss::Mse => "MSE",
-                    Loss::CrossEntropy => "cross-entropy",
-                },
-                if curriculum { ", curriculum + hard-example mining" } else { "" }
-            ),
-        ),
-        ("logit_gain".into(), options.logit_gain.to_string()),
-        ("learning_rate".into(), options.learning_rate.to_string()),
-        ("hidden".into(), format!("{:?}", options.hidden)),
-        ("slip".into(), dynamics.slip.to_string()),
-        ("steps".into(), options.steps.to_string()),
-        ("batch".into(), options.batch.to_string()),
-        ("seed".into(), options.seed.to_string()),
-        ("samples".into(), report.samples.to_string()),
-        ("recorded_samples".into(), n_recorded.to_string()),
-        ("recorded_share".into(), share.to_string()),
-        ("final_loss".into(), format!("{:.3e}", report.final_loss)),
-        ("heldout_pairs".into(), report.heldout_pairs.to_string()),
-        ("heldout_accuracy".into(), format!("{:.6}", report.heldout_accuracy)),
-    ];
-    if let Some(b) = report.heldout_boundary_accuracy {
-        meta.training
-            .push(("heldout_boundary_accuracy".into(), format!("{b:.6}")));
-    }
-    model.meta = meta;
+    let facts = Facts {
+        slip: dynamics.slip,
+        n_recorded,
+        share,
+        curriculum: pools.curriculum,
+    };
+    model.meta.training = facts.training(options, &report);
     Ok((model, report))
+}
+
+/// Refuses settings training cannot run with.
+fn check_options(options: &SupervisedOptions, share: f64) -> Result<(), TrainError> {
+    if options.steps == 0 || options.batch == 0 || options.maps == 0 {
+        return Err(TrainError::Options(
+            "steps, batch and maps must be positive".into(),
+        ));
+    }
+    if !(0.0..=1.0).contains(&share) {
+        return Err(TrainError::Options(format!(
+            "recorded share must be in [0, 1], got {share}"
+        )));
+    }
+    Ok(())
+}
+
+/// What the weight file's metadata records of a run beside its options.
+struct Facts {
+    /// The environment's slip probability.
+    slip: f32,
+    /// Recorded transitions trained on.
+    n_recorded: usize,
+    /// Their share of each batch.
+    share: f64,
+    /// Whether the curriculum ran.
+    curriculum: bool,
+}
+
+impl Facts {
+    /// The `training` metadata: how the module was trained and how it scored.
+    fn training(&self, options: &SupervisedOptions, report: &TrainReport) -> Vec<(String, String)> {
+        let mut training = vec![
+            (
+                "method".into(),
+                format!(
+                    "supervised random-policy transitions{}, {} on the softmax, Adam, symmetry augmentation{}",
+                    if self.n_recorded > 0 { " and recorded walks" } else { "" },
+                    match options.loss {
+                        Loss::Mse => "MSE",
+                        Loss::CrossEntropy => "cross-entropy",
+                    },
+                    if self.curriculum { ", curriculum + hard-example mining" } else { "" }
+                ),
+            ),
+            ("logit_gain".into(), options.logit_gain.to_string()),
+            ("learning_rate".into(), options.learning_rate.to_string()),
+            ("hidden".into(), format!("{:?}", options.hidden)),
+            ("slip".into(), self.slip.to_string()),
+            ("steps".into(), options.steps.to_string()),
+            ("batch".into(), options.batch.to_string()),
+            ("seed".into(), options.seed.to_string()),
+            ("samples".into(), report.samples.to_string()),
+            ("recorded_samples".into(), self.n_recorded.to_string()),
+            ("recorded_share".into(), self.share.to_string()),
+            ("final_loss".into(), format!("{:.3e}", report.final_loss)),
+            ("heldout_pairs".into(), report.heldout_pairs.to_string()),
+            ("heldout_accuracy".into(), format!("{:.6}", report.heldout_accuracy)),
+        ];
+        if let Some(b) = report.heldout_boundary_accuracy {
+            training.push(("heldout_boundary_accuracy".into(), format!("{b:.6}")));
+        }
+        training
+    }
 }
