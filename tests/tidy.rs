@@ -280,7 +280,10 @@ fn each_crate_has_one_error_type() {
         "no error types found at all: {by_crate:?}"
     );
     let many: Vec<_> = by_crate.iter().filter(|(_, v)| v.len() > 1).collect();
-    assert!(many.is_empty(), "crates with more than one error type: {many:?}");
+    assert!(
+        many.is_empty(),
+        "crates with more than one error type: {many:?}"
+    );
 }
 
 #[test]
