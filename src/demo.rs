@@ -8,7 +8,7 @@
 
 use std::path::Path;
 
-use crate::bag::{BagWriter, FinishedBag, OfferedQos, WriteError, WriteOptions};
+use crate::bag::{BagError, BagWriter, FinishedBag, OfferedQos, WriteOptions};
 use crate::msgs::builtin_interfaces::Time;
 use crate::msgs::geometry_msgs::{PoseStamped, TransformStamped};
 use crate::msgs::nav_msgs::Odometry;
@@ -173,7 +173,7 @@ pub fn write_bag(
     path: &Path,
     seconds: f64,
     spacing_m: f64,
-) -> Result<(FinishedBag, usize), WriteError> {
+) -> Result<(FinishedBag, usize), BagError> {
     let mut writer = BagWriter::create(path, &WriteOptions::default())?;
     let points = writer.add_topic(
         "/points",

@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use hexnav::bag::{
     BagError, BagMessage, BagReader, BagWriter, Compression, Damage, DamageKind, MessageEncoding,
-    OfferedQos, QosProfile, WriteError, WriteOptions,
+    OfferedQos, QosProfile, WriteOptions,
 };
 use mcap::records::MessageHeader;
 use proptest::prelude::*;
@@ -536,7 +536,7 @@ fn written_files_carry_the_rosbag2_profile_schemas_and_qos() {
             "",
             &OfferedQos::latched()
         ),
-        Err(WriteError::TopicConflict { .. })
+        Err(BagError::TopicConflict { .. })
     ));
     let _idle = writer
         .add_topic(
@@ -644,7 +644,7 @@ fn output_paths_are_checked() {
     let err = BagWriter::create(&busy, &options).unwrap_err();
     assert!(matches!(
         err,
-        WriteError::AlreadyExists {
+        BagError::AlreadyExists {
             is_folder: true,
             ..
         }
@@ -665,7 +665,7 @@ fn output_paths_are_checked() {
         .unwrap();
     assert!(matches!(
         BagWriter::create(&file, &options),
-        Err(WriteError::AlreadyExists {
+        Err(BagError::AlreadyExists {
             is_folder: false,
             ..
         })

@@ -1,11 +1,13 @@
-//! What can go wrong with a bag: it cannot be opened ([`BagError`]), it is
-//! damaged part-way ([`Damage`], reported after the messages before it), or a
-//! recording cannot be written ([`WriteError`]).
+//! What can go wrong with a bag: it cannot be opened or a recording cannot
+//! be written ([`BagError`], the crate's one error type), or it is damaged
+//! part-way ([`Damage`], reported after the messages before it: not an
+//! error).
 
 use std::path::PathBuf;
 
-/// A bag that cannot be opened at all. Damage found while reading the
-/// messages is not an error of this kind: see [`Damage`].
+/// A bag that cannot be opened at all, or a recording that cannot be
+/// written. Damage found while reading the messages is not an error of this
+/// kind: see [`Damage`].
 #[derive(Debug, thiserror::Error)]
 pub enum BagError {
     /// The path given does not exist.
@@ -92,6 +94,53 @@ pub enum BagError {
         /// The folder.
         path: PathBuf,
     },
+
+    // Writing.
+    /// The output already exists: a file, or a folder that is not empty.
+    #[error("{}: already exists{}", path.display(), if *is_folder { " and is not empty" } else { "" })]
+    AlreadyExists {
+        /// The output path.
+        path: PathBuf,
+        /// Whether it is a folder.
+        is_folder: bool,
+    },
+    /// The output path has no usable file or folder name.
+    #[error("{}: not a usable bag path", path.display())]
+    BadPath {
+        /// The output path.
+        path: PathBuf,
+    },
+    /// The operating system refused a write.
+    #[error("{}: {source}", path.display())]
+    WriteIo {
+        /// The file being written.
+        path: PathBuf,
+        /// What the operating system said.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The MCAP writer failed.
+    #[error("{}: {source}", path.display())]
+    WriteMcap {
+        /// The file being written.
+        path: PathBuf,
+        /// The `mcap` crate's error.
+        #[source]
+        source: mcap::McapError,
+    },
+    /// The same topic name was added twice with a different type.
+    #[error("topic {name} already added with type {existing}, not {requested}")]
+    TopicConflict {
+        /// The topic name.
+        name: String,
+        /// The type it was added with first.
+        existing: String,
+        /// The type asked for now.
+        requested: String,
+    },
+    /// A [`TopicId`](super::TopicId) that this writer did not hand out.
+    #[error("unknown topic id {0}")]
+    UnknownTopic(usize),
 }
 
 /// Damage found in one file of a bag. The messages before it have been
@@ -187,54 +236,4 @@ impl DamageKind {
             other => Self::Malformed(other.to_string()),
         }
     }
-}
-
-/// A recording that cannot be written.
-#[derive(Debug, thiserror::Error)]
-pub enum WriteError {
-    /// The output already exists: a file, or a folder that is not empty.
-    #[error("{}: already exists{}", path.display(), if *is_folder { " and is not empty" } else { "" })]
-    AlreadyExists {
-        /// The output path.
-        path: PathBuf,
-        /// Whether it is a folder.
-        is_folder: bool,
-    },
-    /// The output path has no usable file or folder name.
-    #[error("{}: not a usable bag path", path.display())]
-    BadPath {
-        /// The output path.
-        path: PathBuf,
-    },
-    /// The operating system refused a write.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file being written.
-        path: PathBuf,
-        /// What the operating system said.
-        #[source]
-        source: std::io::Error,
-    },
-    /// The MCAP writer failed.
-    #[error("{}: {source}", path.display())]
-    Mcap {
-        /// The file being written.
-        path: PathBuf,
-        /// The `mcap` crate's error.
-        #[source]
-        source: mcap::McapError,
-    },
-    /// The same topic name was added twice with a different type.
-    #[error("topic {name} already added with type {existing}, not {requested}")]
-    TopicConflict {
-        /// The topic name.
-        name: String,
-        /// The type it was added with first.
-        existing: String,
-        /// The type asked for now.
-        requested: String,
-    },
-    /// A [`TopicId`](super::TopicId) that this writer did not hand out.
-    #[error("unknown topic id {0}")]
-    UnknownTopic(usize),
 }

@@ -90,7 +90,7 @@ mod record_stream;
 mod time_order;
 mod writer;
 
-pub use error::{BagError, Damage, DamageKind, WriteError};
+pub use error::{BagError, Damage, DamageKind};
 pub use metadata_yaml::{BagMetadata, MetadataTopic};
 pub use qos::{OfferedQos, QosDurability, QosHistory, QosProfile, QosReliability};
 pub use reader::{BagMessage, BagReader, MessageEncoding, Messages, TopicInfo, QOS_METADATA_KEY};

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use mcap::records::MessageHeader;
 
-use super::error::WriteError;
+use super::error::BagError;
 use super::metadata_yaml::{self, WrittenBag, WrittenTopic};
 use super::qos::OfferedQos;
 use super::reader::{BagMessage, TopicInfo, QOS_METADATA_KEY};
@@ -127,11 +127,11 @@ impl std::fmt::Debug for BagWriter {
 
 impl BagWriter {
     /// Creates the recording at `path` (see the type's docs for the layout).
-    pub fn create(path: impl AsRef<Path>, options: &WriteOptions) -> Result<Self, WriteError> {
+    pub fn create(path: impl AsRef<Path>, options: &WriteOptions) -> Result<Self, BagError> {
         let path = path.as_ref();
         let io_error = |path: &Path| {
             let path = path.to_path_buf();
-            move |source| WriteError::Io { path, source }
+            move |source| BagError::WriteIo { path, source }
         };
         let (mcap_path, layout) = if path.extension().is_some_and(|e| e == "mcap") {
             (path.to_path_buf(), Layout::Bare)
@@ -140,14 +140,14 @@ impl BagWriter {
                 .file_name()
                 .and_then(|n| n.to_str())
                 .filter(|n| !n.is_empty() && *n != "..")
-                .ok_or_else(|| WriteError::BadPath {
+                .ok_or_else(|| BagError::BadPath {
                     path: path.to_path_buf(),
                 })?;
             if path.exists() {
                 let empty =
                     path.is_dir() && fs::read_dir(path).map_err(io_error(path))?.next().is_none();
                 if !empty {
-                    return Err(WriteError::AlreadyExists {
+                    return Err(BagError::AlreadyExists {
                         path: path.to_path_buf(),
                         is_folder: path.is_dir(),
                     });
@@ -166,12 +166,12 @@ impl BagWriter {
         };
         let file = File::create_new(&mcap_path).map_err(|source| {
             if source.kind() == std::io::ErrorKind::AlreadyExists {
-                WriteError::AlreadyExists {
+                BagError::AlreadyExists {
                     path: mcap_path.clone(),
                     is_folder: false,
                 }
             } else {
-                WriteError::Io {
+                BagError::WriteIo {
                     path: mcap_path.clone(),
                     source,
                 }
@@ -190,7 +190,7 @@ impl BagWriter {
             .compression_threads(options.zstd_threads)
             .chunk_size(Some(options.chunk_size_bytes.max(1)))
             .create(BufWriter::with_capacity(1 << 20, file))
-            .map_err(|source| WriteError::Mcap {
+            .map_err(|source| BagError::WriteMcap {
                 path: mcap_path.clone(),
                 source,
             })?;
@@ -205,9 +205,9 @@ impl BagWriter {
         })
     }
 
-    fn mcap_error(&self) -> impl FnOnce(mcap::McapError) -> WriteError {
+    fn mcap_error(&self) -> impl FnOnce(mcap::McapError) -> BagError {
         let path = self.mcap_path.clone();
-        move |source| WriteError::Mcap { path, source }
+        move |source| BagError::WriteMcap { path, source }
     }
 
     /// Adds a CDR topic of type `type_name` (`pkg/msg/Type`) whose
@@ -220,7 +220,7 @@ impl BagWriter {
         type_name: &str,
         schema_text: &str,
         qos: &OfferedQos,
-    ) -> Result<TopicId, WriteError> {
+    ) -> Result<TopicId, BagError> {
         self.add_channel(
             name,
             type_name,
@@ -239,11 +239,11 @@ impl BagWriter {
         schema_data: &[u8],
         message_encoding: &str,
         qos: &str,
-    ) -> Result<TopicId, WriteError> {
+    ) -> Result<TopicId, BagError> {
         if let Some(&index) = self.topics_by_name.get(name) {
             let existing = &self.topics[index];
             if existing.type_name != type_name {
-                return Err(WriteError::TopicConflict {
+                return Err(BagError::TopicConflict {
                     name: name.to_string(),
                     existing: existing.type_name.clone(),
                     requested: type_name.to_string(),
@@ -282,11 +282,11 @@ impl BagWriter {
         log_time_ns: u64,
         publish_time_ns: u64,
         payload: &[u8],
-    ) -> Result<(), WriteError> {
+    ) -> Result<(), BagError> {
         let sequence = self
             .topics
             .get(topic.0)
-            .ok_or(WriteError::UnknownTopic(topic.0))?
+            .ok_or(BagError::UnknownTopic(topic.0))?
             .next_sequence;
         self.write_with_sequence(topic, log_time_ns, publish_time_ns, sequence, payload)
     }
@@ -299,11 +299,11 @@ impl BagWriter {
         publish_time_ns: u64,
         sequence: u32,
         payload: &[u8],
-    ) -> Result<(), WriteError> {
+    ) -> Result<(), BagError> {
         let channel_id = self
             .topics
             .get(topic.0)
-            .ok_or(WriteError::UnknownTopic(topic.0))?
+            .ok_or(BagError::UnknownTopic(topic.0))?
             .channel_id;
         let header = MessageHeader {
             channel_id,
@@ -328,7 +328,7 @@ impl BagWriter {
     /// Adds a topic as another bag describes it: its type, schema text and
     /// encoding, message encoding and QoS text, unchanged. Adding a name
     /// again with the same type returns the first handle.
-    pub fn add_topic_from(&mut self, topic: &TopicInfo) -> Result<TopicId, WriteError> {
+    pub fn add_topic_from(&mut self, topic: &TopicInfo) -> Result<TopicId, BagError> {
         let schema_encoding = if topic.schema_encoding.is_empty() {
             "ros2msg"
         } else {
@@ -347,7 +347,7 @@ impl BagWriter {
     /// Copies a message read from a bag: bytes, stamps and sequence
     /// unchanged, nothing re-encoded. Its topic is added with
     /// [`Self::add_topic_from`] the first time it is met.
-    pub fn copy_message(&mut self, message: &BagMessage) -> Result<(), WriteError> {
+    pub fn copy_message(&mut self, message: &BagMessage) -> Result<(), BagError> {
         let id = match self.topics_by_name.get(&message.topic.name) {
             Some(&index) if self.topics[index].type_name == message.topic.type_name => {
                 TopicId(index)
@@ -365,12 +365,12 @@ impl BagWriter {
 
     /// Writes the summary and indexes, closes the file and, for a bag
     /// folder, writes `metadata.yaml`.
-    pub fn finish(mut self) -> Result<FinishedBag, WriteError> {
+    pub fn finish(mut self) -> Result<FinishedBag, BagError> {
         self.mcap.finish().map_err(self.mcap_error())?;
         let mcap_path = self.mcap_path.clone();
         let io_error = |path: &Path| {
             let path = path.to_path_buf();
-            move |source| WriteError::Io { path, source }
+            move |source| BagError::WriteIo { path, source }
         };
         let mut file = self
             .mcap

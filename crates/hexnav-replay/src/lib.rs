@@ -9,7 +9,7 @@ use serde::Serialize;
 
 mod queue;
 
-use hexnav_bag::{BagError, BagMessage, BagReader, BagWriter, OfferedQos, TopicId, WriteError};
+use hexnav_bag::{BagError, BagMessage, BagReader, BagWriter, OfferedQos, TopicId};
 use hexnav_msgs::builtin_interfaces::Time;
 use hexnav_msgs::geometry_msgs::PoseStamped;
 use hexnav_msgs::grid_map_msgs::GridMap;
@@ -28,10 +28,10 @@ use hexnav_nav::report::{note_skip, percentile, SkipEntry};
 pub enum ReplayError {
     /// The input bag could not be read at all.
     #[error(transparent)]
-    Read(#[from] BagError),
+    Read(BagError),
     /// The output bag could not be written.
     #[error(transparent)]
-    Write(#[from] WriteError),
+    Write(BagError),
 }
 
 /// What one replay did.
@@ -164,7 +164,7 @@ pub struct ReplayOptions {
 impl OutTopics {
     /// Adds hexnav's output topics (and the goal's, when one is given) to
     /// `writer`.
-    fn add(writer: &mut BagWriter, t: &Topics, with_goal: bool) -> Result<Self, WriteError> {
+    fn add(writer: &mut BagWriter, t: &Topics, with_goal: bool) -> Result<Self, BagError> {
         Ok(Self {
             path: writer.add_topic(
                 &t.path,
@@ -220,7 +220,7 @@ pub fn replay(
 ) -> Result<Summary, ReplayError> {
     let params = nav.params().clone();
     let t = &params.topics.in_root_namespace();
-    let topics = OutTopics::add(writer, t, options.goal.is_some())?;
+    let topics = OutTopics::add(writer, t, options.goal.is_some()).map_err(ReplayError::Write)?;
     let expected = [
         (t.points.as_str(), PointCloud2::TYPE_NAME),
         (t.odom.as_str(), Odometry::TYPE_NAME),
@@ -234,7 +234,7 @@ pub fn replay(
         t.goal.clone(),
         t.tf_static.clone(),
     );
-    let messages = reader.messages()?;
+    let messages = reader.messages().map_err(ReplayError::Read)?;
     let copy_inputs = options.copy_inputs;
     let mut stage = NavStage {
         nav,
@@ -248,7 +248,7 @@ pub fn replay(
         last_ns: 0,
         last_status: None,
     };
-    std::thread::scope(|scope| -> Result<(), WriteError> {
+    std::thread::scope(|scope| -> Result<(), BagError> {
         let (decoded_tx, decoded_rx) = queue::bounded::<(BagMessage, Decoded)>(QUEUE_BYTES);
         let decoder =
             scope.spawn(move || decode_stage(messages, &expected, &names, copy_inputs, decoded_tx));
@@ -279,7 +279,8 @@ pub fn replay(
             stage.summary.skip("damaged bag", d.to_string());
         }
         written
-    })?;
+    })
+    .map_err(ReplayError::Write)?;
     Ok(stage.finish())
 }
 
@@ -315,7 +316,7 @@ fn decode_stage(
 }
 
 /// The writing stage.
-fn write_stage(writer: &mut BagWriter, jobs: queue::Receiver<WriteJob>) -> Result<(), WriteError> {
+fn write_stage(writer: &mut BagWriter, jobs: queue::Receiver<WriteJob>) -> Result<(), BagError> {
     for job in jobs {
         match job {
             WriteJob::Copy(msg) => writer.copy_message(&msg)?,

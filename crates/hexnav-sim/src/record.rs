@@ -3,7 +3,7 @@
 //! usual QoS.
 
 use super::closed_loop::{SimMessage, Stamped, GROUND_TRUTH_TOPIC};
-use hexnav_bag::{BagWriter, OfferedQos, TopicId, WriteError};
+use hexnav_bag::{BagError, BagWriter, OfferedQos, TopicId};
 use hexnav_msgs::geometry_msgs::PoseStamped;
 use hexnav_msgs::grid_map_msgs::GridMap;
 use hexnav_msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
@@ -30,12 +30,12 @@ pub struct Recorder {
 
 impl Recorder {
     /// Registers the run's topics (names from `topics`) on `writer`.
-    pub fn new(writer: &mut BagWriter, topics: &Topics) -> Result<Self, WriteError> {
+    pub fn new(writer: &mut BagWriter, topics: &Topics) -> Result<Self, BagError> {
         fn add<M: RosMessage>(
             w: &mut BagWriter,
             name: &str,
             qos: OfferedQos,
-        ) -> Result<TopicId, WriteError> {
+        ) -> Result<TopicId, BagError> {
             w.add_topic(name, M::TYPE_NAME, &M::schema_text(), &qos)
         }
         let w = writer;
@@ -54,7 +54,7 @@ impl Recorder {
     }
 
     /// Writes one message (skipped-input reports are not messages: none).
-    pub fn write(&self, writer: &mut BagWriter, m: &Stamped) -> Result<(), WriteError> {
+    pub fn write(&self, writer: &mut BagWriter, m: &Stamped) -> Result<(), BagError> {
         let t = m.log_time_ns;
         let (topic, data) = match &m.message {
             SimMessage::Cloud(c) => (self.points, encode(c)),
