@@ -1,11 +1,16 @@
-//! Learning curves: parsing the CSV that end-to-end training writes, the
+//! Learning curves: reading the CSV that end-to-end training writes, the
 //! per-model statistics over seeds, and the plot (mean line and min–max band
 //! per model, %Error on a log axis against epochs, like the paper's Fig. 4).
 //! Pure: text in, numbers and pixels out.
 
 use std::collections::BTreeMap;
 
-use image::{Rgb, RgbImage};
+use image::RgbImage;
+use plotters::coord::combinators::{LogCoord, WithKeyPoints};
+use plotters::coord::types::RangedCoordusize;
+use plotters::prelude::*;
+
+use crate::render::{self, DrawError, SANS};
 
 /// One run's curve.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,58 +36,54 @@ pub struct CurvePoint {
     pub mazes_per_s: f64,
 }
 
+/// One row of a learning-curve CSV, by column name (others are ignored).
+#[derive(Debug, serde::Deserialize)]
+struct Row {
+    model: String,
+    seed: u64,
+    epoch: usize,
+    valid_error_pct: f64,
+    train_loss: Option<f64>,
+    mazes_per_s: Option<f64>,
+}
+
+/// Columns a learning-curve CSV must have.
+const REQUIRED: [&str; 4] = ["model", "seed", "epoch", "valid_error_pct"];
+
 /// Parses learning-curve CSV text (the header names the columns; `model`,
 /// `seed`, `epoch`, `valid_error_pct` are required). Rows of one
-/// (model, seed) form one curve, sorted by epoch.
+/// (model, seed) form one curve, sorted by epoch. Errors name the line.
 pub fn parse_curves(text: &str) -> Result<Vec<Curve>, String> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let (_, header) = lines.next().ok_or("empty file")?;
-    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
-    let col = |name: &str| {
-        cols.iter()
-            .position(|c| *c == name)
-            .ok_or(format!("no column {name:?} in the header"))
-    };
-    let (mi, si, ei, vi) = (
-        col("model")?,
-        col("seed")?,
-        col("epoch")?,
-        col("valid_error_pct")?,
-    );
-    let (li, ti) = (col("train_loss").ok(), col("mazes_per_s").ok());
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let header = reader.headers().map_err(|e| csv_error(&e, None))?.clone();
+    if header.is_empty() {
+        return Err("empty file".into());
+    }
+    if let Some(name) = REQUIRED.iter().find(|n| !header.iter().any(|c| c == **n)) {
+        return Err(format!("no column {name:?} in the header"));
+    }
     let mut runs: BTreeMap<(String, u64), Vec<CurvePoint>> = BTreeMap::new();
-    for (n, line) in lines {
-        let f: Vec<&str> = line.split(',').map(str::trim).collect();
-        let get = |i: usize| {
-            f.get(i)
-                .copied()
-                .ok_or(format!("line {}: too few fields", n + 1))
+    for record in reader.records() {
+        let record = record.map_err(|e| csv_error(&e, Some(&header)))?;
+        let line = record.position().map_or(0, csv::Position::line);
+        let row: Row = record
+            .deserialize(Some(&header))
+            .map_err(|e| csv_error(&e, Some(&header)))?;
+        let finite = |name: &str, v: f64| {
+            v.is_finite()
+                .then_some(v)
+                .ok_or(format!("line {line}: {name} {v} is not a finite number"))
         };
-        let num = |i: usize| -> Result<f64, String> {
-            get(i)?
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or(format!("line {}: field {} is not a number", n + 1, i + 1))
-        };
-        let seed = get(si)?
-            .parse::<u64>()
-            .map_err(|_| format!("line {}: bad seed", n + 1))?;
-        let epoch = get(ei)?
-            .parse::<usize>()
-            .map_err(|_| format!("line {}: bad epoch", n + 1))?;
+        let optional = |name: &str, v: Option<f64>| v.map_or(Ok(f64::NAN), |v| finite(name, v));
         let point = CurvePoint {
-            epoch,
-            train_loss: li.map(num).transpose()?.unwrap_or(f64::NAN),
-            valid_error: num(vi)?,
-            mazes_per_s: ti.map(num).transpose()?.unwrap_or(f64::NAN),
+            epoch: row.epoch,
+            train_loss: optional("train_loss", row.train_loss)?,
+            valid_error: finite("valid_error_pct", row.valid_error_pct)?,
+            mazes_per_s: optional("mazes_per_s", row.mazes_per_s)?,
         };
-        runs.entry((get(mi)?.to_string(), seed))
-            .or_default()
-            .push(point);
+        runs.entry((row.model, row.seed)).or_default().push(point);
     }
     if runs.is_empty() {
         return Err("no data rows".into());
@@ -99,6 +100,24 @@ pub fn parse_curves(text: &str) -> Result<Vec<Curve>, String> {
             }
         })
         .collect())
+}
+
+/// A CSV error in words: which line, which column, what is wrong.
+fn csv_error(e: &csv::Error, header: Option<&csv::StringRecord>) -> String {
+    let line = e
+        .position()
+        .map_or(String::new(), |p| format!("line {}: ", p.line()));
+    match e.kind() {
+        csv::ErrorKind::Deserialize { err, .. } => {
+            let column = err.field().and_then(|i| header?.get(i as usize));
+            format!("{line}bad {}: {}", column.unwrap_or("field"), err.kind())
+        }
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => format!("{line}{len} fields where the header has {expected_len}"),
+        csv::ErrorKind::Utf8 { err, .. } => format!("{line}not UTF-8 text ({err})"),
+        _ => format!("{line}{e}"),
+    }
 }
 
 /// Mean, min and max over seeds of one model at every epoch all its runs have.
@@ -249,21 +268,44 @@ pub fn markdown_table(curves: &[Curve]) -> String {
     out
 }
 
-const PALETTE: [[u8; 3]; 4] = [[31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40]];
+const PALETTE: [RGBColor; 4] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+];
 const WIDTH: u32 = 960;
 const HEIGHT: u32 = 600;
-const LEFT: i32 = 90;
-const RIGHT: i32 = 30;
-const TOP: i32 = 50;
-const BOTTOM: i32 = 70;
 /// The log axis spans 0.1% to 100%; lower values sit on its floor.
-const LOG_MIN: f64 = -1.0;
-const LOG_MAX: f64 = 2.0;
+const ERROR_MIN: f64 = 0.1;
+const ERROR_MAX: f64 = 100.0;
+
+/// The learning-curve chart: epochs across, %Error up on a log axis.
+type CurveChart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<RangedCoordusize, WithKeyPoints<LogCoord<f64>>>,
+>;
+
+/// The %Error axis: labelled at 1, 2 and 5 of every decade, lines at the rest.
+fn error_axis() -> WithKeyPoints<LogCoord<f64>> {
+    let decades = [0.1, 1.0, 10.0];
+    let at = |ks: &'static [f64]| {
+        decades
+            .iter()
+            .flat_map(move |d| ks.iter().map(move |k| k * d))
+    };
+    let mut labelled: Vec<f64> = at(&[1.0, 2.0, 5.0]).collect();
+    labelled.push(ERROR_MAX);
+    (ERROR_MIN..ERROR_MAX)
+        .log_scale()
+        .with_key_points(labelled)
+        .with_light_points(at(&[3.0, 4.0, 6.0, 7.0, 8.0, 9.0]))
+}
 
 /// Draws every model's mean line and min–max band over seeds: validation
-/// %Error (log axis, 0.1–100%) against epochs.
-pub fn learning_curves_png(curves: &[Curve], title: &str) -> RgbImage {
-    let mut img = RgbImage::from_pixel(WIDTH, HEIGHT, Rgb([255, 255, 255]));
+/// %Error (log axis, 0.1–100%) against epochs, 960 x 600, with a legend.
+pub fn learning_curves_png(curves: &[Curve], title: &str) -> Result<RgbImage, DrawError> {
     let bands = bands(curves);
     let last_epoch = bands
         .iter()
@@ -271,228 +313,74 @@ pub fn learning_curves_png(curves: &[Curve], title: &str) -> RgbImage {
         .max()
         .unwrap_or(1)
         .max(2);
-    let (x0, x1) = (LEFT, WIDTH as i32 - RIGHT);
-    let (y0, y1) = (TOP, HEIGHT as i32 - BOTTOM);
-    let px = |epoch: f64| x0 as f64 + (epoch - 1.0) / (last_epoch as f64 - 1.0) * (x1 - x0) as f64;
-    let py = |err: f64| {
-        let l = err.max(10f64.powf(LOG_MIN)).log10().clamp(LOG_MIN, LOG_MAX);
-        y1 as f64 - (l - LOG_MIN) / (LOG_MAX - LOG_MIN) * (y1 - y0) as f64
-    };
-    // Grid and ticks.
-    let grid = Rgb([225, 225, 225]);
-    let ink = Rgb([40, 40, 40]);
-    for decade in [0.1, 1.0, 10.0, 100.0] {
-        let y = py(decade).round() as i32;
-        hline(&mut img, x0, x1, y, grid);
-        let label = if decade < 1.0 {
-            "0.1".to_string()
-        } else {
-            format!("{decade:.0}")
-        };
-        text(&mut img, x0 - 10 - text_width(&label), y - 7, &label, ink);
-        for k in 2..10 {
-            let y = py(decade * k as f64).round() as i32;
-            if decade < 100.0 {
-                hline(&mut img, x0 - 4, x0, y, ink);
-            }
-        }
-    }
-    let step = if last_epoch > 30 { 10 } else { 5 };
-    let mut e = 1;
-    while e <= last_epoch {
-        let x = px(e as f64).round() as i32;
-        vline(&mut img, x, y0, y1, grid);
-        let label = e.to_string();
-        text(&mut img, x - text_width(&label) / 2, y1 + 10, &label, ink);
-        e = if e == 1 { step } else { e + step };
-        if e > last_epoch && e - step != last_epoch && e < last_epoch + step {
-            e = last_epoch;
-        }
-    }
-    // Bands, then means on top.
-    for (i, b) in bands.iter().enumerate() {
-        let c = PALETTE[i % PALETTE.len()];
-        let light = Rgb([
-            ((c[0] as u16 + 3 * 255) / 4) as u8,
-            ((c[1] as u16 + 3 * 255) / 4) as u8,
-            ((c[2] as u16 + 3 * 255) / 4) as u8,
-        ]);
-        for w in b.epochs.windows(2) {
-            let (a, z) = (w[0], w[1]);
-            let (xa, xz) = (px(a.0 as f64), px(z.0 as f64));
-            for x in xa.round() as i32..=xz.round() as i32 {
-                let t = ((x as f64 - xa) / (xz - xa)).clamp(0.0, 1.0);
-                let lo = py(a.2 + t * (z.2 - a.2));
-                let hi = py(a.3 + t * (z.3 - a.3));
-                for y in hi.round() as i32..=lo.round() as i32 {
-                    blend(&mut img, x, y, light);
+    render::picture(WIDTH, HEIGHT, |root| {
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, (SANS, 24))
+            .margin(20)
+            .x_label_area_size(55)
+            .y_label_area_size(80)
+            .build_cartesian_2d(1..last_epoch, error_axis())?;
+        chart
+            .configure_mesh()
+            .x_desc("epoch")
+            .y_desc("validation %Error (log scale)")
+            .x_labels(last_epoch.min(16))
+            .y_label_formatter(&|v| {
+                if *v < 0.95 {
+                    format!("{v:.1}%")
+                } else {
+                    format!("{v:.0}%")
                 }
-            }
+            })
+            .label_style((SANS, 15))
+            .axis_desc_style((SANS, 17))
+            .bold_line_style(RGBColor(215, 215, 215))
+            .light_line_style(RGBColor(240, 240, 240))
+            .draw()?;
+        for (i, band) in bands.iter().enumerate() {
+            draw_band(&mut chart, band, PALETTE[i % PALETTE.len()])?;
         }
-    }
-    for (i, b) in bands.iter().enumerate() {
-        let c = Rgb(PALETTE[i % PALETTE.len()]);
-        for w in b.epochs.windows(2) {
-            line(
-                &mut img,
-                (px(w[0].0 as f64), py(w[0].1)),
-                (px(w[1].0 as f64), py(w[1].1)),
-                c,
-            );
-        }
-        // Legend.
-        let ly = y0 + 12 + 22 * i as i32;
-        for y in ly..ly + 12 {
-            hline(&mut img, x1 - 420, x1 - 396, y, c);
-        }
-        let label = format!("{} MEAN, MIN-MAX OF {} SEEDS", b.model, b.seeds.len());
-        text(&mut img, x1 - 388, ly - 1, &label, ink);
-    }
-    // Axes and labels.
-    hline(&mut img, x0, x1, y1, ink);
-    vline(&mut img, x0, y0, y1, ink);
-    text(
-        &mut img,
-        (x0 + x1) / 2 - text_width("EPOCH") / 2,
-        y1 + 36,
-        "EPOCH",
-        ink,
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font((SANS, 15))
+            .background_style(WHITE.mix(0.9))
+            .border_style(RGBColor(150, 150, 150))
+            .draw()?;
+        Ok(())
+    })
+}
+
+/// One model: its min–max band (translucent, so overlaps show), then its
+/// mean line with a dot per epoch, named in the legend.
+fn draw_band<'a, 'b: 'a>(
+    chart: &mut CurveChart<'a, 'b>,
+    band: &Band,
+    colour: RGBColor,
+) -> Result<(), DrawError> {
+    let clamp = |v: f64| v.clamp(ERROR_MIN, ERROR_MAX);
+    let upper = band.epochs.iter().map(|e| (e.0, clamp(e.3)));
+    let lower = band.epochs.iter().rev().map(|e| (e.0, clamp(e.2)));
+    let outline: Vec<_> = upper.chain(lower).collect();
+    chart.draw_series([Polygon::new(outline, colour.mix(0.2).filled())])?;
+    let mean = band.epochs.iter().map(|e| (e.0, clamp(e.1)));
+    let seeds = band.seeds.len();
+    let label = format!(
+        "{}: mean, min–max over {seeds} seed{}",
+        band.model,
+        if seeds == 1 { "" } else { "s" }
     );
-    text(&mut img, 8, y0 - 30, "%ERROR (LOG)", ink);
-    text(
-        &mut img,
-        (x0 + x1) / 2 - text_width(title) / 2,
-        14,
-        title,
-        ink,
-    );
-    img
+    chart
+        .draw_series(LineSeries::new(mean, colour.stroke_width(2)).point_size(3))?
+        .label(label)
+        .legend(move |(x, y)| {
+            EmptyElement::at((x, y))
+                + Rectangle::new([(0, -7), (24, 7)], colour.mix(0.2).filled())
+                + PathElement::new(vec![(0, 0), (24, 0)], colour.stroke_width(2))
+        });
+    Ok(())
 }
-
-fn put(img: &mut RgbImage, x: i32, y: i32, c: Rgb<u8>) {
-    if x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
-        img.put_pixel(x as u32, y as u32, c);
-    }
-}
-
-/// Paints a band pixel unless a darker band is already there (overlaps stay visible).
-fn blend(img: &mut RgbImage, x: i32, y: i32, c: Rgb<u8>) {
-    if x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
-        let p = img.get_pixel_mut(x as u32, y as u32);
-        for k in 0..3 {
-            p.0[k] = ((p.0[k] as u16 * c.0[k] as u16) / 255) as u8;
-        }
-    }
-}
-
-fn hline(img: &mut RgbImage, xa: i32, xb: i32, y: i32, c: Rgb<u8>) {
-    for x in xa..=xb {
-        put(img, x, y, c);
-    }
-}
-
-fn vline(img: &mut RgbImage, x: i32, ya: i32, yb: i32, c: Rgb<u8>) {
-    for y in ya..=yb {
-        put(img, x, y, c);
-    }
-}
-
-/// A 3-pixel-wide line.
-fn line(img: &mut RgbImage, a: (f64, f64), b: (f64, f64), c: Rgb<u8>) {
-    let n = ((b.0 - a.0).abs().max((b.1 - a.1).abs()).ceil() as usize).max(1);
-    for i in 0..=n {
-        let t = i as f64 / n as f64;
-        let (x, y) = (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                put(img, x.round() as i32 + dx, y.round() as i32 + dy, c);
-            }
-        }
-    }
-}
-
-/// Glyph scale: 5 x 7 glyphs drawn at 2 x.
-const SCALE: i32 = 2;
-
-fn text_width(s: &str) -> i32 {
-    s.chars().count() as i32 * 6 * SCALE
-}
-
-/// Draws `s` (upper-cased) with its top-left at (x, y).
-fn text(img: &mut RgbImage, x: i32, y: i32, s: &str, c: Rgb<u8>) {
-    for (i, ch) in s.chars().enumerate() {
-        let rows = glyph(ch.to_ascii_uppercase());
-        for (r, bits) in rows.iter().enumerate() {
-            for col in 0..5 {
-                if bits >> (4 - col) & 1 == 1 {
-                    for sy in 0..SCALE {
-                        for sx in 0..SCALE {
-                            put(
-                                img,
-                                x + i as i32 * 6 * SCALE + col * SCALE + sx,
-                                y + r as i32 * SCALE + sy,
-                                c,
-                            );
-                        }
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// The classic 5 x 7 bitmap font: digits, capitals and a little punctuation.
-fn glyph(c: char) -> [u8; 7] {
-    match c {
-        '0' => [0x0E, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0E],
-        '1' => [0x04, 0x0C, 0x04, 0x04, 0x04, 0x04, 0x0E],
-        '2' => [0x0E, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1F],
-        '3' => [0x1F, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0E],
-        '4' => [0x02, 0x06, 0x0A, 0x12, 0x1F, 0x02, 0x02],
-        '5' => [0x1F, 0x10, 0x1E, 0x01, 0x01, 0x11, 0x0E],
-        '6' => [0x06, 0x08, 0x10, 0x1E, 0x11, 0x11, 0x0E],
-        '7' => [0x1F, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08],
-        '8' => [0x0E, 0x11, 0x11, 0x0E, 0x11, 0x11, 0x0E],
-        '9' => [0x0E, 0x11, 0x11, 0x0F, 0x01, 0x02, 0x0C],
-        'A' => [0x0E, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11],
-        'B' => [0x1E, 0x11, 0x11, 0x1E, 0x11, 0x11, 0x1E],
-        'C' => [0x0E, 0x11, 0x10, 0x10, 0x10, 0x11, 0x0E],
-        'D' => [0x1C, 0x12, 0x11, 0x11, 0x11, 0x12, 0x1C],
-        'E' => [0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x1F],
-        'F' => [0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x10],
-        'G' => [0x0E, 0x11, 0x10, 0x17, 0x11, 0x11, 0x0F],
-        'H' => [0x11, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11],
-        'I' => [0x0E, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0E],
-        'J' => [0x07, 0x02, 0x02, 0x02, 0x02, 0x12, 0x0C],
-        'K' => [0x11, 0x12, 0x14, 0x18, 0x14, 0x12, 0x11],
-        'L' => [0x10, 0x10, 0x10, 0x10, 0x10, 0x10, 0x1F],
-        'M' => [0x11, 0x1B, 0x15, 0x15, 0x11, 0x11, 0x11],
-        'N' => [0x11, 0x11, 0x19, 0x15, 0x13, 0x11, 0x11],
-        'O' => [0x0E, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E],
-        'P' => [0x1E, 0x11, 0x11, 0x1E, 0x10, 0x10, 0x10],
-        'Q' => [0x0E, 0x11, 0x11, 0x11, 0x15, 0x12, 0x0D],
-        'R' => [0x1E, 0x11, 0x11, 0x1E, 0x14, 0x12, 0x11],
-        'S' => [0x0F, 0x10, 0x10, 0x0E, 0x01, 0x01, 0x1E],
-        'T' => [0x1F, 0x04, 0x04, 0x04, 0x04, 0x04, 0x04],
-        'U' => [0x11, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E],
-        'V' => [0x11, 0x11, 0x11, 0x11, 0x11, 0x0A, 0x04],
-        'W' => [0x11, 0x11, 0x11, 0x15, 0x15, 0x15, 0x0A],
-        'X' => [0x11, 0x11, 0x0A, 0x04, 0x0A, 0x11, 0x11],
-        'Y' => [0x11, 0x11, 0x11, 0x0A, 0x04, 0x04, 0x04],
-        'Z' => [0x1F, 0x01, 0x02, 0x04, 0x08, 0x10, 0x1F],
-        '%' => [0x18, 0x19, 0x02, 0x04, 0x08, 0x13, 0x03],
-        '.' => [0, 0, 0, 0, 0, 0x0C, 0x0C],
-        ',' => [0, 0, 0, 0, 0x0C, 0x04, 0x08],
-        '-' => [0, 0, 0, 0x1F, 0, 0, 0],
-        ':' => [0, 0x0C, 0x0C, 0, 0x0C, 0x0C, 0],
-        '(' => [0x02, 0x04, 0x08, 0x08, 0x08, 0x04, 0x02],
-        ')' => [0x08, 0x04, 0x02, 0x02, 0x02, 0x04, 0x08],
-        '/' => [0, 0x01, 0x02, 0x04, 0x08, 0x10, 0],
-        '=' => [0, 0, 0x1F, 0, 0x1F, 0, 0],
-        _ => [0; 7],
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -519,20 +407,68 @@ mod tests {
     }
 
     #[test]
-    fn bad_csv_is_an_error_not_a_panic() {
-        assert!(parse_curves("").is_err());
-        assert!(parse_curves("model,seed\ncin,1\n").is_err());
-        assert!(parse_curves("model,seed,epoch,valid_error_pct\ncin,x,1,2\n").is_err());
-        assert!(parse_curves("model,seed,epoch,valid_error_pct\ncin,1,1\n").is_err());
-        assert!(parse_curves("model,seed,epoch,valid_error_pct\ncin,1,1,nan\n").is_err());
+    fn quoted_fields_extra_columns_and_crlf_are_read() {
+        let text = "\"model\",seed,epoch,valid_error_pct,note\r\n\"cin\",1,1,5.0,\"a, b\"\r\n";
+        let curves = parse_curves(text).unwrap();
+        assert_eq!(curves[0].model, "cin");
+        assert_eq!(curves[0].points[0].valid_error, 5.0);
+        assert!(
+            curves[0].points[0].train_loss.is_nan(),
+            "no train_loss column"
+        );
     }
 
     #[test]
-    fn plot_draws_each_model_in_its_colour() {
+    fn bad_csv_is_an_error_naming_the_line_not_a_panic() {
+        let err = |text: &str| parse_curves(text).unwrap_err();
+        assert_eq!(err(""), "empty file");
+        assert_eq!(
+            err("model,seed\ncin,1\n"),
+            "no column \"epoch\" in the header"
+        );
+        let head = "model,seed,epoch,valid_error_pct\n";
+        assert_eq!(err(head), "no data rows");
+        let e = err(&format!("{head}cin,1,1,2\ncin,x,2,2\n"));
+        assert!(e.starts_with("line 3: bad seed"), "{e}");
+        let e = err(&format!("{head}cin,1,1\n"));
+        assert_eq!(e, "line 2: 3 fields where the header has 4");
+        let e = err(&format!("{head}cin,1,1,nan\n"));
+        assert!(e.starts_with("line 2: valid_error_pct"), "{e}");
+        let e = err("model,seed,epoch,valid_error_pct,mazes_per_s\ncin,1,1,2,fast\n");
+        assert!(e.starts_with("line 2: bad mazes_per_s"), "{e}");
+        let e = err(&format!("{head}cin,1,-1,2\n"));
+        assert!(e.starts_with("line 2: bad epoch"), "{e}");
+    }
+
+    #[test]
+    fn plot_is_a_readable_png_with_each_model_in_its_colour() {
         let curves = parse_curves(CSV).unwrap();
-        let img = learning_curves_png(&curves, "test");
-        let has = |c: [u8; 3]| img.pixels().any(|p| p.0 == c);
+        let img = learning_curves_png(&curves, "validation %Error of the test runs").unwrap();
+        assert_eq!(img.dimensions(), (WIDTH, HEIGHT));
+        let has = |c: RGBColor| img.pixels().any(|p| p.0 == [c.0, c.1, c.2]);
         assert!(has(PALETTE[0]) && has(PALETTE[1]));
         assert!(!has(PALETTE[2]));
+        // CIN's band: its colour 20% over white, over a good area.
+        let light = PALETTE[0].mix(0.2);
+        let over_white = [light.0, light.1, light.2].map(|c| 255.0 * 0.8 + c as f64 * 0.2);
+        let band = img
+            .pixels()
+            .filter(|p| (0..3).all(|k| (p.0[k] as f64 - over_white[k]).abs() < 3.0))
+            .count();
+        assert!(band > 5_000, "{band} band pixels");
+        // Text is drawn: the title, the %Error ticks, the legend.
+        let dark = |xs: std::ops::Range<u32>, ys: std::ops::Range<u32>| {
+            xs.flat_map(|x| ys.clone().map(move |y| (x, y)))
+                .filter(|&(x, y)| img.get_pixel(x, y).0.iter().all(|&v| v < 128))
+                .count()
+        };
+        assert!(dark(0..WIDTH, 0..50) > 200, "title");
+        assert!(dark(0..95, 60..HEIGHT - 80) > 200, "y ticks and label");
+        assert!(dark(WIDTH - 320..WIDTH - 20, 60..120) > 200, "legend");
+        // And it survives PNG.
+        let mut png = Vec::new();
+        img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .unwrap();
+        assert_eq!(image::load_from_memory(&png).unwrap().to_rgb8(), img);
     }
 }

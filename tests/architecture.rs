@@ -80,6 +80,8 @@ const NODE_FORBIDDEN: &[&str] = &[
     "candle-nn",
     "parry3d",
     "image",
+    "plotters",
+    "csv",
     "zip",
 ];
 
@@ -226,7 +228,7 @@ fn the_node_only_build_links_no_training_or_simulator() {
     assert!(linked_node.contains("ros2-client"), "{linked_node:?}");
     // ... while the default build does link them (the check can fail).
     let full = linked(default_metadata(), "hexnav");
-    for f in ["candle-core", "parry3d", "image"] {
+    for f in ["candle-core", "parry3d", "image", "plotters", "csv"] {
         assert!(full.contains(f), "default hexnav without {f}");
     }
 }

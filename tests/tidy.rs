@@ -25,9 +25,6 @@ const LONG_FUNCTIONS: &[(&str, &str, usize)] = &[
         "next_step",
         94,
     ),
-    ("src/commands/learning_curves.rs", "run", 95),
-    ("src/plot.rs", "learning_curves_png", 106),
-    ("src/render.rs", "render_run", 81),
 ];
 
 fn root() -> PathBuf {
@@ -267,9 +264,14 @@ fn each_crate_has_one_error_type() {
     let mut by_crate: std::collections::BTreeMap<String, Vec<String>> = Default::default();
     for path in sources() {
         let rel = relative(&path);
+        // The package at the top has two crates: the binary (`main.rs` and
+        // its commands) and the library beside it.
         let krate = match rel.strip_prefix("crates/") {
             Some(rest) => rest.split('/').next().unwrap_or_default().to_string(),
-            None => "hexnav (src)".to_string(),
+            None if rel == "src/main.rs" || rel.starts_with("src/commands/") => {
+                "hexnav (binary)".to_string()
+            }
+            None => "hexnav (library)".to_string(),
         };
         let text = std::fs::read_to_string(&path).unwrap();
         let names = error_types(&code_lines(&text));

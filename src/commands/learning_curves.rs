@@ -64,6 +64,9 @@ fn model_name(m: ModelName) -> &'static str {
     }
 }
 
+/// The plot's title.
+const TITLE: &str = "validation %Error, 15 x 15 mazes";
+
 pub fn run(args: LearningCurvesArgs, quiet: bool) -> anyhow::Result<()> {
     if args.models.is_empty() || args.seeds.is_empty() {
         return Err(CliError::Usage("--models and --seeds need at least one value".into()).into());
@@ -83,64 +86,26 @@ pub fn run(args: LearningCurvesArgs, quiet: bool) -> anyhow::Result<()> {
     )?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    let exe = std::env::current_exe().context("finding the hexnav executable")?;
     let runs: Vec<Run> = args
         .seeds
         .iter()
         .flat_map(|&seed| args.models.iter().map(move |&model| Run { model, seed }))
         .collect();
-    let bar = super::progress_bar(runs.len() as u64, quiet, "runs");
     let started = std::time::Instant::now();
-    let queue = Arc::new(Mutex::new(runs.iter().enumerate().collect::<Vec<_>>()));
-    let results: Mutex<Vec<(usize, anyhow::Result<serde_json::Value>)>> = Mutex::new(Vec::new());
-    std::thread::scope(|scope| {
-        for _ in 0..args.jobs.min(runs.len()) {
-            let queue = Arc::clone(&queue);
-            let (results, bar, exe, args) = (&results, &bar, &exe, &args);
-            scope.spawn(move || loop {
-                let next = queue.lock().map(|mut q| q.pop()).unwrap_or(None);
-                let Some((i, run)) = next else { break };
-                let outcome = train_child(exe, args, run);
-                bar.inc(1);
-                if let Err(e) = &outcome {
-                    bar.println(format!("{}: {e:#}", run.name()));
-                }
-                if let Ok(mut r) = results.lock() {
-                    r.push((i, outcome));
-                }
-            });
-        }
-    });
-    bar.finish_and_clear();
-    let mut results = results.into_inner().unwrap_or_default();
-    results.sort_by_key(|(i, _)| *i);
-    let mut summaries = Vec::new();
-    for (i, r) in results {
-        match r {
-            Ok(v) => summaries.push(v),
-            Err(e) => anyhow::bail!("run {} failed: {e:#}", runs[i].name()),
-        }
-    }
+    let summaries = train_all(&args, &runs, quiet)?;
 
-    // One CSV of every run, in run order.
-    let mut text = format!("{CURVE_HEADER}\n");
-    for run in &runs {
-        let part = curve_path(&args.out, run);
-        let body = super::read_text(&part)?;
-        text.extend(body.lines().skip(1).map(|l| format!("{l}\n")));
-    }
+    let text = merged_curves(&args.out, &runs)?;
     let csv = args.out.join("curves.csv");
     std::fs::write(&csv, &text).with_context(|| format!("writing {}", csv.display()))?;
     let curves =
         plot::parse_curves(&text).map_err(|e| anyhow::anyhow!("{}: {e}", csv.display()))?;
     let png = args.out.join("curves.png");
-    plot::learning_curves_png(&curves, "validation %Error, 15 x 15 mazes")
+    plot::learning_curves_png(&curves, TITLE)?
         .save(&png)
         .with_context(|| format!("writing {}", png.display()))?;
-    let report = plot::compare(&curves);
     let summary = serde_json::json!({
         "runs": summaries,
-        "models": report,
+        "models": plot::compare(&curves),
         "seconds": started.elapsed().as_secs_f64(),
         "curves": csv.display().to_string(),
         "plot": png.display().to_string(),
@@ -158,6 +123,66 @@ pub fn run(args: LearningCurvesArgs, quiet: bool) -> anyhow::Result<()> {
         path.display()
     ))?;
     Ok(())
+}
+
+/// Trains every run, `--jobs` at a time; their JSON summaries in run order,
+/// or the first failure.
+fn train_all(
+    args: &LearningCurvesArgs,
+    runs: &[Run],
+    quiet: bool,
+) -> anyhow::Result<Vec<serde_json::Value>> {
+    let exe = std::env::current_exe().context("finding the hexnav executable")?;
+    let bar = super::progress_bar(runs.len() as u64, quiet, "runs");
+    let queue = Arc::new(Mutex::new(runs.iter().enumerate().collect::<Vec<_>>()));
+    let results: Mutex<Vec<(usize, anyhow::Result<serde_json::Value>)>> = Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..args.jobs.min(runs.len()) {
+            let queue = Arc::clone(&queue);
+            let (results, bar, exe) = (&results, &bar, &exe);
+            scope.spawn(move || loop {
+                let next = queue.lock().map(|mut q| q.pop()).unwrap_or(None);
+                let Some((i, run)) = next else { break };
+                let outcome = train_child(exe, args, run);
+                bar.inc(1);
+                if let Err(e) = &outcome {
+                    bar.println(format!("{}: {e:#}", run.name()));
+                }
+                if let Ok(mut r) = results.lock() {
+                    r.push((i, outcome));
+                }
+            });
+        }
+    });
+    bar.finish_and_clear();
+    let mut results = results.into_inner().unwrap_or_default();
+    results.sort_by_key(|(i, _)| *i);
+    results
+        .into_iter()
+        .map(|(i, r)| r.with_context(|| format!("run {} failed", runs[i].name())))
+        .collect()
+}
+
+/// Every run's curve file as one CSV, in run order; each file's header must
+/// be [`CURVE_HEADER`].
+fn merged_curves(out: &Path, runs: &[Run]) -> anyhow::Result<String> {
+    let mut merged = csv::Writer::from_writer(Vec::new());
+    merged.write_record(CURVE_HEADER.split(','))?;
+    for run in runs {
+        let part = curve_path(out, run);
+        let bytes = super::read_file(&part)?;
+        let mut reader = csv::Reader::from_reader(bytes.as_slice());
+        let reading = || format!("reading {}", part.display());
+        let header = reader.headers().with_context(reading)?;
+        if !header.iter().eq(CURVE_HEADER.split(',')) {
+            anyhow::bail!("{}: the header is not {CURVE_HEADER:?}", part.display());
+        }
+        for record in reader.records() {
+            merged.write_record(&record.with_context(reading)?)?;
+        }
+    }
+    let bytes = merged.into_inner().map_err(|e| e.into_error())?;
+    Ok(String::from_utf8(bytes)?)
 }
 
 fn curve_path(out: &Path, run: &Run) -> PathBuf {

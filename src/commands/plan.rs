@@ -366,7 +366,7 @@ fn write_png(
             scale,
             row0_at_bottom: true,
         },
-    );
+    )?;
     img.save(png)
         .with_context(|| format!("writing {}", png.display()))
 }

@@ -36,7 +36,7 @@ pub fn run(args: PlotCurvesArgs) -> anyhow::Result<()> {
             .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
         curves.append(&mut parsed);
     }
-    plot::learning_curves_png(&curves, &args.title)
+    plot::learning_curves_png(&curves, &args.title)?
         .save(&args.png)
         .with_context(|| format!("writing {}", args.png.display()))?;
     super::emit(&plot::markdown_table(&curves))?;

@@ -1,12 +1,13 @@
 //! `hexnav sim`: run a world in closed loop and record it.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
 use clap::Args;
 
 use hexnav::bag::{BagWriter, WriteOptions};
+use hexnav::render::{render_run, RunPicture};
 use hexnav::sim::closed_loop::{Outcome, Sim, SimParams, SimSummary};
 use hexnav::sim::lidar::RaycastMethod;
 use hexnav::sim::record::Recorder;
@@ -201,7 +202,7 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
         .clone()
         .unwrap_or_else(|| out.with_extension("png"));
     if png.as_os_str() != "none" {
-        write_png(&png, &sim)?;
+        write_picture(&sim, &summary, &png)?;
     }
     let wall_s = wall.elapsed().as_secs_f64();
     if args.json {
@@ -260,23 +261,6 @@ fn sim_params(args: &SimArgs) -> SimParams {
     sim_params
 }
 
-/// The run drawn: terrain, the robot's trajectory, the last path and the
-/// goal.
-fn write_png(png: &std::path::Path, sim: &Sim) -> anyhow::Result<()> {
-    let t = &sim.world().terrain;
-    let img = hexnav::render::render_run(
-        t.heights(),
-        t.resolution(),
-        t.origin(),
-        sim.trajectory(),
-        sim.last_path(),
-        sim.world().goal,
-        4,
-    );
-    img.save(png)
-        .with_context(|| format!("writing {}", png.display()))
-}
-
 /// The run's end as an exit: ok when the goal was reached.
 fn outcome(summary: &SimSummary) -> anyhow::Result<()> {
     match summary.outcome {
@@ -290,6 +274,33 @@ fn outcome(summary: &SimSummary) -> anyhow::Result<()> {
         ))
         .into()),
     }
+}
+
+/// The run from above (the terrain, the last plan, the true trajectory,
+/// start and goal) as a PNG, titled with the world and how it ended.
+fn write_picture(sim: &Sim, summary: &SimSummary, png: &Path) -> anyhow::Result<()> {
+    let ending = match summary.outcome {
+        Some(Outcome::Reached) => format!("goal reached in {:.1} s", summary.sim_time_s),
+        Some(Outcome::NoPath) => format!("no path after {:.1} s", summary.sim_time_s),
+        _ => format!(
+            "goal not reached in {:.0} s, {:.1} m short",
+            summary.sim_time_s, summary.distance_to_goal_m
+        ),
+    };
+    let title = format!("{} (seed {}): {ending}", summary.world, summary.seed);
+    let terrain = &sim.world().terrain;
+    let picture = RunPicture {
+        title: &title,
+        heights: terrain.heights(),
+        resolution_m: terrain.resolution(),
+        origin: terrain.origin(),
+        trajectory: sim.trajectory(),
+        plan: sim.last_path(),
+        goal: sim.world().goal,
+    };
+    render_run(&picture)?
+        .save(png)
+        .with_context(|| format!("writing {}", png.display()))
 }
 
 /// Without the `node` feature there is no DDS to be a robot on.
