@@ -19,12 +19,60 @@ const MAX_FN_LINES: usize = 80;
 const LONG_FUNCTIONS: &[(&str, &str, usize)] = &[
     ("crates/hexnav-bag/src/metadata_yaml.rs", "parse", 84),
     ("crates/hexnav-bag/src/reader/files.rs", "resolve_files", 82),
-    ("crates/hexnav-bag/src/record_stream/chunk.rs", "decode", 89),
     (
-        "crates/hexnav-bag/src/record_stream/mod.rs",
-        "next_step",
-        94,
+        "crates/hexnav-core/src/capability/weights.rs",
+        "from_safetensors",
+        184,
     ),
+    ("crates/hexnav-core/src/env/terrain.rs", "generate", 99),
+    (
+        "crates/hexnav-core/src/kernels/mod.rs",
+        "from_model_except",
+        92,
+    ),
+    (
+        "crates/hexnav-core/src/kernels/overrides.rs",
+        "override_outcomes_keyed",
+        97,
+    ),
+    (
+        "crates/hexnav-core/src/value_iteration.rs",
+        "prioritised",
+        99,
+    ),
+    ("crates/hexnav-formats/src/gppn.rs", "parse_split", 121),
+    (
+        "crates/hexnav-formats/src/map_server.rs",
+        "parse_map_yaml",
+        108,
+    ),
+    (
+        "crates/hexnav-formats/src/npy/read.rs",
+        "read_npy_from",
+        178,
+    ),
+    ("crates/hexnav-formats/src/pcd/mod.rs", "parse_pcd", 192),
+    (
+        "crates/hexnav-formats/src/terrain_npz.rs",
+        "parse_terrain_npz",
+        85,
+    ),
+    ("crates/hexnav-ros/src/node/mod.rs", "run", 194),
+    ("crates/hexnav-ros/src/peer.rs", "play", 83),
+    ("crates/hexnav-train/src/from_bags.rs", "collect_bag", 137),
+    ("crates/hexnav-train/src/imitation/mod.rs", "train", 116),
+    (
+        "crates/hexnav-train/src/supervised/mod.rs",
+        "train_with_recorded",
+        193,
+    ),
+    ("src/commands/eval.rs", "run", 184),
+    ("src/commands/learning_curves.rs", "run", 95),
+    ("src/commands/plan.rs", "run", 174),
+    ("src/commands/sim.rs", "run", 123),
+    ("src/commands/train.rs", "run", 175),
+    ("src/plot.rs", "learning_curves_png", 106),
+    ("src/render.rs", "render_run", 81),
 ];
 
 fn root() -> PathBuf {

@@ -5,12 +5,19 @@
 //! decoding with little else. Throughput is in bytes of `.mcap` file, read
 //! from the page cache.
 //!
+//! `bundled_unit_starts_by_mcap_reader` is what the scan of record headers
+//! at open would cost done with the `mcap` crate's reader instead: it reads
+//! every byte (no decompression), where the scan seeks over chunk bodies.
+//!
 //! `cargo bench -p hexnav-bag --bench read`
 
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+
+use mcap::records::{op, Record};
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
 use hexnav_bag::{BagReader, BagWriter, Compression, OfferedQos, WriteOptions};
 
@@ -47,11 +54,44 @@ fn read_all(bags: &[PathBuf]) -> usize {
         .map(|bag| {
             let reader = BagReader::open(bag).unwrap();
             let mut messages = reader.messages().unwrap();
-            let n = messages.by_ref().map(|m| black_box(m.data.len())).count();
+            let n = messages.by_ref().map(black_box).count();
             assert!(messages.damage().is_empty());
             n
         })
         .sum()
+}
+
+/// The earliest log time of every chunk and loose message of `file`, read
+/// with the `mcap` crate's reader (chunks whole, not decompressed).
+fn unit_starts_by_mcap_reader(file: &Path) -> Vec<u64> {
+    let mut source =
+        std::io::BufReader::with_capacity(256 * 1024, std::fs::File::open(file).unwrap());
+    let mut reader =
+        LinearReader::new_with_options(LinearReaderOptions::default().with_emit_chunks(true));
+    let mut starts = Vec::new();
+    while let Some(event) = reader.next_event() {
+        match event.unwrap() {
+            LinearReadEvent::ReadRequest(n) => {
+                let got = std::io::Read::read(&mut source, reader.insert(n)).unwrap();
+                reader.notify_read(got);
+            }
+            LinearReadEvent::Record {
+                opcode: op::DATA_END,
+                ..
+            } => break,
+            LinearReadEvent::Record { opcode, data }
+                if matches!(opcode, op::CHUNK | op::MESSAGE) =>
+            {
+                match mcap::parse_record(opcode, data).unwrap() {
+                    Record::Chunk { header, .. } => starts.push(header.message_start_time),
+                    Record::Message { header, .. } => starts.push(header.log_time),
+                    _ => {}
+                }
+            }
+            LinearReadEvent::Record { .. } => {}
+        }
+    }
+    starts
 }
 
 /// A 16 MiB bag of 64 KiB messages that compress about 3:1.
@@ -95,6 +135,23 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             for bag in &bags {
                 black_box(BagReader::open(bag).unwrap());
+            }
+        })
+    });
+    let files: Vec<PathBuf> = bags
+        .iter()
+        .flat_map(|bag| {
+            BagReader::open(bag)
+                .unwrap()
+                .files()
+                .map(Path::to_path_buf)
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    group.bench_function("bundled_unit_starts_by_mcap_reader", |b| {
+        b.iter(|| {
+            for file in &files {
+                black_box(unit_starts_by_mcap_reader(file));
             }
         })
     });

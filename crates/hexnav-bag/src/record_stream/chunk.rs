@@ -1,106 +1,106 @@
-//! A chunk decompressed whole into a reused buffer and checked against its
-//! CRC before any of its records is parsed.
+//! A chunk record's messages, through the `mcap` crate's sans-IO reader: fed
+//! one chunk record at a time, it decompresses the chunk whole and checks its
+//! CRC before yielding any record in it.
 
 use super::*;
 
-/// Decompresses and checks chunks, reusing its buffer and zstd context.
-#[derive(Default)]
+/// A chunk header's fixed fields (start and end time, uncompressed size and
+/// CRC, the compression string's length, compressed size): the header is
+/// this plus the compression string.
+pub(super) const CHUNK_HEADER_FIXED_LEN: usize = 8 + 8 + 8 + 4 + 4 + 8;
+
+/// Decodes chunk records, keeping one reader (its buffers and
+/// decompression contexts) across them.
 pub(super) struct ChunkDecoder {
-    pub(super) buffer: Vec<u8>,
-    pub(super) zstd: Option<zstd::bulk::Decompressor<'static>>,
+    reader: LinearReader,
+}
+
+impl Default for ChunkDecoder {
+    fn default() -> Self {
+        let options = LinearReaderOptions::default()
+            .with_skip_start_magic(true)
+            .with_skip_end_magic(true)
+            .with_prevalidate_chunk_crcs(true)
+            .with_record_length_limit(MAX_CHUNK_BYTES);
+        Self {
+            reader: LinearReader::new_with_options(options),
+        }
+    }
 }
 
 impl ChunkDecoder {
     /// Decodes one chunk record's body (everything after opcode and length)
-    /// into its messages. The CRC is checked over the whole decompressed
-    /// chunk before any record in it is parsed; nothing allocated exceeds
-    /// [`MAX_CHUNK_BYTES`] whatever the header says.
+    /// into its messages, registering its schemas and channels. Nothing
+    /// allocated exceeds [`MAX_CHUNK_BYTES`] whatever the header says.
     pub(super) fn decode(
         &mut self,
         body: &[u8],
-        channels: &mut ChannelAccumulator<'static>,
-        channels_in_order: &mut Vec<Arc<Channel<'static>>>,
+        channels: &mut Channels,
+    ) -> Result<Vec<RawMessage>, DamageKind> {
+        let result = self.decode_in_reader(body, channels);
+        if result.is_err() {
+            // Part of the chunk may still be in the reader: start afresh.
+            *self = Self::default();
+        }
+        result
+    }
+
+    fn decode_in_reader(
+        &mut self,
+        body: &[u8],
+        channels: &mut Channels,
     ) -> Result<Vec<RawMessage>, DamageKind> {
         let Record::Chunk { header, data } =
             mcap::parse_record(op::CHUNK, body).map_err(|e| DamageKind::from_mcap(&e))?
         else {
             return Err(DamageKind::Malformed("chunk record does not parse".into()));
         };
-        let claimed = usize::try_from(header.uncompressed_size)
-            .ok()
-            .filter(|&n| n <= MAX_CHUNK_BYTES)
-            .ok_or_else(|| {
-                DamageKind::Malformed(format!(
-                    "chunk claims {} uncompressed bytes",
-                    header.uncompressed_size
-                ))
-            })?;
-        let decompressed: &[u8] = match header.compression.as_str() {
-            "" => &data,
-            "zstd" => {
-                self.buffer.clear();
-                self.buffer.reserve(claimed);
-                let zstd = match &mut self.zstd {
-                    Some(zstd) => zstd,
-                    None => self.zstd.insert(
-                        zstd::bulk::Decompressor::new()
-                            .map_err(|e| DamageKind::Malformed(format!("zstd: {e}")))?,
-                    ),
-                };
-                zstd.decompress_to_buffer(&data, &mut self.buffer)
-                    .map_err(|e| DamageKind::Malformed(format!("zstd: {e}")))?;
-                &self.buffer
-            }
-            "lz4" => {
-                self.buffer.clear();
-                self.buffer.reserve(claimed);
-                let decoder = lz4::Decoder::new(&data[..])
-                    .map_err(|e| DamageKind::Malformed(format!("lz4: {e}")))?;
-                decoder
-                    .take(claimed as u64 + 1)
-                    .read_to_end(&mut self.buffer)
-                    .map_err(|e| DamageKind::Malformed(format!("lz4: {e}")))?;
-                &self.buffer
-            }
-            other => return Err(DamageKind::UnsupportedCompression(other.to_string())),
-        };
-        if decompressed.len() != claimed {
+        // The reader frames an uncompressed chunk's records by their
+        // stored length, a compressed one's by the header's uncompressed
+        // size: they must agree.
+        if header.compression.is_empty() && data.len() as u64 != header.uncompressed_size {
             return Err(DamageKind::Malformed(format!(
-                "chunk holds {} bytes, its header says {claimed}",
-                decompressed.len()
+                "uncompressed chunk of {} bytes, its header says {}",
+                data.len(),
+                header.uncompressed_size
             )));
         }
-        if header.uncompressed_crc != 0 {
-            let computed = crc32fast::hash(decompressed);
-            if computed != header.uncompressed_crc {
-                return Err(DamageKind::BadChunkCrc {
-                    stored: header.uncompressed_crc,
-                    computed,
-                });
+        // The reader gets the chunk record up to the end of its records
+        // (bytes a damaged header leaves after them would be read as records
+        // of an uncompressed chunk).
+        let used = CHUNK_HEADER_FIXED_LEN + header.compression.len() + data.len();
+        let used = body.get(..used).ok_or_else(|| {
+            DamageKind::Malformed("chunk header and records overrun the record".into())
+        })?;
+        let total = RECORD_PREFIX_LEN as usize + used.len();
+        let (prefix, rest) = self
+            .reader
+            .insert(total)
+            .split_at_mut(RECORD_PREFIX_LEN as usize);
+        prefix[0] = op::CHUNK;
+        prefix[1..].copy_from_slice(&(used.len() as u64).to_le_bytes());
+        rest.copy_from_slice(used);
+        self.reader.notify_read(total);
+
+        let mut messages = Vec::new();
+        let mut framed = 0u64;
+        // The reader asks for more once the chunk record is used up.
+        while let Some(event) = self.reader.next_event() {
+            match event.map_err(|e| DamageKind::from_mcap(&e))? {
+                LinearReadEvent::Record { opcode, data } => {
+                    framed += RECORD_PREFIX_LEN + data.len() as u64;
+                    channels.add(opcode, data, &mut messages)?;
+                }
+                LinearReadEvent::ReadRequest(_) => break,
             }
         }
-        let mut messages = Vec::new();
-        let mut rest = decompressed;
-        while !rest.is_empty() {
-            let malformed = || DamageKind::Malformed("chunk ends inside a record".into());
-            let (prefix, after) = rest
-                .split_first_chunk::<{ RECORD_PREFIX_LEN as usize }>()
-                .ok_or_else(malformed)?;
-            let (opcode, len) = prefix.split_first().ok_or_else(malformed)?;
-            let len = len
-                .try_into()
-                .map(u64::from_le_bytes)
-                .ok()
-                .and_then(|len| usize::try_from(len).ok())
-                .filter(|&len| len <= after.len())
-                .ok_or_else(malformed)?;
-            let (record, remaining) = after.split_at(len);
-            rest = remaining;
-            if matches!(*opcode, op::MESSAGE | op::SCHEMA | op::CHANNEL) {
-                let record =
-                    mcap::parse_record(*opcode, record).map_err(|e| DamageKind::from_mcap(&e))?;
-                handle_record(record, channels, channels_in_order, &mut messages)?;
-            }
+        // Short of the chunk's end, a record ran past it (caught by the CRC
+        // unless the writer left it out) and the reader holds part of it.
+        if framed != header.uncompressed_size {
+            let claimed = header.uncompressed_size;
+            return Err(DamageKind::Malformed(format!(
+                "chunk records end after {framed} of the {claimed} bytes its header gives"
+            )));
         }
         Ok(messages)
     }

@@ -37,7 +37,9 @@ pub fn probe(path: &Path) -> Result<FileProbe, BagError> {
             path: path.to_path_buf(),
         });
     }
-    let summary = read_summary(&mut file, len).filter(|_| summary_crc_matches(&mut file, len));
+    let summary = read_summary(&mut file, len)
+        .filter(|&(_, start)| summary_crc_matches(&mut file, len, start))
+        .map(|(summary, _)| summary);
     let indexed_chunks = summary.as_ref().and_then(|summary| {
         let counted = summary.stats.as_ref().map(|s| s.chunk_count as usize);
         let complete = match counted {
@@ -61,57 +63,39 @@ pub fn probe(path: &Path) -> Result<FileProbe, BagError> {
     })
 }
 
-/// Footer record and end magic: opcode, length, summary start, summary
-/// offset start, CRC, magic.
-pub(super) const FOOTER_AND_MAGIC_LEN: u64 = 1 + 8 + 8 + 8 + 4 + 8;
+/// A data end record with no data section CRC: the `mcap` crate checks the
+/// summary CRC over what follows one.
+const DATA_END_WITHOUT_CRC: [u8; 13] = [op::DATA_END, 4, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0];
 
-/// Whether the summary section matches the CRC in the footer (a CRC of 0
-/// means the writer did not compute one).
-pub(super) fn summary_crc_matches(file: &mut File, len: u64) -> bool {
-    let Some(footer_start) = len.checked_sub(FOOTER_AND_MAGIC_LEN) else {
-        return false;
-    };
-    let mut footer = [0u8; FOOTER_AND_MAGIC_LEN as usize];
-    if file.seek(SeekFrom::Start(footer_start)).is_err()
-        || read_up_to(file, &mut footer).ok() != Some(footer.len())
-    {
-        return false;
-    }
-    let field = |at: usize| {
-        let mut bytes = [0u8; 8];
-        bytes.copy_from_slice(&footer[at..at + 8]);
-        u64::from_le_bytes(bytes)
-    };
-    let summary_start = field(9);
-    let mut crc = [0u8; 4];
-    crc.copy_from_slice(&footer[25..29]);
-    let stored = u32::from_le_bytes(crc);
-    if footer[0] != op::FOOTER || footer[29..] != *MAGIC {
-        return false;
-    }
-    if stored == 0 || summary_start == 0 {
-        return true;
-    }
-    // The CRC covers the summary section and the footer up to its CRC field.
-    let covered_end = footer_start + 25;
-    if summary_start < MAGIC.len() as u64 || summary_start > footer_start {
-        return false;
-    }
-    let mut remaining = covered_end - summary_start;
+/// Whether the summary section from `summary_start` to the end of the file
+/// reads as records and matches the CRC in the footer (a CRC of 0 means the
+/// writer did not compute one).
+pub(super) fn summary_crc_matches(file: &mut File, len: u64, summary_start: u64) -> bool {
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_skip_start_magic(true)
+            .with_emit_chunks(true)
+            .with_validate_summary_section_crc(true)
+            .with_record_length_limit(record_length_limit(len.saturating_sub(summary_start))),
+    );
+    reader
+        .insert(DATA_END_WITHOUT_CRC.len())
+        .copy_from_slice(&DATA_END_WITHOUT_CRC);
+    reader.notify_read(DATA_END_WITHOUT_CRC.len());
     if file.seek(SeekFrom::Start(summary_start)).is_err() {
         return false;
     }
-    let mut hasher = crc32fast::Hasher::new();
-    let mut buf = vec![0u8; 64 * 1024];
-    while remaining > 0 {
-        let want = remaining.min(buf.len() as u64) as usize;
-        if read_up_to(file, &mut buf[..want]).ok() != Some(want) {
-            return false;
+    while let Some(event) = reader.next_event() {
+        match event {
+            Err(_) => return false,
+            Ok(LinearReadEvent::ReadRequest(n)) => match read_once(file, reader.insert(n)) {
+                Ok(got) => reader.notify_read(got),
+                Err(_) => return false,
+            },
+            Ok(LinearReadEvent::Record { .. }) => {}
         }
-        hasher.update(&buf[..want]);
-        remaining -= want as u64;
     }
-    hasher.finalize() == stored
+    true
 }
 
 /// Reads until `buf` is full or the file ends; returns the bytes read.
@@ -138,17 +122,17 @@ pub(super) fn read_once(source: &mut impl Read, buf: &mut [u8]) -> io::Result<us
     }
 }
 
-/// The summary section, or `None` when there is none or it cannot be read
-/// (a truncated file has no footer; that damage is reported by the pass).
-pub(super) fn read_summary(file: &mut File, len: u64) -> Option<Summary> {
-    let limit = usize::try_from(len)
-        .unwrap_or(usize::MAX)
-        .min(MAX_CHUNK_BYTES + RECORD_OVERHEAD_BYTES);
+/// The summary section and where it starts, or `None` when there is none or
+/// it cannot be read (a truncated file has no footer; that damage is
+/// reported by the pass).
+pub(super) fn read_summary(file: &mut File, len: u64) -> Option<(Summary, u64)> {
     let mut reader = SummaryReader::new_with_options(
         SummaryReaderOptions::default()
             .with_file_size(len)
-            .with_record_length_limit(limit),
+            .with_record_length_limit(record_length_limit(len)),
     );
+    // The reader seeks to the footer, then to the summary it names.
+    let mut last_seek = 0;
     while let Some(event) = reader.next_event() {
         match event.ok()? {
             SummaryReadEvent::ReadRequest(n) => {
@@ -156,12 +140,12 @@ pub(super) fn read_summary(file: &mut File, len: u64) -> Option<Summary> {
                 reader.notify_read(got);
             }
             SummaryReadEvent::SeekRequest(to) => {
-                let pos = file.seek(to).ok()?;
-                reader.notify_seeked(pos);
+                last_seek = file.seek(to).ok()?;
+                reader.notify_seeked(last_seek);
             }
         }
     }
-    reader.finish()
+    reader.finish().map(|summary| (summary, last_seek))
 }
 
 /// Walks the data section's record headers (seeking over bodies) and
