@@ -5,12 +5,15 @@
 //! Records come through the `mcap` crate's sans-IO reader over a buffered
 //! file, so memory follows the largest chunk, not the file, and nothing is
 //! mapped (a bag still being written or cut short cannot fault the process).
-//! That reader hands over each chunk record whole; a second one, fed one
-//! chunk record at a time, decompresses it and checks its CRC before any of
-//! its records is yielded, so a chunk comes out complete and verified, or not
-//! at all. Around the crate's reading this module keeps what it does not do:
-//! the chunks as units (for log-time order), the offset of each record (for
-//! damage), and the checks against the summary's chunk index.
+//! It checks the magic, the record lengths and the data and summary section
+//! CRCs, and hands over each chunk record whole. Each chunk is decompressed
+//! whole here, with the zstd and lz4 crates the `mcap` crate uses, into one
+//! reused buffer, and its CRC checked before any of its records is parsed: a
+//! chunk comes out complete and verified, or not at all (why not through the
+//! crate's reader: see `chunk.rs`). Around the crate's reading this module
+//! keeps what it does not do: the chunks as units (for log-time order), the
+//! offset of each record (for damage), and the checks against the summary's
+//! chunk index.
 
 use std::collections::HashMap;
 use std::fs::File;
@@ -356,6 +359,10 @@ impl Channels {
 mod tests {
     use super::*;
 
+    /// A chunk header's fixed fields (start and end time, uncompressed size
+    /// and CRC, the compression string's length, compressed size).
+    const CHUNK_HEADER_FIXED_LEN: usize = 8 + 8 + 8 + 4 + 4 + 8;
+
     /// 30 messages of 100 bytes on one channel in chunks of about 1 KiB,
     /// with or without CRCs (chunks, data and summary section).
     fn written(compression: Option<mcap::Compression>, crcs: bool) -> Vec<u8> {
@@ -458,7 +465,7 @@ mod tests {
         let damage = damage.expect("damage");
         assert_eq!(damage.offset, second as u64);
         assert!(
-            matches!(&damage.kind, DamageKind::Malformed(m) if m.contains("chunk records end")),
+            matches!(&damage.kind, DamageKind::Malformed(m) if m.contains("chunk ends inside a record")),
             "{damage:?}"
         );
     }

@@ -152,6 +152,12 @@ pub(super) fn read_summary(file: &mut File, len: u64) -> Option<(Summary, u64)> 
 /// returns the earliest log time of each chunk and loose message. Stops at
 /// the data end record, the footer, or the first record that does not fit
 /// in the file.
+///
+/// Hand-written: the `mcap` crate's readers take every byte of the file.
+/// Done with its `LinearReader` (chunks whole, not decompressed) this scan
+/// alone took 4.5 ms on the bundled bags (`benches/read.rs`,
+/// `bundled_unit_starts_by_mcap_reader`, median of 8), the whole open with
+/// this one 1.7 ms.
 pub(super) fn scan_unit_starts(file: File, len: u64) -> Vec<u64> {
     let mut source = BufReader::with_capacity(16 * 1024, file);
     let mut starts = Vec::new();
