@@ -17,8 +17,6 @@ const MAX_FN_LINES: usize = 80;
 /// its length now). None may grow; one that shrinks below the limit must
 /// leave the list.
 const LONG_FUNCTIONS: &[(&str, &str, usize)] = &[
-    ("crates/hexnav-bag/src/metadata_yaml.rs", "parse", 84),
-    ("crates/hexnav-bag/src/reader/files.rs", "resolve_files", 82),
     (
         "crates/hexnav-core/src/capability/weights.rs",
         "from_safetensors",

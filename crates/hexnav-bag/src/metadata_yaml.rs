@@ -63,11 +63,33 @@ pub fn parse(text: &str, path: &Path) -> Result<BagMetadata, BagError> {
     let info = root
         .get("rosbag2_bagfile_information")
         .ok_or_else(|| error("no `rosbag2_bagfile_information` key".into()))?;
+    let version = readable_version(info, path)?;
+    let relative_file_paths = relative_file_paths(info).map_err(error)?;
+    let topics = topics(info).map_err(error)?;
+    let nested_u64 =
+        |value: Option<&Value>, key: &str| value.and_then(|v| v.get(key)).and_then(Value::as_u64);
+    Ok(BagMetadata {
+        version,
+        relative_file_paths,
+        starting_time_ns: nested_u64(info.get("starting_time"), "nanoseconds_since_epoch"),
+        duration_ns: nested_u64(info.get("duration"), "nanoseconds"),
+        message_count: info.get("message_count").and_then(Value::as_u64),
+        topics,
+    })
+}
 
+/// The `version` of a bag this crate can read: MCAP storage, a version in
+/// [`READ_VERSIONS`], no rosbag2 compression; anything else is the error
+/// that says so.
+fn readable_version(info: &Value, path: &Path) -> Result<i64, BagError> {
+    let error = |message: &str| BagError::Metadata {
+        path: path.to_path_buf(),
+        message: message.to_string(),
+    };
     let storage = info
         .get("storage_identifier")
         .and_then(Value::as_str)
-        .ok_or_else(|| error("no `storage_identifier`".into()))?;
+        .ok_or_else(|| error("no `storage_identifier`"))?;
     match storage {
         "mcap" => {}
         "sqlite3" => {
@@ -86,7 +108,7 @@ pub fn parse(text: &str, path: &Path) -> Result<BagMetadata, BagError> {
     let version = info
         .get("version")
         .and_then(Value::as_i64)
-        .ok_or_else(|| error("no integer `version`".into()))?;
+        .ok_or_else(|| error("no integer `version`"))?;
     if !READ_VERSIONS.contains(&version) {
         return Err(BagError::MetadataVersion {
             path: path.to_path_buf(),
@@ -103,39 +125,34 @@ pub fn parse(text: &str, path: &Path) -> Result<BagMetadata, BagError> {
             format: text_field("compression_format").to_string(),
         });
     }
+    Ok(version)
+}
 
-    let relative_file_paths = info
-        .get("relative_file_paths")
+/// `relative_file_paths`, or what is wrong with it.
+fn relative_file_paths(info: &Value) -> Result<Vec<String>, String> {
+    info.get("relative_file_paths")
         .and_then(Value::as_sequence)
-        .ok_or_else(|| error("no `relative_file_paths` list".into()))?
+        .ok_or("no `relative_file_paths` list")?
         .iter()
         .map(|entry| {
             entry
                 .as_str()
                 .map(str::to_string)
-                .ok_or_else(|| error("`relative_file_paths` holds a non-string".into()))
+                .ok_or_else(|| "`relative_file_paths` holds a non-string".to_string())
         })
-        .collect::<Result<Vec<_>, _>>()?;
+        .collect()
+}
 
-    let nested_u64 =
-        |value: Option<&Value>, key: &str| value.and_then(|v| v.get(key)).and_then(Value::as_u64);
-    let topics = match info.get("topics_with_message_count") {
-        None | Some(Value::Null) => Vec::new(),
+/// `topics_with_message_count` (none when absent), or what is wrong with it.
+fn topics(info: &Value) -> Result<Vec<MetadataTopic>, String> {
+    match info.get("topics_with_message_count") {
+        None | Some(Value::Null) => Ok(Vec::new()),
         Some(Value::Sequence(entries)) => entries
             .iter()
-            .map(|entry| parse_topic(entry).ok_or_else(|| error("malformed topic entry".into())))
-            .collect::<Result<Vec<_>, _>>()?,
-        Some(_) => return Err(error("`topics_with_message_count` is not a list".into())),
-    };
-
-    Ok(BagMetadata {
-        version,
-        relative_file_paths,
-        starting_time_ns: nested_u64(info.get("starting_time"), "nanoseconds_since_epoch"),
-        duration_ns: nested_u64(info.get("duration"), "nanoseconds"),
-        message_count: info.get("message_count").and_then(Value::as_u64),
-        topics,
-    })
+            .map(|entry| parse_topic(entry).ok_or_else(|| "malformed topic entry".to_string()))
+            .collect(),
+        Some(_) => Err("`topics_with_message_count` is not a list".into()),
+    }
 }
 
 fn parse_topic(entry: &Value) -> Option<MetadataTopic> {

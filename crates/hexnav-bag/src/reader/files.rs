@@ -39,17 +39,16 @@ pub(super) fn natural_cmp(a: &str, b: &str) -> Ordering {
 
 /// The `.mcap` files of a bag path and its `metadata.yaml`, if any.
 pub(super) fn resolve_files(path: &Path) -> Result<(Vec<PathBuf>, Option<BagMetadata>), BagError> {
-    let io_error = |source| BagError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
     let kind = std::fs::metadata(path).map_err(|source| {
         if source.kind() == std::io::ErrorKind::NotFound {
             BagError::NotFound {
                 path: path.to_path_buf(),
             }
         } else {
-            io_error(source)
+            BagError::Io {
+                path: path.to_path_buf(),
+                source,
+            }
         }
     })?;
     if kind.is_file() {
@@ -68,38 +67,56 @@ pub(super) fn resolve_files(path: &Path) -> Result<(Vec<PathBuf>, Option<BagMeta
         }
         return Ok((vec![path.to_path_buf()], None));
     }
-
     let metadata_path = path.join("metadata.yaml");
     if metadata_path.is_file() {
-        let text = std::fs::read_to_string(&metadata_path).map_err(|source| BagError::Io {
-            path: metadata_path.clone(),
-            source,
-        })?;
-        let metadata = metadata_yaml::parse(&text, &metadata_path)?;
-        let files = metadata
-            .relative_file_paths
-            .iter()
-            .map(|relative| {
-                let listed = path.join(relative);
-                if listed.is_file() {
-                    return Ok(listed);
-                }
-                // Some writers list `folder/file`; rosbags reads the bare name.
-                let bare = Path::new(relative).file_name().map(|name| path.join(name));
-                match bare {
-                    Some(bare) if bare.is_file() => Ok(bare),
-                    _ => Err(BagError::MissingFile { path: listed }),
-                }
-            })
-            .collect::<Result<Vec<_>, _>>()?;
+        let (files, metadata) = listed_files(path, &metadata_path)?;
         return Ok((files, Some(metadata)));
     }
+    Ok((folder_files(path)?, None))
+}
 
+/// The files the bag folder's `metadata.yaml` lists, and what it says.
+fn listed_files(
+    folder: &Path,
+    metadata_path: &Path,
+) -> Result<(Vec<PathBuf>, BagMetadata), BagError> {
+    let text = std::fs::read_to_string(metadata_path).map_err(|source| BagError::Io {
+        path: metadata_path.to_path_buf(),
+        source,
+    })?;
+    let metadata = metadata_yaml::parse(&text, metadata_path)?;
+    let files = metadata
+        .relative_file_paths
+        .iter()
+        .map(|relative| {
+            let listed = folder.join(relative);
+            if listed.is_file() {
+                return Ok(listed);
+            }
+            // Some writers list `folder/file`; rosbags reads the bare name.
+            let bare = Path::new(relative)
+                .file_name()
+                .map(|name| folder.join(name));
+            match bare {
+                Some(bare) if bare.is_file() => Ok(bare),
+                _ => Err(BagError::MissingFile { path: listed }),
+            }
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((files, metadata))
+}
+
+/// The `.mcap` files of a folder without `metadata.yaml`, in natural name
+/// order.
+fn folder_files(folder: &Path) -> Result<Vec<PathBuf>, BagError> {
+    let io_error = |source| BagError::Io {
+        path: folder.to_path_buf(),
+        source,
+    };
     let mut mcaps = Vec::new();
     let mut has_db3 = false;
-    for entry in std::fs::read_dir(path).map_err(io_error)? {
-        let entry = entry.map_err(io_error)?;
-        let file = entry.path();
+    for entry in std::fs::read_dir(folder).map_err(io_error)? {
+        let file = entry.map_err(io_error)?.path();
         match file.extension().and_then(|e| e.to_str()) {
             Some("mcap") if file.is_file() => mcaps.push(file),
             Some("db3") => has_db3 = true,
@@ -107,18 +124,15 @@ pub(super) fn resolve_files(path: &Path) -> Result<(Vec<PathBuf>, Option<BagMeta
         }
     }
     if mcaps.is_empty() {
+        let path = folder.to_path_buf();
         return Err(if has_db3 {
-            BagError::Sqlite3 {
-                path: path.to_path_buf(),
-            }
+            BagError::Sqlite3 { path }
         } else {
-            BagError::NoMcapFiles {
-                path: path.to_path_buf(),
-            }
+            BagError::NoMcapFiles { path }
         });
     }
     mcaps.sort_by(|a, b| natural_cmp(&a.to_string_lossy(), &b.to_string_lossy()));
-    Ok((mcaps, None))
+    Ok(mcaps)
 }
 
 /// Channels, message counts and time range of one file.
