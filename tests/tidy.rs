@@ -2,9 +2,7 @@
 //!
 //! - No source file holds more than [`MAX_FILE_LINES`] lines of code
 //!   outside its `#[cfg(test)]` module (test files aside).
-//! - No function is longer than [`MAX_FN_LINES`] lines, except those in
-//!   [`LONG_FUNCTIONS`]: the ones left to cut, none longer than it is listed
-//!   at (a listed function that is short now must leave the list).
+//! - No function is longer than [`MAX_FN_LINES`] lines.
 //! - Each crate (and the binary) has one public error type: an enum of
 //!   kinds, not a family of types.
 
@@ -12,66 +10,6 @@ use std::path::{Path, PathBuf};
 
 const MAX_FILE_LINES: usize = 600;
 const MAX_FN_LINES: usize = 80;
-
-/// Functions still over [`MAX_FN_LINES`]: (file under the workspace, name,
-/// its length now). None may grow; one that shrinks below the limit must
-/// leave the list.
-const LONG_FUNCTIONS: &[(&str, &str, usize)] = &[
-    (
-        "crates/hexnav-core/src/capability/weights.rs",
-        "from_safetensors",
-        184,
-    ),
-    ("crates/hexnav-core/src/env/terrain.rs", "generate", 99),
-    (
-        "crates/hexnav-core/src/kernels/mod.rs",
-        "from_model_except",
-        92,
-    ),
-    (
-        "crates/hexnav-core/src/kernels/overrides.rs",
-        "override_outcomes_keyed",
-        97,
-    ),
-    (
-        "crates/hexnav-core/src/value_iteration.rs",
-        "prioritised",
-        99,
-    ),
-    ("crates/hexnav-formats/src/gppn.rs", "parse_split", 121),
-    (
-        "crates/hexnav-formats/src/map_server.rs",
-        "parse_map_yaml",
-        108,
-    ),
-    (
-        "crates/hexnav-formats/src/npy/read.rs",
-        "read_npy_from",
-        178,
-    ),
-    ("crates/hexnav-formats/src/pcd/mod.rs", "parse_pcd", 192),
-    (
-        "crates/hexnav-formats/src/terrain_npz.rs",
-        "parse_terrain_npz",
-        85,
-    ),
-    ("crates/hexnav-ros/src/node/mod.rs", "run", 194),
-    ("crates/hexnav-ros/src/peer.rs", "play", 83),
-    ("crates/hexnav-train/src/from_bags.rs", "collect_bag", 137),
-    ("crates/hexnav-train/src/imitation/mod.rs", "train", 116),
-    (
-        "crates/hexnav-train/src/supervised/mod.rs",
-        "train_with_recorded",
-        193,
-    ),
-    ("src/commands/eval.rs", "run", 184),
-    ("src/commands/learning_curves.rs", "run", 95),
-    ("src/commands/plan.rs", "run", 174),
-    ("src/commands/sim.rs", "run", 123),
-    ("src/commands/train.rs", "run", 175),
-    ("src/plot.rs", "learning_curves_png", 106),
-    ("src/render.rs", "render_run", 81),
-];
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -245,44 +183,23 @@ fn no_source_file_is_over_600_lines_of_code() {
 }
 
 #[test]
-fn no_function_is_over_80_lines_but_the_listed_ones() {
-    let mut new_long = Vec::new();
-    let mut listed_found = Vec::new();
+fn no_function_is_over_80_lines() {
+    let mut long = Vec::new();
+    let mut seen = 0;
     for p in sources().iter().filter(|p| !is_test_file(p)) {
         let text = std::fs::read_to_string(p).unwrap();
         let rel = relative(p);
         for (name, line, len) in functions(&code_lines(&text)) {
-            let listed = LONG_FUNCTIONS
-                .iter()
-                .find(|(f, n, _)| *f == rel && *n == name)
-                .map(|(_, _, max)| *max);
-            match listed {
-                Some(max) if len > MAX_FN_LINES => {
-                    listed_found.push((rel.clone(), name.clone()));
-                    if len > max {
-                        new_long.push(format!(
-                            "{rel}:{line} {name} grew to {len} lines (listed at {max})"
-                        ));
-                    }
-                }
-                None if len > MAX_FN_LINES => {
-                    new_long.push(format!("{rel}:{line} {name} ({len} lines)"));
-                }
-                _ => {}
+            seen += 1;
+            if len > MAX_FN_LINES {
+                long.push(format!("{rel}:{line} {name} ({len} lines)"));
             }
         }
     }
+    assert!(seen > 500, "found only {seen} functions");
     assert!(
-        new_long.is_empty(),
-        "functions over {MAX_FN_LINES} lines: {new_long:#?}"
-    );
-    let stale: Vec<_> = LONG_FUNCTIONS
-        .iter()
-        .filter(|(f, n, _)| !listed_found.iter().any(|(lf, ln)| lf == f && ln == n))
-        .collect();
-    assert!(
-        stale.is_empty(),
-        "listed as long but now short (or gone): take them off LONG_FUNCTIONS: {stale:?}"
+        long.is_empty(),
+        "functions over {MAX_FN_LINES} lines: {long:#?}"
     );
 }
 
