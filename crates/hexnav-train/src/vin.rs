@@ -13,7 +13,6 @@ use std::collections::HashMap;
 use candle_core::{Device, Tensor, Var, D};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use safetensors::tensor::{Dtype, TensorView};
 use safetensors::SafeTensors;
 
 use super::supervised::TrainError;
@@ -289,25 +288,15 @@ impl VinModel {
         let mut data = Vec::new();
         for (name, t) in &self.tensors {
             let values: Vec<f32> = t.flatten_all()?.to_vec1()?;
-            data.push((
-                name.clone(),
-                t.dims().to_vec(),
-                values
-                    .iter()
-                    .flat_map(|v| v.to_le_bytes())
-                    .collect::<Vec<u8>>(),
-            ));
+            data.push((name.clone(), t.dims().to_vec(), values));
         }
         data.sort_by(|a, b| a.0.cmp(&b.0));
-        let views: Vec<(String, TensorView<'_>)> = data
+        let tensors: Vec<(String, Vec<usize>, &[f32])> = data
             .iter()
-            .map(|(name, shape, bytes)| {
-                TensorView::new(Dtype::F32, shape.clone(), bytes)
-                    .map(|v| (name.clone(), v))
-                    .map_err(|e| TrainError::Options(e.to_string()))
-            })
-            .collect::<Result<_, _>>()?;
-        safetensors::serialize(views, Some(meta)).map_err(|e| TrainError::Options(e.to_string()))
+            .map(|(name, shape, values)| (name.clone(), shape.clone(), &values[..]))
+            .collect();
+        hexnav_core::capability::serialize_f32(&tensors, meta)
+            .map_err(|e| TrainError::Options(e.to_string()))
     }
 
     /// True if `bytes` is a VIN weight file (by its format tag).

@@ -17,6 +17,8 @@ use super::grid::{Cell, HeightMap};
 mod mlp;
 mod weights;
 
+pub use weights::serialize_f32;
+
 pub use mlp::*;
 
 /// Widest layer a weight file may have.

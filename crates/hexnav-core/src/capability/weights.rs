@@ -27,6 +27,28 @@ pub(super) fn meta_parse<T: std::str::FromStr>(
     })
 }
 
+/// Named F32 tensors (`(name, shape, values)`, row-major) and metadata as
+/// safetensors bytes.
+pub fn serialize_f32(
+    tensors: &[(String, Vec<usize>, &[f32])],
+    meta: HashMap<String, String>,
+) -> Result<Vec<u8>, CoreError> {
+    let bytes: Vec<Vec<u8>> = tensors
+        .iter()
+        .map(|(_, _, values)| values.iter().flat_map(|v| v.to_le_bytes()).collect())
+        .collect();
+    let views: Vec<(String, TensorView<'_>)> = tensors
+        .iter()
+        .zip(&bytes)
+        .map(|((name, shape, _), data)| {
+            TensorView::new(Dtype::F32, shape.clone(), data)
+                .map(|v| (name.clone(), v))
+                .map_err(|e| CoreError::WeightFormat(e.to_string()))
+        })
+        .collect::<Result<_, _>>()?;
+    safetensors::serialize(views, Some(meta)).map_err(|e| CoreError::WeightFormat(e.to_string()))
+}
+
 impl CapabilityModel {
     /// Serialises to safetensors bytes with the metadata in `__metadata__`.
     pub fn to_safetensors(&self) -> Result<Vec<u8>, CoreError> {
@@ -61,7 +83,7 @@ impl CapabilityModel {
         for (k, v) in &m.training {
             meta.insert(format!("train.{k}"), v.clone());
         }
-        let bytes: Vec<(String, Vec<usize>, Vec<u8>)> = self
+        let tensors: Vec<(String, Vec<usize>, &[f32])> = self
             .mlp
             .layers
             .iter()
@@ -71,29 +93,13 @@ impl CapabilityModel {
                     (
                         format!("layers.{i}.weight"),
                         vec![l.outputs, l.inputs],
-                        l.weight.iter().flat_map(|v| v.to_le_bytes()).collect(),
+                        &l.weight[..],
                     ),
-                    (
-                        format!("layers.{i}.bias"),
-                        vec![l.outputs],
-                        l.bias
-                            .iter()
-                            .flat_map(|v| v.to_le_bytes())
-                            .collect::<Vec<u8>>(),
-                    ),
+                    (format!("layers.{i}.bias"), vec![l.outputs], &l.bias[..]),
                 ]
             })
             .collect();
-        let views: Vec<(String, TensorView<'_>)> = bytes
-            .iter()
-            .map(|(name, shape, data)| {
-                TensorView::new(Dtype::F32, shape.clone(), data)
-                    .map(|v| (name.clone(), v))
-                    .map_err(|e| CoreError::WeightFormat(e.to_string()))
-            })
-            .collect::<Result<_, _>>()?;
-        safetensors::serialize(views, Some(meta))
-            .map_err(|e| CoreError::WeightFormat(e.to_string()))
+        serialize_f32(&tensors, meta)
     }
 
     /// Loads weights from safetensors bytes, checking the metadata and shapes.
