@@ -47,6 +47,10 @@ struct Row {
     mazes_per_s: Option<f64>,
 }
 
+/// The largest epoch a curve may have (the plot walks every epoch up to the
+/// last).
+const MAX_EPOCH: usize = 100_000;
+
 /// Columns a learning-curve CSV must have.
 const REQUIRED: [&str; 4] = ["model", "seed", "epoch", "valid_error_pct"];
 
@@ -77,6 +81,12 @@ pub fn parse_curves(text: &str) -> Result<Vec<Curve>, String> {
                 .ok_or(format!("line {line}: {name} {v} is not a finite number"))
         };
         let optional = |name: &str, v: Option<f64>| v.map_or(Ok(f64::NAN), |v| finite(name, v));
+        if row.epoch > MAX_EPOCH {
+            return Err(format!(
+                "line {line}: epoch {} is beyond {MAX_EPOCH}",
+                row.epoch
+            ));
+        }
         let point = CurvePoint {
             epoch: row.epoch,
             train_loss: optional("train_loss", row.train_loss)?,
@@ -438,6 +448,8 @@ mod tests {
         assert!(e.starts_with("line 2: bad mazes_per_s"), "{e}");
         let e = err(&format!("{head}cin,1,-1,2\n"));
         assert!(e.starts_with("line 2: bad epoch"), "{e}");
+        let e = err(&format!("{head}cin,1,1000000000000000000,2\n"));
+        assert_eq!(e, "line 2: epoch 1000000000000000000 is beyond 100000");
     }
 
     #[test]

@@ -2,6 +2,10 @@
 //! generators (or a GPPN / terrain `.npz`), planned with the learned capability
 //! module, scored with GPPN's %Opt and %Suc against Dijkstra.
 
+mod table;
+
+use table::{write_policies, Table};
+
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -132,10 +136,6 @@ struct Row {
     plan_ms_median: f64,
     policies: Vec<Grid<i8>>,
 }
-
-mod table;
-
-use table::{write_policies, Table};
 
 pub fn run(args: EvalArgs, quiet: bool) -> anyhow::Result<()> {
     let mechanism: Mechanism = args.mechanism.into();

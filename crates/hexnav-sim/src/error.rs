@@ -61,7 +61,7 @@ pub enum SimError {
     #[error("unknown ray caster '{0}', expected dda, dda-per-ray or parry")]
     UnknownRaycaster(String),
     /// The terrain has no ground to build a triangle mesh of.
-    #[error("terrain: no ground to build a triangle mesh of")]
+    #[error("lidar mesh: the terrain has no ground to build a triangle mesh of")]
     NoGround,
 
     // Simulations.
