@@ -113,13 +113,6 @@ fn kind_of(cause: &(dyn std::error::Error + 'static)) -> Option<Exit> {
     if cause.is::<FormatError>() {
         return Some(Exit::Input);
     }
-    // A transparent wrapper hides its inner error from the chain.
-    #[cfg(feature = "sim")]
-    if let Some(hexnav::sim::SimError::Capability(e)) =
-        cause.downcast_ref::<hexnav::sim::SimError>()
-    {
-        return kind_of(e);
-    }
     None
 }
 

@@ -235,7 +235,8 @@ fn build(args: &SimArgs, world: World, params: hexnav::nav::params::Params) -> a
     };
     match built {
         Ok(sim) => Ok(sim),
-        Err(e @ SimError::Capability(_)) => Err(e.into()),
+        // The weights error itself, so that its kind decides the exit code.
+        Err(SimError::Capability(e)) => Err(e.into()),
         Err(e) => Err(CliError::Usage(e.to_string()).into()),
     }
 }
