@@ -17,6 +17,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("hexnav-bag", &[]),
     ("hexnav-formats", &["hexnav-core", "hexnav-msgs"]),
     ("hexnav-nav", &["hexnav-core", "hexnav-msgs"]),
+    ("hexnav-physics", &["hexnav-msgs"]),
     (
         "hexnav-replay",
         &["hexnav-core", "hexnav-msgs", "hexnav-bag", "hexnav-nav"],
@@ -29,6 +30,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "hexnav-bag",
             "hexnav-formats",
             "hexnav-nav",
+            "hexnav-physics",
         ],
     ),
     (
@@ -48,6 +50,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "hexnav-formats",
             "hexnav-nav",
             "hexnav-replay",
+            "hexnav-physics",
             "hexnav-sim",
             "hexnav-train",
             "hexnav-ros",
@@ -70,6 +73,17 @@ const CORE_FORBIDDEN: &[&str] = &[
     "mcap",
 ];
 
+/// What the physics world must never link: its truth may not borrow the
+/// planner's model of the robot (dynamics, climb limits, kernels) or the
+/// Navigator's rules.
+const PHYSICS_FORBIDDEN: &[&str] = &[
+    "hexnav-core",
+    "hexnav-nav",
+    "hexnav-formats",
+    "hexnav-sim",
+    "hexnav-train",
+];
+
 /// What a robot's node-only build (`--no-default-features --features
 /// node`) must not link.
 const NODE_FORBIDDEN: &[&str] = &[
@@ -83,6 +97,8 @@ const NODE_FORBIDDEN: &[&str] = &[
     "plotters",
     "csv",
     "zip",
+    "hexnav-physics",
+    "rapier3d",
 ];
 
 fn host() -> String {
@@ -214,6 +230,18 @@ fn the_core_links_no_wire_types_parameters_or_heavy_edges() {
     // The check sees real dependencies: the core does link its MLP's
     // matrix kernel.
     assert!(linked.contains("matrixmultiply"), "{linked:?}");
+}
+
+#[test]
+fn the_physics_world_does_not_know_the_planner() {
+    let linked = linked(default_metadata(), "hexnav-physics");
+    let bad: Vec<&&str> = PHYSICS_FORBIDDEN
+        .iter()
+        .filter(|f| linked.contains(**f))
+        .collect();
+    assert!(bad.is_empty(), "hexnav-physics links {bad:?}");
+    // The check sees real dependencies: it links the physics engine.
+    assert!(linked.contains("rapier3d"), "{linked:?}");
 }
 
 #[test]
