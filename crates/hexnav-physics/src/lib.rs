@@ -19,3 +19,7 @@ mod error;
 pub mod ground;
 
 pub use error::PhysicsError;
+pub mod gait;
+pub mod hexapod;
+pub mod robot;
+pub mod world;
