@@ -1,7 +1,7 @@
 //! What can go wrong building or running a physics world.
 
 /// Why a physics world cannot be built or run.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PhysicsError {
     /// The ground is unusable (a field too small or too large, a non-finite
     /// height, a box of no size).

@@ -3,6 +3,7 @@
 
 use hexnav_core::CoreError;
 use hexnav_formats::FormatError;
+use hexnav_physics::PhysicsError;
 use thiserror::Error;
 
 /// Why a world, a lidar or a simulation cannot be built.
@@ -25,6 +26,20 @@ pub enum SimError {
     /// The map holds too few points.
     #[error("the real map holds no usable ground ({0} finite points)")]
     EmptyMap(usize),
+    /// A terrain file cannot be read.
+    #[error("{path}: {why}")]
+    Read {
+        /// The file.
+        path: String,
+        /// Why not.
+        why: String,
+    },
+    /// A height image cannot be decoded.
+    #[error("the height image: {0}")]
+    Image(String),
+    /// Real terrain cannot be made into a physics scene.
+    #[error("real terrain: {0}")]
+    Terrain(#[from] PhysicsError),
     /// A start or goal off the map, in a void or in an obstacle.
     #[error("{what} ({x:.2}, {y:.2}) {why}")]
     BadPoint {

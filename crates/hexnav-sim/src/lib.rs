@@ -8,6 +8,7 @@ pub mod closed_loop;
 mod error;
 pub mod hexapod;
 pub mod lidar;
+pub mod real_terrain;
 pub mod record;
 pub mod terrain;
 pub mod world;
