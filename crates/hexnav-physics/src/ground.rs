@@ -234,7 +234,7 @@ impl Block {
         (lx.abs() <= hx && ly.abs() <= hy).then_some(self.center_m[2] + hz)
     }
 
-    fn validate(&self) -> Result<(), String> {
+    pub(crate) fn validate(&self) -> Result<(), String> {
         let finite = self
             .center_m
             .iter()

@@ -22,6 +22,7 @@
 //! Sans-IO: a world is built from values and stepped; nothing here reads a
 //! clock or a file.
 
+pub mod caster;
 mod error;
 pub mod ground;
 pub mod scenes;
