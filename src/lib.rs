@@ -15,6 +15,8 @@ pub use hexnav_core as core;
 pub use hexnav_formats as formats;
 pub use hexnav_msgs as msgs;
 pub use hexnav_nav as nav;
+#[cfg(feature = "sim")]
+pub use hexnav_physics as physics;
 pub use hexnav_replay as replay;
 #[cfg(feature = "node")]
 pub use hexnav_ros as ros;

@@ -1,6 +1,6 @@
 //! The ROS 2 workspace packages under `ros/`, linted without ROS.
 //!
-//! - both `package.xml` are well-formed XML (a small strict checker below)
+//! - every `package.xml` is well-formed XML (a small strict checker below)
 //!   and follow package format 3 (REP 149): root `<package format="3">`;
 //!   name, version, description once each, then maintainers (with an email)
 //!   and licenses, in that order; known elements only; no redundant
@@ -1429,6 +1429,7 @@ fn launch_packages(text: &str) -> BTreeSet<String> {
 
 const MSGS_DIR: &str = "ros/hexnav_msgs";
 const BRINGUP_DIR: &str = "ros/hexnav_bringup";
+const DESCRIPTION_DIR: &str = "ros/hexnav_description";
 
 fn manifest(dir: &str) -> Manifest {
     let name = Path::new(dir).file_name().unwrap().to_str().unwrap();
@@ -1458,8 +1459,8 @@ fn assert_symlink(link: &str, target: &str, real: &str) {
 }
 
 #[test]
-fn both_manifests_are_format_3() {
-    for dir in [MSGS_DIR, BRINGUP_DIR] {
+fn every_manifest_is_format_3() {
+    for dir in [MSGS_DIR, BRINGUP_DIR, DESCRIPTION_DIR] {
         let m = manifest(dir);
         if m.build_type.as_deref() == Some("ament_cmake") {
             assert!(
@@ -1486,6 +1487,23 @@ fn hexnav_msgs_builds_the_crates_msg_files() {
         used,
         BTreeSet::from(["geometry_msgs".to_string(), "std_msgs".to_string()])
     );
+}
+
+#[test]
+fn hexnav_description_installs_the_urdf() {
+    let m = manifest(DESCRIPTION_DIR);
+    assert!(m.runs_with("robot_state_publisher"), "{m:?}");
+    assert!(repo()
+        .join(DESCRIPTION_DIR)
+        .join("urdf/hexapod.urdf")
+        .is_file());
+    let cmds = cmake_commands(&read(&format!("{DESCRIPTION_DIR}/CMakeLists.txt"))).unwrap();
+    assert_clean(
+        "hexnav_description CMakeLists.txt",
+        &lint_cmake_common(&cmds, &m),
+    );
+    let cmake = read(&format!("{DESCRIPTION_DIR}/CMakeLists.txt"));
+    assert!(cmake.contains("install(DIRECTORY urdf DESTINATION share/${PROJECT_NAME})"));
 }
 
 #[test]

@@ -1,5 +1,7 @@
 //! Subcommands: the only layer that knows clap, anyhow, files and clocks.
 
+#[cfg(feature = "sim")]
+mod bench_nav;
 mod demo_bag;
 #[cfg(feature = "train")]
 mod eval;
@@ -75,6 +77,9 @@ enum Command {
     /// Run a world in closed loop (lidar, odometry, Navigator, hexapod) and record it.
     #[cfg(feature = "sim")]
     Sim(sim::SimArgs),
+    /// Run navigation suites in the physics world: success, SPL, falls, per family and split.
+    #[cfg(feature = "sim")]
+    BenchNav(bench_nav::BenchNavArgs),
     /// Run as a ROS 2 node over DDS (beside a robot stack; --ros-args as ros2 run).
     #[cfg(feature = "node")]
     Run(run::RunArgs),
@@ -132,6 +137,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::DemoBag(args) => demo_bag::run(args),
         #[cfg(feature = "sim")]
         Command::Sim(args) => sim::run(args, cli.quiet),
+        #[cfg(feature = "sim")]
+        Command::BenchNav(args) => bench_nav::run(args, cli.quiet),
         #[cfg(feature = "node")]
         Command::Run(args) => run::run(args),
         #[cfg(feature = "node")]

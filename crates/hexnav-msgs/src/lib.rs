@@ -193,6 +193,7 @@ mod tests {
             MessageSchema::of::<gm::TransformStamped>(),
             MessageSchema::of::<sm::PointField>(),
             MessageSchema::of::<sm::PointCloud2>(),
+            MessageSchema::of::<sm::JointState>(),
             MessageSchema::of::<nm::Odometry>(),
             MessageSchema::of::<nm::Path>(),
             MessageSchema::of::<nm::MapMetaData>(),

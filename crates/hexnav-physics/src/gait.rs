@@ -128,7 +128,7 @@ struct LegState {
 }
 
 /// What the controller has done.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GaitStats {
     /// Distance the standing feet were commanded to push [m].
     pub commanded_m: f64,

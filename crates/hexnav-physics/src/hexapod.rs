@@ -19,7 +19,7 @@ pub const FALL_TILT_RAD: f64 = std::f64::consts::FRAC_PI_4;
 pub const RESTING_S: f64 = 1.0;
 
 /// How the robot fell.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Fall {
     /// Tilted past 45 degrees.
@@ -31,7 +31,7 @@ pub enum Fall {
 }
 
 /// Contacts met on the way.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactStats {
     /// Times the body box came to touch the ground.
     pub body_collisions: u64,

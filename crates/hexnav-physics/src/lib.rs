@@ -31,4 +31,5 @@ pub use error::PhysicsError;
 pub mod gait;
 pub mod hexapod;
 pub mod robot;
+pub mod urdf;
 pub mod world;

@@ -8,8 +8,11 @@ pub mod closed_loop;
 mod error;
 pub mod hexapod;
 pub mod lidar;
+pub mod physical;
 pub mod real_terrain;
 pub mod record;
+pub mod reference;
+pub mod suite;
 pub mod terrain;
 pub mod world;
 

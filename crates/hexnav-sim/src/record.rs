@@ -8,7 +8,7 @@ use hexnav_msgs::geometry_msgs::PoseStamped;
 use hexnav_msgs::grid_map_msgs::GridMap;
 use hexnav_msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
 use hexnav_msgs::nav_msgs::{Odometry, Path};
-use hexnav_msgs::sensor_msgs::PointCloud2;
+use hexnav_msgs::sensor_msgs::{JointState, PointCloud2};
 use hexnav_msgs::tf2_msgs::TFMessage;
 use hexnav_msgs::{encode, RosMessage};
 use hexnav_nav::navigator::Output;
@@ -26,9 +26,26 @@ pub struct Recorder {
     gait: TopicId,
     map: TopicId,
     status: TopicId,
+    joints: Option<TopicId>,
 }
 
+/// The joint states' topic.
+pub const JOINT_STATES_TOPIC: &str = "/joint_states";
+
 impl Recorder {
+    /// Registers the run's topics (names from `topics`) on `writer`, with
+    /// `/joint_states` too (the physics world's robot has joints).
+    pub fn with_joints(writer: &mut BagWriter, topics: &Topics) -> Result<Self, BagError> {
+        let mut r = Self::new(writer, topics)?;
+        r.joints = Some(writer.add_topic(
+            JOINT_STATES_TOPIC,
+            JointState::TYPE_NAME,
+            &JointState::schema_text(),
+            &OfferedQos::reliable(10),
+        )?);
+        Ok(r)
+    }
+
     /// Registers the run's topics (names from `topics`) on `writer`.
     pub fn new(writer: &mut BagWriter, topics: &Topics) -> Result<Self, BagError> {
         fn add<M: RosMessage>(
@@ -50,6 +67,7 @@ impl Recorder {
             gait: add::<GaitPlan>(w, &topics.gait_plan, OfferedQos::latched())?,
             map: add::<GridMap>(w, &topics.height_map, OfferedQos::latched())?,
             status: add::<NavigatorStatus>(w, &topics.status, OfferedQos::reliable(10))?,
+            joints: None,
         })
     }
 
@@ -67,6 +85,10 @@ impl Recorder {
             SimMessage::Nav(Output::GaitPlan(p)) => (self.gait, encode(p)),
             SimMessage::Nav(Output::HeightMap(p)) => (self.map, encode(p)),
             SimMessage::Nav(Output::Status(p)) => (self.status, encode(p)),
+            SimMessage::JointState(j) => match self.joints {
+                Some(topic) => (topic, encode(j.as_ref())),
+                None => return Ok(()),
+            },
             SimMessage::Nav(Output::Skipped { .. }) => return Ok(()),
         };
         writer.write(topic, t, t, &data)

@@ -373,7 +373,7 @@ impl Sim {
                 is_static: true,
             }),
             SimMessage::Goal(goal) => Some(Input::Goal(goal)),
-            SimMessage::GroundTruth(_) | SimMessage::Nav(_) => None,
+            SimMessage::GroundTruth(_) | SimMessage::JointState(_) | SimMessage::Nav(_) => None,
         };
         let outputs = match input {
             Some(input) => self.feed(log_time_ns, input),

@@ -8,7 +8,7 @@ use crate::hexapod::{HexapodParams, HexapodStats};
 use crate::lidar::{LidarModel, RaycastMethod};
 use hexnav_msgs::geometry_msgs::PoseStamped;
 use hexnav_msgs::nav_msgs::Odometry;
-use hexnav_msgs::sensor_msgs::PointCloud2;
+use hexnav_msgs::sensor_msgs::{JointState, PointCloud2};
 use hexnav_msgs::tf2_msgs::TFMessage;
 use hexnav_nav::navigator::Output;
 
@@ -66,6 +66,8 @@ pub enum SimMessage {
     Goal(PoseStamped),
     /// `/sim/ground_truth`: world -> base_link.
     GroundTruth(Box<Odometry>),
+    /// `/joint_states` (the physics world's robot).
+    JointState(Box<JointState>),
     /// Something the Navigator published.
     Nav(Output),
 }

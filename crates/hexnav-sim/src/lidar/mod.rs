@@ -102,6 +102,7 @@ mod mesh;
 mod model;
 mod raycaster;
 mod scan;
+mod sweep;
 
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 

@@ -202,12 +202,12 @@ impl Lidar {
 /// Standard normal samples by the Box-Muller transform (polar form), two
 /// per pair of uniforms.
 #[derive(Debug, Default)]
-struct Gaussian {
+pub(super) struct Gaussian {
     spare: Option<f64>,
 }
 
 impl Gaussian {
-    fn sample(&mut self, rng: &mut impl Rng) -> f64 {
+    pub(super) fn sample(&mut self, rng: &mut impl Rng) -> f64 {
         if let Some(z) = self.spare.take() {
             return z;
         }

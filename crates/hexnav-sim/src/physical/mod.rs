@@ -1,0 +1,534 @@
+//! The closed loop in the physics world: a [`Scene`] of continuous
+//! terrain, the rapier hexapod walking it under its gait controller, a
+//! lidar cast against the same ground from the moving body, drifting
+//! odometry, and one [`Navigator`] driven through the same door as the
+//! live node and replay.
+//!
+//! # Time
+//! The loop advances one physics step (1/240 s) at a time. Odometry, `/tf`
+//! and the true pose go out every `odom_rate_hz` period, joint states and
+//! the legs' transforms every `joint_rate_hz` period, and a cloud at the end
+//! of each lidar revolution, each azimuth cast from the pose the lidar had
+//! when it fired. The Navigator sees every input when it is published, and
+//! what it publishes reaches the robot (and the bag) only after
+//! `planning_latency_s` — or, with `measured_latency`, after the time it
+//! really took — as on a robot: a robot walks its old plan while the new one
+//! is being made.
+//!
+//! # Frames
+//! `world` (the scene's frame and the ground truth's), `odom` (drawn per
+//! run: its origin a random 0..0.2 m from the start in x and y and a random
+//! yaw, so that the Navigator's grid lines up with nothing in the world),
+//! `base_link` (the body's centre), the lidar's, and the legs' links.
+//!
+//! # How a run ends
+//! `reached` when the Navigator says so with the true base within its goal
+//! tolerance (`wrong_place` when it says so farther away), `fell` when the
+//! robot tips past 45 degrees or its body rests on the ground, `no_path`
+//! after `no_path_timeout_s` of "no path", `time_limit` at the scene's limit.
+
+mod sensors;
+mod types;
+
+use std::collections::VecDeque;
+use std::time::Instant;
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::closed_loop::{
+    SimMessage, Stamped, GROUND_TRUTH_TOPIC, LIDAR_FRAME, START_NS, WORLD_FRAME,
+};
+use crate::lidar::{Lidar, RayHit};
+use crate::SimError;
+use hexnav_core::capability::CapabilityModel;
+use hexnav_msgs::builtin_interfaces::Time;
+use hexnav_msgs::geometry_msgs::PoseStamped;
+use hexnav_msgs::hexnav_msgs::NavigatorStatus;
+use hexnav_msgs::std_msgs::Header;
+use hexnav_nav::navigator::{Input, Navigator, Output};
+use hexnav_nav::params::Params;
+use hexnav_physics::caster::GroundCaster;
+use hexnav_physics::hexapod::Hexapod;
+use hexnav_physics::robot::LEGS;
+use hexnav_physics::scenes::{Family, Scene};
+
+pub use sensors::{joint_name, link_name};
+pub use types::{PhysicalOutcome, PhysicalParams, PhysicalSummary, PHYSICS_HZ};
+
+/// The ground-truth topic (the block world's).
+pub const TRUTH_TOPIC: &str = GROUND_TRUTH_TOPIC;
+
+/// Outputs waiting for their moment.
+struct Pending {
+    release_step: u64,
+    outputs: Vec<Output>,
+}
+
+/// The closed loop in the physics world.
+pub struct PhysicalSim {
+    scene: Scene,
+    params: PhysicalParams,
+    seed: u64,
+    nav: Navigator,
+    goal_tolerance_m: f64,
+    frames: (String, String),
+    robot: Hexapod,
+    caster: GroundCaster,
+    lidar: Lidar,
+    world_from_odom: Isometry3<f64>,
+    base_from_lidar: Isometry3<f64>,
+    rng: ChaCha8Rng,
+    lidar_rng: ChaCha8Rng,
+    step: u64,
+    t0_s: f64,
+    sweep: Vec<Isometry3<f64>>,
+    pending: VecDeque<Pending>,
+    drift: sensors::Drift,
+    previous_joints: Option<[[f64; 3]; LEGS]>,
+    outcome: Option<PhysicalOutcome>,
+    no_path_since_s: Option<f64>,
+    last_status: Option<NavigatorStatus>,
+    trajectory: Vec<[f64; 2]>,
+    last_path: Vec<[f64; 2]>,
+    walked_m: f64,
+    planning: (f64, f64, usize),
+}
+
+impl PhysicalSim {
+    /// A run of `scene` with `seed`, the Navigator planning with
+    /// `nav_params` and `model`.
+    pub fn new(
+        scene: Scene,
+        params: PhysicalParams,
+        nav_params: Params,
+        model: CapabilityModel,
+        seed: u64,
+    ) -> Result<Self, SimError> {
+        params.validate()?;
+        let lidar = params.lidar.validate()?;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let [sx, sy, syaw] = scene.start;
+        let world_from_odom = if params.random_odom_frame {
+            let (ox, oy) = (rng.random::<f64>() * 0.2, rng.random::<f64>() * 0.2);
+            let yaw = (rng.random::<f64>() * 2.0 - 1.0) * std::f64::consts::PI;
+            Isometry3::from_parts(
+                Translation3::new(sx + ox, sy + oy, 0.0),
+                UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
+            )
+        } else {
+            Isometry3::from_parts(
+                Translation3::new(sx, sy, 0.0),
+                UnitQuaternion::from_euler_angles(0.0, 0.0, syaw),
+            )
+        };
+        let robot = Hexapod::new(
+            &scene.ground,
+            params.robot.clone(),
+            params.gait.clone(),
+            [sx, sy, syaw],
+        )?;
+        let caster = GroundCaster::new(&scene.ground);
+        let [lx, ly, lz] = params.lidar_xyz_m;
+        let frames = (
+            nav_params.frames.odom.clone(),
+            nav_params.frames.base.clone(),
+        );
+        let goal_tolerance_m = nav_params.planner.goal_tolerance_m;
+        let nav = Navigator::new(nav_params, model)?;
+        let t0_s = robot.state().time_s;
+        let start = robot.state().position;
+        Ok(Self {
+            trajectory: vec![[start[0], start[1]]],
+            scene,
+            seed,
+            nav,
+            goal_tolerance_m,
+            frames,
+            robot,
+            caster,
+            lidar,
+            world_from_odom,
+            base_from_lidar: Isometry3::translation(lx, ly, lz),
+            rng,
+            lidar_rng: ChaCha8Rng::seed_from_u64(seed ^ 0x11da_5eed),
+            step: 0,
+            t0_s,
+            sweep: Vec::new(),
+            pending: VecDeque::new(),
+            drift: sensors::Drift::default(),
+            previous_joints: None,
+            outcome: None,
+            no_path_since_s: None,
+            last_status: None,
+            last_path: Vec::new(),
+            walked_m: 0.0,
+            planning: (0.0, 0.0, 0),
+            params,
+        })
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &Hexapod {
+        &self.robot
+    }
+
+    /// The Navigator.
+    pub fn navigator(&self) -> &Navigator {
+        &self.nav
+    }
+
+    /// The odom frame in the world.
+    pub fn world_from_odom(&self) -> &Isometry3<f64> {
+        &self.world_from_odom
+    }
+
+    /// How the run ended, once it has.
+    pub fn outcome(&self) -> Option<PhysicalOutcome> {
+        self.outcome
+    }
+
+    /// Simulated time since the run began [s].
+    pub fn time_s(&self) -> f64 {
+        self.step as f64 / PHYSICS_HZ
+    }
+
+    /// The true trajectory (world x, y, one point per odometry period).
+    pub fn trajectory(&self) -> &[[f64; 2]] {
+        &self.trajectory
+    }
+
+    /// The last published path, in the world frame.
+    pub fn last_path(&self) -> &[[f64; 2]] {
+        &self.last_path
+    }
+
+    fn now_ns(&self) -> u64 {
+        START_NS + (self.step as f64 * 1e9 / PHYSICS_HZ).round() as u64
+    }
+
+    /// Advances one physics step and returns its messages in log-time
+    /// order. Does nothing once the run has ended.
+    pub fn step(&mut self) -> Vec<Stamped> {
+        let mut out = Vec::new();
+        if self.outcome.is_some() {
+            return out;
+        }
+        if self.step == 0 {
+            self.first_messages(&mut out);
+        }
+        self.robot.step();
+        self.step += 1;
+        let truth = sensors::world_from_base(self.robot.state());
+        self.sweep.push(truth);
+        self.release(&mut out);
+        let rates = (
+            self.params.odom_rate_hz,
+            self.params.joint_rate_hz,
+            self.params.lidar.rate_hz,
+        );
+        if self.step % PhysicalParams::steps_per(rates.0) == 0 {
+            self.odometry(&mut out, &truth);
+        }
+        if self.step % PhysicalParams::steps_per(rates.1) == 0 {
+            self.joints(&mut out);
+        }
+        if self.step % PhysicalParams::steps_per(rates.2) == 0 {
+            self.scan(&mut out);
+        }
+        self.judge();
+        out
+    }
+
+    /// Runs to the end, handing each step's messages to `sink`.
+    pub fn run(&mut self, mut sink: impl FnMut(&PhysicalSim, Vec<Stamped>)) -> PhysicalSummary {
+        while self.outcome.is_none() {
+            let messages = self.step();
+            sink(self, messages);
+        }
+        self.summary()
+    }
+
+    fn first_messages(&mut self, out: &mut Vec<Stamped>) {
+        let now = self.now_ns();
+        let stamp = Time::from_nanos(now);
+        let (odom, base) = self.frames.clone();
+        let tf = sensors::tf_message(stamp, &[(&base, LIDAR_FRAME, self.base_from_lidar)]);
+        self.publish(out, now, SimMessage::TfStatic(tf));
+        let [gx, gy] = self.scene.goal;
+        let gz = self.scene.ground.height_at(gx, gy).unwrap_or(0.0);
+        let goal_odom = self.world_from_odom.inverse() * Point3::new(gx, gy, gz);
+        let mut goal = PoseStamped {
+            header: Header::new(stamp, &odom),
+            ..PoseStamped::default()
+        };
+        goal.pose.position.x = goal_odom.x;
+        goal.pose.position.y = goal_odom.y;
+        goal.pose.position.z = goal_odom.z;
+        self.publish(out, now + 2_000, SimMessage::Goal(goal));
+    }
+
+    /// Appends `message` and feeds it to the Navigator; what it answers is
+    /// held back for the planning latency.
+    fn publish(&mut self, out: &mut Vec<Stamped>, log_time_ns: u64, message: SimMessage) {
+        let input = match &message {
+            SimMessage::Cloud(cloud) => Some(Input::Cloud(cloud)),
+            SimMessage::Odometry(odom) => Some(Input::Odometry(odom)),
+            SimMessage::Tf(tf) => Some(Input::Transforms {
+                msg: tf,
+                is_static: false,
+            }),
+            SimMessage::TfStatic(tf) => Some(Input::Transforms {
+                msg: tf,
+                is_static: true,
+            }),
+            SimMessage::Goal(goal) => Some(Input::Goal(goal)),
+            _ => None,
+        };
+        if let Some(input) = input {
+            let started = Instant::now();
+            let outputs = self.nav.handle(log_time_ns, input);
+            let took_s = started.elapsed().as_secs_f64();
+            let (sum, max, n) = self.planning;
+            self.planning = (sum + took_s, max.max(took_s), n + 1);
+            if !outputs.is_empty() {
+                let latency_s = if self.params.measured_latency {
+                    took_s
+                } else {
+                    self.params.planning_latency_s
+                };
+                let delay = (latency_s * PHYSICS_HZ).ceil().max(1.0) as u64;
+                self.pending.push_back(Pending {
+                    release_step: self.step + delay,
+                    outputs,
+                });
+            }
+        }
+        out.push(Stamped {
+            log_time_ns,
+            message,
+        });
+    }
+
+    /// Hands the robot (and the bag) what the Navigator published, once its
+    /// latency has passed.
+    fn release(&mut self, out: &mut Vec<Stamped>) {
+        let now = self.now_ns();
+        while self
+            .pending
+            .front()
+            .is_some_and(|p| p.release_step <= self.step)
+        {
+            let Some(p) = self.pending.pop_front() else {
+                break;
+            };
+            for o in p.outputs {
+                match &o {
+                    Output::GaitPlan(plan) => self.robot.set_plan(&plan.commands),
+                    Output::Path(path) => {
+                        self.last_path = path
+                            .poses
+                            .iter()
+                            .map(|q| {
+                                let w = self.world_from_odom
+                                    * Point3::new(q.pose.position.x, q.pose.position.y, 0.0);
+                                [w.x, w.y]
+                            })
+                            .collect();
+                    }
+                    Output::Status(s) => self.last_status = Some(s.clone()),
+                    _ => {}
+                }
+                out.push(Stamped {
+                    log_time_ns: now + 5_000,
+                    message: SimMessage::Nav(o),
+                });
+            }
+        }
+    }
+
+    fn odometry(&mut self, out: &mut Vec<Stamped>, truth: &Isometry3<f64>) {
+        let now = self.now_ns();
+        let stamp = Time::from_nanos(now);
+        let (odom_frame, base) = self.frames.clone();
+        let s = self.robot.state().clone();
+        if let Some(&[x, y]) = self.trajectory.last() {
+            self.walked_m += (s.position[0] - x).hypot(s.position[1] - y);
+        }
+        self.trajectory.push([s.position[0], s.position[1]]);
+        let odom_truth = self.world_from_odom.inverse() * truth;
+        let odom_pose = self
+            .drift
+            .odom_from_base(&odom_truth, &self.params, &mut self.rng);
+        let odom_rot = self.world_from_odom.rotation.inverse() * truth.rotation;
+        let v_odom = self.world_from_odom.rotation.inverse() * Vector3::from(s.linear_velocity);
+        let odom = sensors::odometry(
+            stamp,
+            &odom_frame,
+            &base,
+            &odom_pose,
+            v_odom.into(),
+            &odom_rot,
+        );
+        self.publish(out, now, SimMessage::Odometry(Box::new(odom)));
+        let tf = sensors::tf_message(stamp, &[(&odom_frame, &base, odom_pose)]);
+        self.publish(out, now + 1_000, SimMessage::Tf(tf));
+        let truth_msg = sensors::odometry(
+            stamp,
+            WORLD_FRAME,
+            &base,
+            truth,
+            s.linear_velocity,
+            &truth.rotation,
+        );
+        out.push(Stamped {
+            log_time_ns: now + 4_000,
+            message: SimMessage::GroundTruth(Box::new(truth_msg)),
+        });
+    }
+
+    fn joints(&mut self, out: &mut Vec<Stamped>) {
+        let now = self.now_ns();
+        let stamp = Time::from_nanos(now);
+        let s = self.robot.state();
+        let dt = 1.0 / self.params.joint_rate_hz;
+        let js = sensors::joint_state(stamp, s, self.previous_joints.as_ref(), dt);
+        self.previous_joints = Some(s.joints);
+        let base = self.frames.1.clone();
+        let links = sensors::leg_transforms(self.robot.spec(), s, &base);
+        let refs: Vec<(&str, &str, Isometry3<f64>)> = links
+            .iter()
+            .map(|(p, c, t)| (p.as_str(), c.as_str(), *t))
+            .collect();
+        out.push(Stamped {
+            log_time_ns: now + 6_000,
+            message: SimMessage::JointState(Box::new(js)),
+        });
+        out.push(Stamped {
+            log_time_ns: now + 7_000,
+            message: SimMessage::Tf(sensors::tf_message(stamp, &refs)),
+        });
+    }
+
+    /// The revolution that just ended, each azimuth cast from the pose the
+    /// lidar had then.
+    fn scan(&mut self, out: &mut Vec<Stamped>) {
+        let steps = self.sweep.len().max(1);
+        let start_step = self.step + 1 - steps as u64;
+        let start_ns = START_NS + (start_step as f64 * 1e9 / PHYSICS_HZ).round() as u64;
+        let azimuths = self.lidar.steps_per_revolution().max(1);
+        let sweep = std::mem::take(&mut self.sweep);
+        let base_from_lidar = self.base_from_lidar;
+        let pose_at = |k: usize| {
+            let i = (k * steps / azimuths).min(steps - 1);
+            sweep[i] * base_from_lidar
+        };
+        let caster = &self.caster;
+        let cast = |o: &Point3<f64>, d: &Vector3<f64>, range: f64| {
+            caster
+                .cast_ray([o.x, o.y, o.z], [d.x, d.y, d.z], range)
+                .map(|h| RayHit {
+                    distance_m: h.distance_m,
+                    normal: Vector3::from(h.normal),
+                })
+        };
+        let (cloud, _) = self.lidar.sweep(
+            &cast,
+            &pose_at,
+            self.params.lidar_threads,
+            Time::from_nanos(start_ns),
+            LIDAR_FRAME,
+            &mut self.lidar_rng,
+        );
+        let now = self.now_ns();
+        self.publish(out, now + 3_000, SimMessage::Cloud(cloud));
+    }
+
+    fn judge(&mut self) {
+        let t = self.time_s();
+        if self.robot.fall().is_some() {
+            self.outcome = Some(PhysicalOutcome::Fell);
+            return;
+        }
+        let state = self
+            .last_status
+            .as_ref()
+            .map_or(NavigatorStatus::IDLE, |s| s.state);
+        if state == NavigatorStatus::REACHED {
+            let d = self.distance_to_goal();
+            self.outcome = Some(if d <= self.goal_tolerance_m {
+                PhysicalOutcome::Reached
+            } else {
+                PhysicalOutcome::WrongPlace
+            });
+        } else if state == NavigatorStatus::NO_PATH {
+            let since = *self.no_path_since_s.get_or_insert(t);
+            if t - since >= self.params.no_path_timeout_s {
+                self.outcome = Some(PhysicalOutcome::NoPath);
+            }
+        } else {
+            self.no_path_since_s = None;
+        }
+        if self.outcome.is_none() && t >= self.scene.time_limit_s {
+            self.outcome = Some(PhysicalOutcome::TimeLimit);
+        }
+    }
+
+    fn distance_to_goal(&self) -> f64 {
+        let p = self.robot.state().position;
+        (p[0] - self.scene.goal[0]).hypot(p[1] - self.scene.goal[1])
+    }
+
+    /// The run so far.
+    pub fn summary(&self) -> PhysicalSummary {
+        let counters = self.nav.counters();
+        let [sx, sy, _] = self.scene.start;
+        let (sum, max, n) = self.planning;
+        PhysicalSummary {
+            scene: self.scene.name.clone(),
+            family: match self.scene.family {
+                Family::Real => self.scene.name.clone(),
+                f => f.name().to_string(),
+            },
+            seed: self.seed,
+            outcome: self.outcome,
+            fall: self.robot.fall(),
+            sim_time_s: self.time_s(),
+            time_limit_s: self.scene.time_limit_s,
+            distance_to_goal_m: self.distance_to_goal(),
+            straight_line_m: (self.scene.goal[0] - sx).hypot(self.scene.goal[1] - sy),
+            walked_m: self.walked_m,
+            gait: self.robot.gait_stats(),
+            contacts: self.robot.contact_stats(),
+            replans: counters.plans,
+            stalls: counters.stalls,
+            clouds: counters.clouds,
+            planning_mean_s: if n > 0 { sum / n as f64 } else { 0.0 },
+            planning_max_s: max,
+            final_reason: self
+                .last_status
+                .as_ref()
+                .map(|s| s.reason.clone())
+                .unwrap_or_default(),
+            wall_s: 0.0,
+        }
+    }
+
+    /// Simulated time since the robot was built, settling included [s].
+    pub fn physics_time_s(&self) -> f64 {
+        self.t0_s + self.time_s()
+    }
+}
+
+/// Sets the robot-description parameters of `nav` for the physics robot
+/// (how high its base stands over the ground under its feet); the
+/// Navigator's planning parameters are left as they are.
+pub fn describe_robot(nav: &mut Params, params: &PhysicalParams) {
+    nav.planner.base_height_m = params.robot.standing_height() + params.gait.preload_m;
+}

@@ -1,0 +1,317 @@
+//! `hexnav bench-nav`: navigation suites in the physics world.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use anyhow::Context;
+use clap::Args;
+
+use hexnav::physics::scenes::{Family, Scene};
+use hexnav::sim::physical::{PhysicalParams, PhysicalSim};
+use hexnav::sim::reference::{shortest_feasible_path, Abilities};
+use hexnav::sim::suite::{markdown, table, RunRecord, Split};
+
+use super::replay::{load_hexapod_model, load_params};
+use super::CliError;
+
+mod grid;
+
+/// Run navigation suites in the physics world: families of worlds over a
+/// seed range, several at once, into a table, JSON and a picture grid.
+///
+/// Each run builds a world of its family from its seed (continuous
+/// terrain, a random odom frame), walks the rapier hexapod under the
+/// Navigator until it reaches the goal, falls, finds no path or runs out
+/// of time, and scores it: success (the true base within the goal
+/// tolerance when the Navigator says "reached"), SPL against the shortest
+/// path a planner knowing the true terrain and the robot's measured
+/// abilities finds, falls, stalls, body collisions, planning time.
+///
+/// Seeds come in three disjoint ranges per family: train 0..10000 (tune
+/// on it), validation 10000..20000 (choose settings on it), held-out
+/// 20000..30000 (report only). `--split held-out --count 20` runs the first
+/// 20 held-out seeds of every family asked for.
+///
+/// Suites shard by seed (`--shard 2/8` runs every eighth run from the
+/// second); `--merge DIR...` joins shards' `runs.json` into one table.
+///
+/// Writes into --out: runs.json (every run), table.md, table.json, grid.png
+/// (a small picture per run) and failures/*.png (each failed run, large).
+#[derive(Debug, Args)]
+pub struct BenchNavArgs {
+    /// Families, comma-separated [default: every generated family].
+    #[arg(long, value_delimiter = ',')]
+    pub families: Vec<String>,
+    /// The seed range to draw from.
+    #[arg(long, default_value = "train")]
+    pub split: String,
+    /// Seeds per family (the first of the split's range).
+    #[arg(long, default_value_t = 5)]
+    pub count: u64,
+    /// Skip this many seeds of the split first.
+    #[arg(long, default_value_t = 0)]
+    pub skip: u64,
+    /// The folder holding the real-terrain files (hdl_localization_map2.pcd,
+    /// grid_map_terrain.png, grid_map_heightmap_generated.png): adds the
+    /// real-terrain worlds.
+    #[arg(long)]
+    pub real_terrain: Option<PathBuf>,
+    /// Runs at once [default: the machine's cores].
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Run only shard K of N (`K/N`, K from 1).
+    #[arg(long, value_parser = parse_shard)]
+    pub shard: Option<(usize, usize)>,
+    /// Join these suites' output folders (their runs.json) instead of running.
+    #[arg(long, num_args = 1..)]
+    pub merge: Vec<PathBuf>,
+    /// Output folder (created; files in it replaced).
+    #[arg(long, default_value = "bench-nav")]
+    pub out: PathBuf,
+    /// The Navigator's outputs reach the robot this long after its input [s].
+    #[arg(long, default_value_t = 0.1)]
+    pub latency: f64,
+    /// Delay the outputs by the Navigator's measured compute time instead.
+    #[arg(long)]
+    pub measured_latency: bool,
+    /// Navigator parameter file (ROS 2 format, see params/hexnav.yaml).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Override one Navigator parameter: `-p planner.replan_period_s:=0.5`.
+    #[arg(short = 'p', long = "param", value_name = "NAME:=VALUE")]
+    pub overrides: Vec<String>,
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (k, n) = s.split_once('/').ok_or("expected K/N, e.g. 2/8")?;
+    let (k, n): (usize, usize) = (
+        k.trim()
+            .parse()
+            .map_err(|_| format!("bad shard index '{k}'"))?,
+        n.trim()
+            .parse()
+            .map_err(|_| format!("bad shard count '{n}'"))?,
+    );
+    if n == 0 || k == 0 || k > n {
+        return Err(format!("shard {k}/{n}: need 1 <= K <= N"));
+    }
+    Ok((k, n))
+}
+
+/// One world to run.
+#[derive(Debug, Clone)]
+struct Job {
+    family: String,
+    seed: u64,
+}
+
+/// Runs the command.
+pub fn run(args: BenchNavArgs, quiet: bool) -> anyhow::Result<()> {
+    if !args.merge.is_empty() {
+        let mut records = Vec::new();
+        for dir in &args.merge {
+            let path = dir.join("runs.json");
+            let text = super::read_text(&path)?;
+            let mut runs: Vec<RunRecord> = serde_json::from_str(&text)
+                .with_context(|| format!("{}: not a suite's runs.json", path.display()))?;
+            records.append(&mut runs);
+        }
+        records.sort_by(|a, b| {
+            (&a.summary.family, a.summary.seed).cmp(&(&b.summary.family, b.summary.seed))
+        });
+        records.dedup_by(|a, b| {
+            a.summary.family == b.summary.family && a.summary.seed == b.summary.seed
+        });
+        // The scenes again, from their seeds, for the pictures.
+        let scenes: anyhow::Result<Vec<Scene>> = records
+            .iter()
+            .map(|r| {
+                scene(
+                    &r.summary.family,
+                    r.summary.seed,
+                    args.real_terrain.as_deref(),
+                )
+            })
+            .collect();
+        return write_outputs(&args.out, &records, scenes.ok().as_deref());
+    }
+    let jobs = plan_jobs(&args)?;
+    let nav_params = load_params(args.params.as_deref(), &args.overrides)?;
+    let model = load_hexapod_model(&nav_params)?.1;
+    let threads = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, 256);
+    let params = PhysicalParams {
+        planning_latency_s: args.latency,
+        measured_latency: args.measured_latency,
+        ..PhysicalParams::default()
+    };
+    params
+        .validate()
+        .map_err(|e| CliError::Usage(e.to_string()))?;
+    let bar = super::progress_bar(jobs.len() as u64, quiet, "worlds");
+    let next = AtomicUsize::new(0);
+    let done = Mutex::new(Vec::with_capacity(jobs.len()));
+    let real = args.real_terrain.clone();
+    std::thread::scope(|scope| {
+        for _ in 0..threads.min(jobs.len().max(1)) {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(job) = jobs.get(i) else { break };
+                let result = run_job(job, real.as_deref(), &params, &nav_params, &model);
+                bar.inc(1);
+                if let Ok(mut d) = done.lock() {
+                    d.push((job.clone(), result));
+                }
+            });
+        }
+    });
+    bar.finish_and_clear();
+    let mut records = Vec::new();
+    let mut scenes = Vec::new();
+    for (job, result) in done.into_inner().unwrap_or_default() {
+        match result {
+            Ok((record, scene)) => {
+                records.push(record);
+                scenes.push(scene);
+            }
+            Err(e) => eprintln!("{} seed {}: {e:#}", job.family, job.seed),
+        }
+    }
+    let mut order: Vec<usize> = (0..records.len()).collect();
+    order.sort_by_key(|&i| (records[i].summary.family.clone(), records[i].summary.seed));
+    let records: Vec<RunRecord> = order.iter().map(|&i| records[i].clone()).collect();
+    let scenes: Vec<Scene> = order.iter().map(|&i| scenes[i].clone()).collect();
+    write_outputs(&args.out, &records, Some(&scenes))?;
+    if !quiet {
+        print!("{}", markdown(&records));
+    }
+    Ok(())
+}
+
+/// The real-terrain worlds: family name, file in `--real-terrain`.
+const REAL_WORLDS: [(&str, &str); 3] = [
+    ("hdl_map", "hdl_localization_map2.pcd"),
+    ("grid_map_terrain", "grid_map_terrain.png"),
+    (
+        "grid_map_heightmap_generated",
+        "grid_map_heightmap_generated.png",
+    ),
+];
+
+/// The runs asked for, in order, this shard's only.
+fn plan_jobs(args: &BenchNavArgs) -> anyhow::Result<Vec<Job>> {
+    let split: Split = args.split.parse().map_err(CliError::Usage)?;
+    let mut families: Vec<String> = if args.families.is_empty() {
+        Family::ALL.iter().map(|f| f.name().to_string()).collect()
+    } else {
+        args.families.clone()
+    };
+    if args.real_terrain.is_some() && args.families.is_empty() {
+        families.extend(REAL_WORLDS.iter().map(|(f, _)| f.to_string()));
+    }
+    for f in &families {
+        let real = REAL_WORLDS.iter().any(|(r, _)| r == f);
+        if real && args.real_terrain.is_none() {
+            return Err(CliError::Usage(format!("world {f} needs --real-terrain DIR")).into());
+        }
+        if !real && f.parse::<Family>().is_err() {
+            let known: Vec<&str> = Family::ALL
+                .iter()
+                .map(|f| f.name())
+                .chain(REAL_WORLDS.iter().map(|(r, _)| *r))
+                .collect();
+            return Err(
+                CliError::Usage(format!("unknown family '{f}' ({})", known.join(", "))).into(),
+            );
+        }
+    }
+    let range = split.range();
+    let first = range.start.saturating_add(args.skip).min(range.end);
+    let last = first.saturating_add(args.count).min(range.end);
+    let mut jobs = Vec::new();
+    for seed in first..last {
+        for f in &families {
+            jobs.push(Job {
+                family: f.clone(),
+                seed,
+            });
+        }
+    }
+    if let Some((k, n)) = args.shard {
+        jobs = jobs.into_iter().skip(k - 1).step_by(n).collect();
+    }
+    Ok(jobs)
+}
+
+/// The scene of `family` (a generated family or a real-terrain world from
+/// the files in `real`) and `seed`.
+fn scene(family: &str, seed: u64, real: Option<&Path>) -> anyhow::Result<Scene> {
+    use hexnav::sim::real_terrain::{grid_map_image, hdl_map, GridMapImage};
+    if let Some(&(_, file)) = REAL_WORLDS.iter().find(|(r, _)| *r == family) {
+        let dir = real
+            .ok_or_else(|| CliError::Usage(format!("world {family} needs --real-terrain DIR")))?;
+        let path = dir.join(file);
+        return Ok(match family {
+            "hdl_map" => hdl_map(&path, seed)?,
+            "grid_map_terrain" => grid_map_image(&path, GridMapImage::Terrain, seed)?,
+            _ => grid_map_image(&path, GridMapImage::HeightmapGenerated, seed)?,
+        });
+    }
+    let family: Family = family
+        .parse()
+        .map_err(|e: hexnav::physics::PhysicsError| CliError::Usage(e.to_string()))?;
+    Ok(Scene::generate(family, seed)?)
+}
+
+/// One run: its scene, the closed loop to its end, the reference path.
+fn run_job(
+    job: &Job,
+    real: Option<&Path>,
+    params: &PhysicalParams,
+    nav_params: &hexnav::nav::params::Params,
+    model: &hexnav::core::capability::CapabilityModel,
+) -> anyhow::Result<(RunRecord, Scene)> {
+    let scene = scene(&job.family, job.seed, real)?;
+    let l_opt = shortest_feasible_path(
+        &scene.ground,
+        [scene.start[0], scene.start[1]],
+        scene.goal,
+        nav_params.planner.goal_tolerance_m,
+        &Abilities::default(),
+    );
+    let mut nav = nav_params.clone();
+    hexnav::sim::physical::describe_robot(&mut nav, params);
+    let started = std::time::Instant::now();
+    let mut sim = PhysicalSim::new(scene.clone(), params.clone(), nav, model.clone(), job.seed)?;
+    let mut summary = sim.run(|_, _| {});
+    summary.wall_s = started.elapsed().as_secs_f64();
+    let record = RunRecord::new(summary, l_opt, sim.trajectory(), sim.last_path());
+    Ok((record, scene))
+}
+
+/// runs.json, table.md, table.json, and with the scenes the pictures.
+fn write_outputs(
+    out: &Path,
+    records: &[RunRecord],
+    scenes: Option<&[Scene]>,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let write = |name: &str, text: String| {
+        let path = out.join(name);
+        std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
+    };
+    write("runs.json", serde_json::to_string_pretty(records)?)?;
+    write("table.md", markdown(records))?;
+    let rows: Vec<serde_json::Value> = table(records)
+        .into_iter()
+        .map(|((family, split), row)| serde_json::json!({"family": family, "split": split, "row": row}))
+        .collect();
+    write("table.json", serde_json::to_string_pretty(&rows)?)?;
+    if let Some(scenes) = scenes {
+        grid::write_pictures(out, records, scenes)?;
+    }
+    Ok(())
+}
