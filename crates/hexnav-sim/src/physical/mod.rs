@@ -27,6 +27,7 @@
 //! robot tips past 45 degrees or its body rests on the ground, `no_path`
 //! after `no_path_timeout_s` of "no path", `time_limit` at the scene's limit.
 
+mod planner;
 mod sensors;
 mod types;
 
@@ -71,7 +72,8 @@ pub struct PhysicalSim {
     scene: Scene,
     params: PhysicalParams,
     seed: u64,
-    nav: Navigator,
+    planner: planner::Planner,
+    counters: hexnav_nav::navigator::Counters,
     goal_tolerance_m: f64,
     frames: (String, String),
     robot: Hexapod,
@@ -94,6 +96,8 @@ pub struct PhysicalSim {
     last_path: Vec<[f64; 2]>,
     walked_m: f64,
     planning: (f64, f64, usize),
+    /// Wall clock in the physics and in the lidar [s].
+    timing: (f64, f64),
 }
 
 impl PhysicalSim {
@@ -137,13 +141,16 @@ impl PhysicalSim {
         );
         let goal_tolerance_m = nav_params.planner.goal_tolerance_m;
         let nav = Navigator::new(nav_params, model)?;
+        let threaded = params.planning_thread && !params.measured_latency;
+        let planner = planner::Planner::new(nav, threaded);
         let t0_s = robot.state().time_s;
         let start = robot.state().position;
         Ok(Self {
             trajectory: vec![[start[0], start[1]]],
             scene,
             seed,
-            nav,
+            planner,
+            counters: Default::default(),
             goal_tolerance_m,
             frames,
             robot,
@@ -165,6 +172,7 @@ impl PhysicalSim {
             last_path: Vec::new(),
             walked_m: 0.0,
             planning: (0.0, 0.0, 0),
+            timing: (0.0, 0.0),
             params,
         })
     }
@@ -177,11 +185,6 @@ impl PhysicalSim {
     /// The robot.
     pub fn robot(&self) -> &Hexapod {
         &self.robot
-    }
-
-    /// The Navigator.
-    pub fn navigator(&self) -> &Navigator {
-        &self.nav
     }
 
     /// The odom frame in the world.
@@ -223,7 +226,9 @@ impl PhysicalSim {
         if self.step == 0 {
             self.first_messages(&mut out);
         }
+        let started = Instant::now();
         self.robot.step();
+        self.timing.0 += started.elapsed().as_secs_f64();
         self.step += 1;
         let truth = sensors::world_from_base(self.robot.state());
         self.sweep.push(truth);
@@ -292,22 +297,16 @@ impl PhysicalSim {
             _ => None,
         };
         if let Some(input) = input {
-            let started = Instant::now();
-            let outputs = self.nav.handle(log_time_ns, input);
-            let took_s = started.elapsed().as_secs_f64();
-            let (sum, max, n) = self.planning;
-            self.planning = (sum + took_s, max.max(took_s), n + 1);
-            if !outputs.is_empty() {
-                let latency_s = if self.params.measured_latency {
-                    took_s
-                } else {
-                    self.params.planning_latency_s
-                };
-                let delay = (latency_s * PHYSICS_HZ).ceil().max(1.0) as u64;
-                self.pending.push_back(Pending {
-                    release_step: self.step + delay,
-                    outputs,
-                });
+            let own = || match &message {
+                SimMessage::Cloud(c) => planner::Owned::Cloud(c.clone()),
+                SimMessage::Odometry(o) => planner::Owned::Odometry((**o).clone()),
+                SimMessage::Tf(tf) => planner::Owned::Tf(tf.clone(), false),
+                SimMessage::TfStatic(tf) => planner::Owned::Tf(tf.clone(), true),
+                SimMessage::Goal(g) => planner::Owned::Goal(g.clone()),
+                _ => planner::Owned::Tf(Default::default(), false),
+            };
+            if let Some(answer) = self.planner.submit(self.step, log_time_ns, input, own) {
+                self.accept(answer);
             }
         }
         out.push(Stamped {
@@ -316,9 +315,45 @@ impl PhysicalSim {
         });
     }
 
+    /// Files an answer of the Navigator's for release after its latency.
+    fn accept(&mut self, a: planner::Answer) {
+        let (sum, max, n) = self.planning;
+        self.planning = (sum + a.took_s, max.max(a.took_s), n + 1);
+        self.counters = a.counters;
+        if a.outputs.is_empty() {
+            return;
+        }
+        let latency_s = if self.params.measured_latency {
+            a.took_s
+        } else {
+            self.params.planning_latency_s
+        };
+        let release_step = a.input_step + Self::delay_steps(latency_s);
+        let at = self
+            .pending
+            .partition_point(|p| p.release_step <= release_step);
+        self.pending.insert(
+            at,
+            Pending {
+                release_step,
+                outputs: a.outputs,
+            },
+        );
+    }
+
+    fn delay_steps(latency_s: f64) -> u64 {
+        (latency_s * PHYSICS_HZ).ceil().max(1.0) as u64
+    }
+
     /// Hands the robot (and the bag) what the Navigator published, once its
     /// latency has passed.
     fn release(&mut self, out: &mut Vec<Stamped>) {
+        if !self.params.measured_latency {
+            let delay = Self::delay_steps(self.params.planning_latency_s);
+            for a in self.planner.due(self.step.saturating_sub(delay)) {
+                self.accept(a);
+            }
+        }
         let now = self.now_ns();
         while self
             .pending
@@ -438,6 +473,7 @@ impl PhysicalSim {
                     normal: Vector3::from(h.normal),
                 })
         };
+        let started = Instant::now();
         let (cloud, _) = self.lidar.sweep(
             &cast,
             &pose_at,
@@ -446,6 +482,7 @@ impl PhysicalSim {
             LIDAR_FRAME,
             &mut self.lidar_rng,
         );
+        self.timing.1 += started.elapsed().as_secs_f64();
         let now = self.now_ns();
         self.publish(out, now + 3_000, SimMessage::Cloud(cloud));
     }
@@ -487,7 +524,7 @@ impl PhysicalSim {
 
     /// The run so far.
     pub fn summary(&self) -> PhysicalSummary {
-        let counters = self.nav.counters();
+        let counters = self.counters;
         let [sx, sy, _] = self.scene.start;
         let (sum, max, n) = self.planning;
         PhysicalSummary {
@@ -517,6 +554,9 @@ impl PhysicalSim {
                 .map(|s| s.reason.clone())
                 .unwrap_or_default(),
             wall_s: 0.0,
+            time_physics_s: self.timing.0,
+            time_lidar_s: self.timing.1,
+            time_navigator_s: sum,
         }
     }
 
@@ -532,3 +572,6 @@ impl PhysicalSim {
 pub fn describe_robot(nav: &mut Params, params: &PhysicalParams) {
     nav.planner.base_height_m = params.robot.standing_height() + params.gait.preload_m;
 }
+
+#[cfg(test)]
+mod tests;

@@ -50,6 +50,9 @@ pub struct PhysicalParams {
     pub no_path_timeout_s: f64,
     /// Lidar casting threads (1 = on the loop's thread).
     pub lidar_threads: usize,
+    /// Run the Navigator on a thread of its own while the physics steps on
+    /// (the same run as on one thread; ignored with `measured_latency`).
+    pub planning_thread: bool,
 }
 
 impl Default for PhysicalParams {
@@ -71,6 +74,7 @@ impl Default for PhysicalParams {
             random_odom_frame: true,
             no_path_timeout_s: 10.0,
             lidar_threads: 1,
+            planning_thread: false,
         }
     }
 }
@@ -195,6 +199,13 @@ pub struct PhysicalSummary {
     pub final_reason: String,
     /// Wall-clock time the run took [s] (0 when not measured).
     pub wall_s: f64,
+    /// Where the time went: physics steps (with the gait controller),
+    /// lidar sweeps, the Navigator [s of wall clock].
+    pub time_physics_s: f64,
+    /// Lidar sweeps [s].
+    pub time_lidar_s: f64,
+    /// The Navigator [s].
+    pub time_navigator_s: f64,
 }
 
 impl PhysicalSummary {
