@@ -1,7 +1,8 @@
 //! One VLP-16-like scan (16 beams over -15..+15 degrees of elevation, 1800
 //! azimuths: 28,800 rays to 30 m) from 0.5 m above a 12 m x 12 m field at
-//! 0.05 m (rolling hills) with 20 yawed boxes: the ground caster on one
-//! and two threads, and parry's `HeightField` and `Cuboid`s, each cast.
+//! 0.05 m (rolling hills) with 20 yawed boxes: the ground caster one ray
+//! at a time (`cast_many`) and a fan an azimuth (`cast_scan`), on one and
+//! two threads, and parry's `HeightField` and `Cuboid`s, each cast.
 
 use std::f64::consts::PI;
 use std::hint::black_box;
@@ -41,17 +42,35 @@ fn ground() -> Ground {
     ground
 }
 
-/// The scan's rays from 0.5 m above the ground at the field's middle.
-fn scan(ground: &Ground) -> Vec<([f64; 3], [f64; 3])> {
+/// The lidar's origin, 0.5 m above the ground near the field's middle.
+fn origin(ground: &Ground) -> [f64; 3] {
     let (x, y) = (0.3, -0.2);
-    let origin = [x, y, ground.height_at(x, y).expect("on the field") + 0.5];
+    [x, y, ground.height_at(x, y).expect("on the field") + 0.5]
+}
+
+/// The beams' elevations [rad], lowest first.
+fn elevations() -> Vec<f64> {
+    (0..16)
+        .map(|b| (-15.0 + 2.0 * f64::from(b)).to_radians())
+        .collect()
+}
+
+/// The azimuths' horizontal headings.
+fn headings() -> Vec<[f64; 2]> {
+    (0..1800)
+        .map(|a| f64::from(a) * 2.0 * PI / 1800.0)
+        .map(|az| [az.cos(), az.sin()])
+        .collect()
+}
+
+/// The scan's rays, azimuth-major.
+fn scan(ground: &Ground) -> Vec<([f64; 3], [f64; 3])> {
+    let o = origin(ground);
+    let elevations = elevations();
     let mut rays = Vec::with_capacity(16 * 1800);
-    for a in 0..1800 {
-        let az = f64::from(a) * 2.0 * PI / 1800.0;
-        for b in 0..16 {
-            let el = (-15.0 + 2.0 * f64::from(b)).to_radians();
-            let dir = [el.cos() * az.cos(), el.cos() * az.sin(), el.sin()];
-            rays.push((origin, dir));
+    for [hx, hy] in headings() {
+        for &el in &elevations {
+            rays.push((o, [el.cos() * hx, el.cos() * hy, el.sin()]));
         }
     }
     rays
@@ -71,12 +90,19 @@ fn bench_scan(c: &mut Criterion) {
         .count();
     println!("{} rays: {hits} hits (parry: {reference})", rays.len());
 
+    let (o, heads, els) = (origin(&ground), headings(), elevations());
     let mut g = c.benchmark_group("scan_28800_rays");
     g.sample_size(30).measurement_time(Duration::from_secs(6));
     for threads in [1, 2] {
-        g.bench_function(format!("ground_caster_{threads}_thread"), |b| {
+        g.bench_function(format!("ground_caster_each_ray_{threads}_thread"), |b| {
             b.iter(|| {
                 caster.cast_many(black_box(&rays), RANGE_M, threads, &mut out);
+                black_box(out.len())
+            })
+        });
+        g.bench_function(format!("ground_caster_fans_{threads}_thread"), |b| {
+            b.iter(|| {
+                caster.cast_scan(o, black_box(&heads), &els, RANGE_M, threads, &mut out);
                 black_box(out.len())
             })
         });

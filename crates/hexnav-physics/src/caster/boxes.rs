@@ -96,7 +96,7 @@ impl Slab {
         };
         for k in 0..2 {
             if d[k] == 0.0 {
-                if !(o[k].abs() <= self.half[k]) {
+                if o[k].abs() > self.half[k] || o[k].is_nan() {
                     return None;
                 }
                 continue;
@@ -308,7 +308,7 @@ impl BoxCaster {
     }
 
     /// Visits the buckets along the line `origin + t dir` (its horizontal
-    /// part; `inv` the direction's inverse), `t` in `[0, t_max]`, in
+    /// part; `inv` its inverse), `t` in `[0, t_max]`, in
     /// order, with the boxes in each and where the line leaves it, until
     /// `visit` says it is done. Above it rise lines of slopes (metres up a
     /// unit of `t`) from `slopes[0]` to `slopes[1]`: a bucket all of them
@@ -337,8 +337,12 @@ impl BoxCaster {
             y0 + self.dims[1] as f64 * b,
             z_hi,
         ];
-        let (dz, inv_dz) = if one { (slopes[0], inv[2]) } else { (0.0, 0.0) };
-        let line = (origin, [dir[0], dir[1], dz], [inv[0], inv[1], inv_dz]);
+        let dz = if one { slopes[0] } else { 0.0 };
+        let line = (
+            origin,
+            [dir[0], dir[1], dz],
+            [inv[0], inv[1], inverse([dz])[0]],
+        );
         let Some((t0, t1, _)) = clip_box(line, lo, hi, t_max) else {
             return;
         };
@@ -365,7 +369,7 @@ impl BoxCaster {
             if high >= zlo && low <= zhi && visit(items, t_out) {
                 return;
             }
-            if !(t0 + t_exit < t1) || walk.leave(0, t_exit, axis).is_none() {
+            if t0 + t_exit >= t1 || t_exit.is_nan() || walk.leave(0, t_exit, axis).is_none() {
                 return;
             }
             t = t.max(t0 + t_exit);

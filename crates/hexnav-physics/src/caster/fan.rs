@@ -148,3 +148,6 @@ impl GroundCaster {
         });
     }
 }
+
+#[cfg(test)]
+mod tests;

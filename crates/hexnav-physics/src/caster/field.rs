@@ -233,7 +233,7 @@ impl FieldCaster {
                 // Above all ground and not coming down, as are those above.
                 return;
             }
-            if !(t <= b.end) {
+            if t > b.end || b.end.is_nan() {
                 k += 1;
                 continue;
             }
@@ -262,7 +262,7 @@ impl FieldCaster {
                     continue;
                 }
             }
-            if !(t_exit < b.end) {
+            if t_exit >= b.end || t_exit.is_nan() {
                 k += 1;
                 continue;
             }

@@ -13,11 +13,11 @@ use super::*;
 use crate::ground::{Block, HeightField};
 
 /// Rays are cast this far.
-const RANGE_M: f64 = 30.0;
+pub(super) const RANGE_M: f64 = 30.0;
 
 /// A field of `kind`: 0 rolling hills, 1 terraces of sharp steps, 2
 /// random noise, 3 mostly flat with a few tall spikes.
-fn random_field(seed: u64, kind: u32, size: [usize; 2], spacing_m: f64) -> HeightField {
+pub(super) fn random_field(seed: u64, kind: u32, size: [usize; 2], spacing_m: f64) -> HeightField {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let origin = [rng.random_range(-3.0..1.0), rng.random_range(-2.0..2.0)];
     let [cols, rows] = size;
@@ -43,7 +43,7 @@ fn random_field(seed: u64, kind: u32, size: [usize; 2], spacing_m: f64) -> Heigh
 
 /// `n` yawed boxes over the field (some beyond its edge): stones, kerbs,
 /// tall thin walls; standing on, sunk into or floating above the ground.
-fn random_blocks(rng: &mut impl Rng, field: &HeightField, n: usize) -> Vec<Block> {
+pub(super) fn random_blocks(rng: &mut impl Rng, field: &HeightField, n: usize) -> Vec<Block> {
     let [x0, y0, x1, y1] = field.bounds();
     (0..n)
         .map(|_| {
@@ -71,7 +71,7 @@ fn random_blocks(rng: &mut impl Rng, field: &HeightField, n: usize) -> Vec<Block
 
 /// A random origin: mostly above the ground within the field (some in
 /// boxes), sometimes beside the field at any height.
-fn random_origin(rng: &mut impl Rng, ground: &Ground) -> [f64; 3] {
+pub(super) fn random_origin(rng: &mut impl Rng, ground: &Ground) -> [f64; 3] {
     let [x0, y0, x1, y1] = ground.field.bounds();
     let top = ground.max_height();
     if rng.random_bool(0.15) {
@@ -122,11 +122,11 @@ fn as_f32(v: [f64; 3]) -> [f64; 3] {
     v.map(|v| f64::from(v as f32))
 }
 
-fn unit(d: [f64; 3]) -> [f64; 3] {
+pub(super) fn unit(d: [f64; 3]) -> [f64; 3] {
     unit_direction(d).expect("a usable direction")
 }
 
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+pub(super) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
@@ -138,7 +138,7 @@ fn allowed_m(dir: [f64; 3], hit: &RayHit) -> f64 {
 
 /// The same answer: both miss, or both hit at distances within
 /// [`allowed_m`] with normals within 1e-4 rad (both zero from inside).
-fn same(dir: [f64; 3], a: Option<RayHit>, b: Option<RayHit>) -> bool {
+pub(super) fn same(dir: [f64; 3], a: Option<RayHit>, b: Option<RayHit>) -> bool {
     match (a, b) {
         (None, None) => true,
         (Some(a), Some(b)) => {
@@ -151,7 +151,7 @@ fn same(dir: [f64; 3], a: Option<RayHit>, b: Option<RayHit>) -> bool {
 
 /// The ray's origin moved 1e-5 m: up, down, or sideways in one of eight
 /// directions off the lattice's lines (so into each face around a vertex).
-fn nudged(o: [f64; 3]) -> impl Iterator<Item = [f64; 3]> {
+pub(super) fn nudged(o: [f64; 3]) -> impl Iterator<Item = [f64; 3]> {
     (0..10).map(move |i| {
         let a = (20.0 + 45.0 * f64::from(i)).to_radians();
         let step = match i {
