@@ -14,6 +14,11 @@ use crate::ground::HeightField;
 /// from there where it finds the way clear.
 const START_LEVEL: u32 = 4;
 
+/// A beam handed the walk by a lower one that hit goes on from blocks of
+/// `2^HANDOFF` cells: it is just above the ground there, but it may well
+/// clear the next few cells.
+const HANDOFF: u32 = 2;
+
 /// A hit as the walk finds it: the parameter and the unit normal.
 pub(super) type Found = Option<(f64, [f64; 3])>;
 
@@ -219,12 +224,13 @@ impl FieldCaster {
 
     /// The walk along and down the pyramid for `beams` (ascending), the
     /// lowest unresolved one leading: a block it passes wholly above, so
-    /// do all above it, is stepped over; one it may touch is opened; a
-    /// cell it may touch has its triangles crossed. A beam that hits, or
-    /// ends, hands the walk to the next one where it is: a higher beam is
-    /// above a lower one all along, so it cannot have met the ground
-    /// earlier. After each step the walk climbs to the largest block that
-    /// starts there, so open ground is crossed in large blocks.
+    /// do all above it, is stepped over; in one it may touch, it is first
+    /// moved on to where it comes down to the block's highest sample (it
+    /// meets nothing before), then the block is opened or, a cell, has its
+    /// triangles crossed. A beam that hits, or ends, hands the walk to the
+    /// next one where it is: a higher beam is above a lower one all along,
+    /// so it cannot have met the ground earlier. A step out of a block
+    /// climbs one level where it crosses an edge of the block above too.
     fn march(&self, mut walk: Walker, beams: &[Beam], hits: &mut [Found]) {
         let top = (self.levels.len() - 1) as u32;
         let (mut level, mut t, mut k) = (top.min(START_LEVEL), 0.0f64, 0);
@@ -250,7 +256,9 @@ impl FieldCaster {
                 let t_top = (block_max - b.z0) * b.inv_dz;
                 if b.dz < 0.0 && t_top > t {
                     t = t_top;
-                    walk.advance(level, t);
+                    if level > 0 {
+                        walk.advance(level, t);
+                    }
                 }
                 if level > 0 {
                     level -= 1;
@@ -259,6 +267,7 @@ impl FieldCaster {
                 if let Some(hit) = self.cross_cell(&walk, b, r as usize, c as usize, t, t_out) {
                     hits[k] = Some(hit);
                     k += 1;
+                    level = top.min(HANDOFF);
                     continue;
                 }
             }

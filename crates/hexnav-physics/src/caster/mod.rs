@@ -1,4 +1,127 @@
-//! DOC PLACEHOLDER
+//! Rays cast against a [`Ground`]: the first point where a ray meets the
+//! height field's triangles or a box, exactly, and fast enough for a
+//! spinning lidar (28,800 rays a scan at 10 Hz).
+//!
+//! # Conventions
+//! A ray is an origin and a direction of any length but 0 (scaled to unit
+//! length; a component below 1e-15 of it is taken as 0) cast to
+//! `max_range_m`; the hit ([`RayHit`]) is its distance along the ray and
+//! the unit normal of the surface there, facing the ray. The field's
+//! surface is the two triangles of each cell that [`HeightField::height_at`]
+//! interpolates (split lower-left to upper-right), and the ground is solid
+//! beneath it, within the field's extent only: beside the field there is
+//! nothing but boxes. So a ray that starts under the surface hits at
+//! distance 0 with a zero normal (parry's convention for a ray from inside
+//! a solid), as does one from inside (or on) a box; a ray from beside the
+//! field that reaches its edge under the surface meets the field's side as
+//! a vertical wall (normal `-x`, `+x`, `-y` or `+y`). A ray that starts on
+//! the surface hits it at 0. Edges and corners are inclusive: a ray that
+//! grazes a ridge or a box's edge hits it. A non-finite origin, a zero or
+//! non-finite direction, or a NaN or negative range gives `None`; nothing
+//! here panics on any input, and a hit is always finite.
+//!
+//! # The field
+//! [`GroundCaster::new`] builds a max-height pyramid: level 0 holds each
+//! cell's highest corner, level `l` the highest of each aligned block of
+//! `2^l x 2^l` cells, up to one block over the whole field. A ray is
+//! clipped to the field's box (its extent, up to its highest sample) and
+//! its horizontal projection walked over the blocks it crosses (a 2-D DDA,
+//! Amanatides & Woo, by whole blocks): a block the ray passes wholly above
+//! is stepped over; in one it may touch the ray is first moved on to where
+//! it comes down to the block's highest sample (nothing is hit before
+//! that), then the block is opened a level down, or, a cell, has its two
+//! triangles crossed exactly: the ray's stretch over the cell is split
+//! where it crosses the diagonal, and on each part its height above that
+//! triangle's plane, linear along the ray, is checked for a change of sign
+//! (the root is the hit). The surface is continuous, so a ray cannot slip
+//! between two cells or two triangles, whatever the rounding at their
+//! shared edge. The walk starts on blocks of 16 cells and climbs a level
+//! where a step crosses the edge of the block above too, so open ground
+//! goes by in large blocks and a ray near the ground steps cell by cell.
+//! Each step of the walk moves forward (the cell along the stepped axis
+//! leaves the block; the other is where the ray is, kept inside it and
+//! never behind), so it always ends.
+//!
+//! # The boxes
+//! A box is a slab test in its own frame: the horizontal part (two slabs,
+//! after a cheap test against the circle round its footprint) and the
+//! vertical one. The boxes are bucketed in a uniform grid over their
+//! footprints (about `2 sqrt(n)` buckets a side for `n` boxes, each with
+//! the lowest bottom and highest top of its boxes); a ray walks the buckets
+//! along it, skipping those it passes above or below, until its nearest
+//! hit is behind it, but among 32 boxes or fewer a ray alone simply tests
+//! each (most fail the circle). The boxes are cast only up to the field's
+//! hit; a box wins a tie with the field only if strictly nearer.
+//!
+//! **The spinning fast path.** A lidar whose spin axis is vertical casts,
+//! at each azimuth, beams in one vertical plane from one origin
+//! ([`GroundCaster::cast_fan`], and a whole revolution with
+//! [`GroundCaster::cast_scan`]). Parametrised by the horizontal distance
+//! `s`, beam `k` is at height `z0 + s tan(e_k)`: a lower beam is below a
+//! higher one at every `s > 0`, so where a higher beam is under the
+//! field's surface the lower one is too, and had met it earlier. The fan
+//! walks the field once for all its beams (ascending): the lowest
+//! unresolved beam leads, and when it hits, or runs out of range, the next
+//! goes on from where it was (from blocks of 4 cells). That holds for the
+//! field, whose solid is a column under a continuous surface, but not for
+//! a box, under which a lower beam can pass; so each beam meets the boxes
+//! on its own, the horizontal part of each box's slab test done once for
+//! the fan. A fan gives what casting each beam alone gives (the tests
+//! compare them to 1e-9 m); beams out of order, or steeper than 85
+//! degrees, are cast one at a time.
+//!
+//! # The reference
+//! [`ParryGround`] is the same ground as parry3d's shapes, in `f32`: the
+//! field as a `HeightField` ([`parry_height_field`]: its rows reversed,
+//! scaled to the field's extent, turned +90 degrees about x and centred on
+//! the field's middle, as [`crate::ground`] says) and a `Cuboid` per box
+//! at its pose, each cast (`solid`) and the nearest kept. The tests cast
+//! thousands of random rays (from above the ground, from inside boxes, from
+//! beside the field; uniform, downward, axis-aligned and diagonal, near
+//! vertical) over random fields (smooth hills, terraces of sharp steps,
+//! random noise, sparse spikes; a one-cell and a one-row field) with yawed
+//! boxes (3 to 150, on, in and above the ground, some beyond its edge), and
+//! rays exactly along cell edges and diagonals and through lattice points.
+//! Distances must agree within `max(1e-4 m, 4e-6 m / cos(incidence))`
+//! (parry's `f32` rounding, ~1e-6 m of position, grows on a grazing ray)
+//! and normals within 1e-4 rad; away from grazing (cosine above 0.02) the
+//! worst difference found is 5e-6 m. parry's walk over its cells is not
+//! watertight: it starts in the wrong cell when a ray from beside the field
+//! enters it and the entry point rounds outside, and a ray exactly along a
+//! shared edge can slip between parry's two triangles there. Where parry
+//! misses so, its own triangles, each cast, decide (2 of 18,000 random
+//! rays; 996 of 6,000 along the lattice). What still disagrees must be a
+//! tie: within 1e-5 m of the ray (its origin moved up, down, or sideways in
+//! eight directions) the caster gives parry's answer, or parry the
+//! caster's: a ray on an edge between two faces (either normal is right:
+//! 501 of the lattice rays) or one that a ridge or a box's edge decides (7
+//! of them). A ray entering under the field's edge is compared with parry
+//! up to the edge (parry has no side there) and must then meet the wall.
+//! Straight down, the hit is [`Ground::height_at`] to 1e-9 m.
+//!
+//! # Speed
+//! `benches/caster.rs`: one VLP-16-like scan (16 beams, -15..+15 degrees,
+//! 1800 azimuths: 28,800 rays to 30 m) from 0.5 m above a 12 m x 12 m field
+//! at 0.05 m (rolling hills, 58,081 samples) with 20 yawed boxes; 11,997
+//! hits, as parry finds. Medians on this 2-core machine while another
+//! build ran (so the two-thread figures had a core and a half at best):
+//!
+//! | caster | 1 thread | 2 threads |
+//! |---|---|---|
+//! | fans (`cast_scan`) | FANS1 ms | FANS2 ms |
+//! | each ray (`cast_many`) | RAYS1 ms | RAYS2 ms |
+//! | parry, each ray against each shape | PARRY ms | |
+//!
+//! About 70 steps of the walk an azimuth (the low beams skim the hills for
+//! metres before they come down) at some 20 ns a step are most of a fan's
+//! time; a ray alone also walks from its own start, and tests its boxes.
+//!
+//! # The files
+//! `field.rs` holds the pyramid, the walk and the cells' triangles;
+//! `boxes.rs` the slab test and the buckets; `walk.rs` the 2-D walk by
+//! blocks and the clip to a box; `fan.rs` the spinning fast path;
+//! `reference.rs` the parry reference; `tests.rs` and `fan/tests.rs` the
+//! tests.
 
 mod boxes;
 mod fan;
@@ -7,6 +130,8 @@ mod reference;
 mod walk;
 
 use crate::ground::Ground;
+#[cfg(doc)]
+use crate::ground::HeightField;
 use fan::MAX_FAN;
 
 pub use reference::{parry_height_field, ParryGround};
