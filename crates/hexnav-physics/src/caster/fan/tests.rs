@@ -137,4 +137,19 @@ fn a_scan_is_its_fans_on_any_number_of_threads() {
         &mut three,
     );
     assert_eq!(three, [None; 3]);
+    // Out of order (a NaN is in no order), each beam is cast alone: the
+    // NaN misses, the others hit as in the fan.
+    let odd = [elevations[0], f64::NAN, elevations[1]];
+    caster.cast_fan(origin, [1.0, 0.0], &odd, RANGE_M, &mut three);
+    assert!(close(three[0], fans[0], 1e-9) && close(three[2], fans[1], 1e-9));
+    assert_eq!(three[1], None);
+    // An endless range, a long heading: the same hits.
+    caster.cast_fan(
+        origin,
+        [1e300, 0.0],
+        &elevations[..3],
+        f64::INFINITY,
+        &mut three,
+    );
+    assert_eq!(three[..], fans[..3]);
 }
