@@ -51,6 +51,17 @@ struct Plane {
     sb: f64,
 }
 
+/// How a beam's part of the walk ends.
+enum Outcome {
+    /// It meets the field.
+    Hit((f64, [f64; 3])),
+    /// Its range, or the field's box, ends first.
+    Ends,
+    /// It leaves the field, or is above all of it and not coming down:
+    /// so do the beams above it.
+    Leaves,
+}
+
 /// A beam of the walk: its height `z0 + dz t`, and where it ends (its
 /// range, or where it leaves the field's box).
 #[derive(Debug, Clone, Copy)]
@@ -233,16 +244,34 @@ impl FieldCaster {
     /// climbs one level where it crosses an edge of the block above too.
     fn march(&self, mut walk: Walker, beams: &[Beam], hits: &mut [Found]) {
         let top = (self.levels.len() - 1) as u32;
-        let (mut level, mut t, mut k) = (top.min(START_LEVEL), 0.0f64, 0);
-        while let Some(b) = beams.get(k) {
-            if b.dz >= 0.0 && b.z0 + b.dz * t > self.top_m {
+        let mut at = (top.min(START_LEVEL), 0.0f64);
+        for (k, b) in beams.iter().enumerate() {
+            if b.dz >= 0.0 && b.z0 + b.dz * at.1 > self.top_m {
                 // Above all ground and not coming down, as are those above.
                 return;
             }
-            if t > b.end || b.end.is_nan() {
-                k += 1;
+            if at.1 > b.end || b.end.is_nan() {
                 continue;
             }
+            match self.follow(&mut walk, b, &mut at) {
+                Outcome::Hit(hit) => {
+                    hits[k] = Some(hit);
+                    at.0 = top.min(HANDOFF);
+                }
+                Outcome::Ends => {}
+                Outcome::Leaves => return,
+            }
+        }
+    }
+
+    /// [`Self::march`] for one beam from `at` (the level and `t` the walk
+    /// is at), to its hit, its end, or off the field (or, rising, above
+    /// all of it); `at` moved to where it stopped.
+    #[inline(always)]
+    fn follow(&self, walk: &mut Walker, b: &Beam, at: &mut (u32, f64)) -> Outcome {
+        let top = (self.levels.len() - 1) as u32;
+        let (mut level, mut t) = *at;
+        let outcome = loop {
             let (t_exit, axis) = walk.exit(level);
             let t_out = t_exit.min(b.end);
             let z_low = b.z0 + b.dz * if b.dz < 0.0 { t_out } else { t };
@@ -264,23 +293,24 @@ impl FieldCaster {
                     level -= 1;
                     continue;
                 }
-                if let Some(hit) = self.cross_cell(&walk, b, r as usize, c as usize, t, t_out) {
-                    hits[k] = Some(hit);
-                    k += 1;
-                    level = top.min(HANDOFF);
-                    continue;
+                if let Some(hit) = self.cross_cell(walk, b, r as usize, c as usize, t, t_out) {
+                    break Outcome::Hit(hit);
                 }
             }
             if t_exit >= b.end || t_exit.is_nan() {
-                k += 1;
-                continue;
+                break Outcome::Ends;
             }
             let Some(up) = walk.leave(level, t_exit, axis) else {
-                return;
+                break Outcome::Leaves;
             };
             t = t.max(t_exit);
             level = up.min(level + 1).min(top);
-        }
+            if b.dz >= 0.0 && b.z0 + b.dz * t > self.top_m {
+                break Outcome::Leaves;
+            }
+        };
+        *at = (level, t);
+        outcome
     }
 
     /// The first point in `[ta, tb]` where the beam meets the triangles of
