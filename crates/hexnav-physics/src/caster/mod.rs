@@ -103,18 +103,22 @@
 //! `benches/caster.rs`: one VLP-16-like scan (16 beams, -15..+15 degrees,
 //! 1800 azimuths: 28,800 rays to 30 m) from 0.5 m above a 12 m x 12 m field
 //! at 0.05 m (rolling hills, 58,081 samples) with 20 yawed boxes; 11,997
-//! hits, as parry finds. Medians on this 2-core machine while another
-//! build ran (so the two-thread figures had a core and a half at best):
+//! hits, as parry finds. Criterion medians on this 2-core machine, shared
+//! with other builds while it ran (the two-thread figures had rather more
+//! than one core, not two; runs under heavier load were up to half as slow
+//! again):
 //!
 //! | caster | 1 thread | 2 threads |
 //! |---|---|---|
-//! | fans (`cast_scan`) | FANS1 ms | FANS2 ms |
-//! | each ray (`cast_many`) | RAYS1 ms | RAYS2 ms |
-//! | parry, each ray against each shape | PARRY ms | |
+//! | fans (`cast_scan`) | 3.5 ms (8.2 M rays/s) | 2.2 ms |
+//! | each ray (`cast_many`) | 6.3 ms (4.6 M rays/s) | 4.5 ms |
+//! | parry, each ray against each shape | 41 ms (0.7 M rays/s) | |
 //!
-//! About 70 steps of the walk an azimuth (the low beams skim the hills for
-//! metres before they come down) at some 20 ns a step are most of a fan's
-//! time; a ray alone also walks from its own start, and tests its boxes.
+//! Most of a fan's time is the field's walk: some 70 steps an azimuth
+//! (the low beams skim the hills for metres before they come down), each
+//! ~15-20 ns. A ray cast alone walks from its own start and meets its
+//! boxes on its own (a third of its time with these 20 boxes), so the
+//! lidar, whose beams come in fans, should cast them as fans.
 //!
 //! # The files
 //! `field.rs` holds the pyramid, the walk and the cells' triangles;
