@@ -88,9 +88,10 @@
 //! worst difference found is 5e-6 m. parry's walk over its cells is not
 //! watertight: it starts in the wrong cell when a ray from beside the field
 //! enters it and the entry point rounds outside, and a ray exactly along a
-//! shared edge can slip between parry's two triangles there. Where parry
-//! misses so, its own triangles, each cast, decide (2 of 18,000 random
-//! rays; 996 of 6,000 along the lattice). What still disagrees must be a
+//! shared edge can slip between parry's two triangles there. Where the two
+//! disagree, parry's own triangles, each cast, decide; they side with the
+//! caster for 2 of 18,000 random rays and 996 of 6,000 along the lattice,
+//! all such misses of parry's walk. What still disagrees must be a
 //! tie: within 1e-5 m of the ray (its origin moved up, down, or sideways in
 //! eight directions) the caster gives parry's answer, or parry the
 //! caster's: a ray on an edge between two faces (either normal is right:
