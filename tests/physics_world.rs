@@ -77,3 +77,108 @@ fn the_urdf_loads_in_yourdfpy_with_the_robots_kinematics() {
         }
     }
 }
+
+fn hexnav(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_hexnav"))
+        .args(args)
+        .output()
+        .expect("run hexnav")
+}
+
+fn text(o: &std::process::Output) -> String {
+    format!(
+        "status {:?}\nstdout:\n{}\nstderr:\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// Per-topic counts of a bag by hexnav's reader.
+fn counts(bag: &Path) -> std::collections::BTreeMap<String, u64> {
+    let reader = hexnav::bag::BagReader::open(bag).expect("open bag");
+    let mut out = std::collections::BTreeMap::new();
+    for m in reader.messages().expect("messages") {
+        *out.entry(m.topic.name.clone()).or_insert(0) += 1;
+    }
+    out
+}
+
+#[test]
+fn a_physics_run_records_a_bag_that_replays_and_decodes_independently() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let o = hexnav(&[
+        "sim",
+        "--family",
+        "hills",
+        "--seed",
+        "3",
+        "--time-limit",
+        "4",
+        "--out",
+        run.to_str().unwrap(),
+        "--json",
+        "-q",
+    ]);
+    // Four seconds do not reach the goal: exit 4, a summary all the same.
+    assert_eq!(o.status.code(), Some(4), "{}", text(&o));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON summary");
+    assert_eq!(summary["outcome"], "time_limit");
+    assert!(summary["clouds"].as_u64().unwrap() >= 30, "{summary}");
+    assert!(run.with_extension("png").is_file());
+    let ours = counts(&run);
+    for topic in [
+        "/points",
+        "/odom",
+        "/tf",
+        "/tf_static",
+        "/goal_pose",
+        "/joint_states",
+        "/sim/ground_truth",
+        "/hexnav/gait_plan",
+    ] {
+        assert!(
+            ours.get(topic).copied().unwrap_or(0) > 0,
+            "no {topic} in {ours:?}"
+        );
+    }
+    // 4 s at 24 Hz of joint states, 10 Hz of clouds.
+    assert_eq!(ours["/joint_states"], 96, "{ours:?}");
+    assert_eq!(ours["/points"], 40, "{ours:?}");
+
+    let replayed = dir.path().join("replayed");
+    let o = hexnav(&[
+        "replay",
+        run.to_str().unwrap(),
+        "--out",
+        replayed.to_str().unwrap(),
+        "--json",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON summary");
+    assert_eq!(summary["clouds"], 40, "{summary}");
+    assert!(summary["plans"].as_u64().unwrap() >= 1, "{summary}");
+
+    let Some(python) = python() else { return };
+    for bag in [&run, &replayed] {
+        let out = Command::new(&python)
+            .arg(repo().join("tests/python/bag_counts.py"))
+            .arg(bag)
+            .output()
+            .expect("run python");
+        assert!(
+            out.status.success(),
+            "bag_counts.py: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let ours = counts(bag);
+        for reader in ["rosbags", "mcap"] {
+            let theirs: std::collections::BTreeMap<String, u64> =
+                serde_json::from_value(json[reader].clone()).unwrap();
+            assert_eq!(theirs, ours, "{reader} on {}", bag.display());
+        }
+    }
+}

@@ -21,6 +21,8 @@ mod replay;
 mod run;
 #[cfg(feature = "sim")]
 mod sim;
+#[cfg(feature = "sim")]
+mod sim_physical;
 #[cfg(feature = "train")]
 mod train;
 

@@ -37,10 +37,22 @@ const REAL_MAP_PCD: &str = "../shared/data/hdl_localization_map2.pcd";
 /// Exit status: 0 goal reached, 1 error, 2 bad command line, 3 bad map file,
 /// 4 not reached (time limit, or no path: the robot was stopped).
 #[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("which").required(true).args(["world", "family"])))]
 pub struct SimArgs {
-    /// The world.
+    /// A block world (the fast tier: 0.2 m blocks on the planner's grid,
+    /// the core's climb rule as the robot's capability).
     #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(WORLD_NAMES))]
-    pub world: String,
+    pub world: Option<String>,
+    /// A physics world instead: a family of continuous terrain (stairs,
+    /// uneven, u_turn, narrow, left_turn, hills, slopes, rubble, steps,
+    /// ditches, walls, mixed; hdl_map, grid_map_terrain,
+    /// grid_map_heightmap_generated with --real-terrain), laid out by
+    /// --seed, walked by the rapier hexapod. Records /joint_states too.
+    #[arg(long)]
+    pub family: Option<String>,
+    /// With --family: the folder of the real-terrain files.
+    #[arg(long)]
+    pub real_terrain: Option<PathBuf>,
     /// Seed of the noise (lidar, odometry, execution) and of `random`'s terrain.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -115,7 +127,8 @@ pub enum RaycastName {
 
 /// Builds the world from the command line.
 fn world(args: &SimArgs) -> anyhow::Result<World> {
-    let map = if args.world == "real_map" {
+    let name = args.world.clone().unwrap_or_default();
+    let map = if name == "real_map" {
         let path = args
             .map
             .clone()
@@ -124,7 +137,7 @@ fn world(args: &SimArgs) -> anyhow::Result<World> {
     } else {
         None
     };
-    let mut world = match World::named(&args.world, args.seed, map.as_ref().map(|m| &m.0[..])) {
+    let mut world = match World::named(&name, args.seed, map.as_ref().map(|m| &m.0[..])) {
         Ok(w) => w,
         Err(e @ (SimError::Map(_) | SimError::MapPoints(_) | SimError::EmptyMap(_))) => {
             let path = map.map(|m| m.1.display().to_string()).unwrap_or_default();
@@ -150,6 +163,9 @@ fn world(args: &SimArgs) -> anyhow::Result<World> {
 
 /// Runs `hexnav sim`.
 pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
+    if args.family.is_some() {
+        return super::sim_physical::run(&args, quiet);
+    }
     let wall = Instant::now();
     let world = world(&args)?;
     let params = load_params(args.params.as_deref(), &args.overrides)?;

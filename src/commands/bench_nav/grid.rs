@@ -38,7 +38,7 @@ fn heights(scene: &Scene) -> (HeightMap, (f64, f64)) {
 }
 
 /// One run drawn.
-fn picture(record: &RunRecord, scene: &Scene) -> anyhow::Result<RgbImage> {
+pub fn picture(record: &RunRecord, scene: &Scene) -> anyhow::Result<RgbImage> {
     let s = &record.summary;
     let outcome = s.outcome.map_or("running", |o| o.name());
     let title = format!(

@@ -15,7 +15,7 @@ use hexnav::sim::suite::{markdown, table, RunRecord, Split};
 use super::replay::{load_hexapod_model, load_params};
 use super::CliError;
 
-mod grid;
+pub(super) mod grid;
 
 /// Run navigation suites in the physics world: families of worlds over a
 /// seed range, several at once, into a table, JSON and a picture grid.
@@ -248,7 +248,7 @@ fn plan_jobs(args: &BenchNavArgs) -> anyhow::Result<Vec<Job>> {
 
 /// The scene of `family` (a generated family or a real-terrain world from
 /// the files in `real`) and `seed`.
-fn scene(family: &str, seed: u64, real: Option<&Path>) -> anyhow::Result<Scene> {
+pub(super) fn scene(family: &str, seed: u64, real: Option<&Path>) -> anyhow::Result<Scene> {
     use hexnav::sim::real_terrain::{grid_map_image, hdl_map, GridMapImage};
     if let Some(&(_, file)) = REAL_WORLDS.iter().find(|(r, _)| *r == family) {
         let dir = real

@@ -225,6 +225,8 @@ impl PhysicalSim {
         }
         if self.step == 0 {
             self.first_messages(&mut out);
+            let truth = sensors::world_from_base(self.robot.state());
+            self.odometry(&mut out, &truth);
         }
         let started = Instant::now();
         self.robot.step();

@@ -1,0 +1,148 @@
+//! `hexnav sim --family F --seed S`: one run in the physics world,
+//! recorded (with `/joint_states` and the legs' `/tf`, so RViz and
+//! Foxglove draw the robot from `ros/hexnav_description`), and drawn.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+
+use hexnav::bag::{BagWriter, WriteOptions};
+use hexnav::sim::closed_loop::{SimMessage, Stamped};
+use hexnav::sim::physical::{
+    describe_robot, PhysicalOutcome, PhysicalParams, PhysicalSim, PhysicalSummary,
+};
+use hexnav::sim::record::Recorder;
+use hexnav::sim::suite::RunRecord;
+
+use super::replay::{load_hexapod_model, load_params};
+use super::sim::SimArgs;
+use super::{emit, CliError};
+
+/// Runs one physics world.
+pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
+    if args.live || args.goal.is_some() || args.map.is_some() {
+        return Err(CliError::Usage(
+            "--family runs the physics world in-process: --live, --goal and --map are for --world"
+                .into(),
+        )
+        .into());
+    }
+    let wall = Instant::now();
+    let family = args.family.clone().unwrap_or_default();
+    let mut scene = super::bench_nav::scene(&family, args.seed, args.real_terrain.as_deref())?;
+    if let Some(limit) = args.time_limit {
+        if !(limit.is_finite() && limit > 0.0) {
+            return Err(CliError::Usage(format!("--time-limit {limit}: must be > 0")).into());
+        }
+        scene.time_limit_s = limit;
+    }
+    let mut nav = load_params(args.params.as_deref(), &args.overrides)?;
+    let topics = nav.topics.in_root_namespace();
+    let model = load_hexapod_model(&nav)?.1;
+    let mut params = PhysicalParams::default();
+    if let Some(v) = args.lidar_azimuth_step_deg {
+        params.lidar.azimuth_step_deg = v;
+    }
+    if let Some(v) = args.lidar_rate_hz {
+        params.lidar.rate_hz = v;
+    }
+    if let Some(v) = args.lidar_max_range_m {
+        params.lidar.max_range_m = v;
+    }
+    describe_robot(&mut nav, &params);
+    let limit = scene.time_limit_s;
+    let mut sim = PhysicalSim::new(scene.clone(), params, nav, model, args.seed)
+        .map_err(|e| CliError::Usage(e.to_string()))?;
+    let is_default = args.out.is_none();
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("sim_{family}_{}", args.seed)));
+    super::replay::clear_out(&out, args.force, is_default)?;
+    let mut writer = BagWriter::create(&out, &WriteOptions::default())
+        .with_context(|| format!("creating {}", out.display()))?;
+    let recorder = Recorder::with_joints(&mut writer, &topics)?;
+    let bar = super::progress_bar((limit * 10.0) as u64, quiet, "sim");
+    let mut failed = None;
+    let sink = |sim: &PhysicalSim, messages: Vec<Stamped>| {
+        bar.set_position((sim.time_s() * 10.0) as u64);
+        for m in &messages {
+            if failed.is_some() || args.no_clouds && matches!(m.message, SimMessage::Cloud(_)) {
+                continue;
+            }
+            if let Err(e) = recorder.write(&mut writer, m) {
+                failed = Some(e);
+            }
+        }
+    };
+    let mut summary = sim.run(sink);
+    bar.finish_and_clear();
+    if let Some(e) = failed {
+        return Err(anyhow::Error::new(e).context(format!("writing {}", out.display())));
+    }
+    writer
+        .finish()
+        .with_context(|| format!("finishing {}", out.display()))?;
+    summary.wall_s = wall.elapsed().as_secs_f64();
+    let png = args
+        .png
+        .clone()
+        .unwrap_or_else(|| out.with_extension("png"));
+    if png.as_os_str() != "none" {
+        let record = RunRecord::new(summary.clone(), None, sim.trajectory(), sim.last_path());
+        super::bench_nav::grid::picture(&record, &scene)?
+            .save(&png)
+            .with_context(|| format!("writing {}", png.display()))?;
+    }
+    if args.json {
+        let mut v = serde_json::to_value(&summary)?;
+        v["out"] = serde_json::json!(out.display().to_string());
+        emit(&serde_json::to_string(&v)?)?;
+    } else {
+        print_summary(&summary, &out)?;
+    }
+    match summary.outcome {
+        Some(PhysicalOutcome::Reached) => Ok(()),
+        other => Err(CliError::OffMap(format!(
+            "goal not reached ({})",
+            other.map_or("running", PhysicalOutcome::name)
+        ))
+        .into()),
+    }
+}
+
+fn print_summary(s: &PhysicalSummary, out: &std::path::Path) -> anyhow::Result<()> {
+    let outcome = s.outcome.map_or("running", PhysicalOutcome::name);
+    emit(&format!(
+        "world      {} (seed {}), physics",
+        s.scene, s.seed
+    ))?;
+    emit(&format!(
+        "goal       {outcome}, {:.2} m from it at the end ({:.1} m start to goal)",
+        s.distance_to_goal_m, s.straight_line_m
+    ))?;
+    emit(&format!(
+        "time       {:.1} s simulated in {:.1} s ({:.1}x real time: physics {:.1} s, lidar {:.1} s, Navigator {:.1} s)",
+        s.sim_time_s,
+        s.wall_s,
+        if s.wall_s > 0.0 { s.sim_time_s / s.wall_s } else { 0.0 },
+        s.time_physics_s,
+        s.time_lidar_s,
+        s.time_navigator_s
+    ))?;
+    emit(&format!(
+        "walked     {:.2} m, {} half cycles, {:.1} s waiting for feet; body touched the ground {} times; max tilt {:.0} deg",
+        s.walked_m,
+        s.gait.half_cycles,
+        s.gait.waiting_s,
+        s.contacts.body_collisions,
+        s.contacts.max_tilt_rad.to_degrees()
+    ))?;
+    emit(&format!(
+        "planning   {} plans, {} stalls, {} clouds; {}",
+        s.replans, s.stalls, s.clouds, s.final_reason
+    ))?;
+    emit(&format!("recorded   {}", out.display()))?;
+    Ok(())
+}
