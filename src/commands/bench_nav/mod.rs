@@ -69,6 +69,10 @@ pub struct BenchNavArgs {
     /// Output folder (created; files in it replaced).
     #[arg(long, default_value = "bench-nav")]
     pub out: PathBuf,
+    /// Cap every world's time limit at this [s] (a quick look; the table
+    /// then measures less than the worlds ask).
+    #[arg(long)]
+    pub time_limit: Option<f64>,
     /// The Navigator's outputs reach the robot this long after its input [s].
     #[arg(long, default_value_t = 0.1)]
     pub latency: f64,
@@ -137,6 +141,11 @@ pub fn run(args: BenchNavArgs, quiet: bool) -> anyhow::Result<()> {
         return write_outputs(&args.out, &records, scenes.ok().as_deref());
     }
     let jobs = plan_jobs(&args)?;
+    if let Some(t) = args.time_limit {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(CliError::Usage(format!("--time-limit {t}: must be > 0")).into());
+        }
+    }
     let nav_params = load_params(args.params.as_deref(), &args.overrides)?;
     let model = load_hexapod_model(&nav_params)?.1;
     let threads = args
@@ -160,7 +169,14 @@ pub fn run(args: BenchNavArgs, quiet: bool) -> anyhow::Result<()> {
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(job) = jobs.get(i) else { break };
-                let result = run_job(job, real.as_deref(), &params, &nav_params, &model);
+                let result = run_job(
+                    job,
+                    real.as_deref(),
+                    &params,
+                    &nav_params,
+                    &model,
+                    args.time_limit,
+                );
                 bar.inc(1);
                 if let Ok(mut d) = done.lock() {
                     d.push((job.clone(), result));
@@ -273,8 +289,12 @@ fn run_job(
     params: &PhysicalParams,
     nav_params: &hexnav::nav::params::Params,
     model: &hexnav::core::capability::CapabilityModel,
+    time_limit: Option<f64>,
 ) -> anyhow::Result<(RunRecord, Scene)> {
-    let scene = scene(&job.family, job.seed, real)?;
+    let mut scene = scene(&job.family, job.seed, real)?;
+    if let Some(limit) = time_limit {
+        scene.time_limit_s = scene.time_limit_s.min(limit);
+    }
     let l_opt = shortest_feasible_path(
         &scene.ground,
         [scene.start[0], scene.start[1]],
