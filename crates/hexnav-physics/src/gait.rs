@@ -9,7 +9,8 @@
 //! 1. lifts straight up by the command's step height,
 //! 2. moves at that height to its touchdown point, a quarter step ahead of
 //!    its standing position — or stops where it stubs against something
-//!    (a riser's face, a wall),
+//!    (a riser's face, a wall), and then the body pushes no further that
+//!    half cycle (it does not walk into what the foot met),
 //! 3. comes down, and keeps coming down past where it lifted from **until
 //!    it stands** on ground whose surface faces up (terrain adaptation), at
 //!    most `max_reach_down_m` lower.
@@ -18,8 +19,11 @@
 //! so a high step takes longer than half a cycle (the slow gait's cycle is
 //! about 1.1 s, not 0.5 s). The standing feet push only once the swinging
 //! feet are off the ground, and a half cycle ends when its push is done and
-//! every swinging foot stands; a foot still in the air holds the body until
-//! it lands or another half cycle has passed. Nothing here knows the
+//! every swinging foot stands; a foot still in the air holds the body (the
+//! other tripod never lifts while one is in the air) until it lands; one
+//! that finds no ground within reach for another half cycle lifts and steps
+//! back to where it lifted from, and after four half cycles the gait goes
+//! on regardless. Nothing here knows the
 //! terrain: a riser higher than the step height stops a foot against its
 //! face, a foot set on an edge slides off it, a slope too steep for the
 //! feet's friction lets them slip, a body too low scrapes.
@@ -29,9 +33,11 @@
 //! those footholds seen from where the body is *meant* to be: a planned
 //! position that moves at the commanded speed, held within `max_lead_m` of
 //! the body's true position (so feet that slip cost distance instead of
-//! winding the legs up), with the heading the body had when the plan
-//! arrived (a plan's directions are in that frame). The legs' position
-//! motors pull the body there.
+//! winding the legs up), with the heading the body had when the
+//! controller started: a hexapod walks any direction without turning, so
+//! it holds its heading, and a plan's directions (relative to the heading
+//! the Navigator saw) are turned into the world when the plan arrives. The
+//! legs' position motors pull the body there.
 //!
 //! # Body height and attitude
 //! The body is held level (targets are computed in a level frame, so the
@@ -92,6 +98,7 @@ impl Default for GaitParams {
 /// One command being walked.
 #[derive(Debug, Clone, Copy)]
 struct Segment {
+    /// Walking direction in the world [rad].
     direction_rad: f64,
     step_m: f64,
     lift_m: f64,
@@ -138,6 +145,9 @@ pub struct GaitStats {
     pub waiting_s: f64,
     /// Swings that ended without the foot touching.
     pub missed_touchdowns: u64,
+    /// Swings that stubbed against an obstacle (the body then stopped for
+    /// the rest of the half cycle).
+    pub stubs: u64,
 }
 
 /// The controller.
@@ -163,6 +173,17 @@ pub struct GaitController {
     last: [[f64; 3]; LEGS],
     stats: GaitStats,
 }
+
+/// How far a foot that stubbed backs off from what it met [m].
+const STUB_BACK_OFF_M: f64 = 0.03;
+
+/// A swinging foot that has not found ground this many half cycles after
+/// lifting lifts again and steps back to where it lifted from.
+const RETREAT: f64 = 2.0;
+
+/// A half cycle ends after this many half cycles even with a foot in the
+/// air (the foot then stands where it is).
+const GIVE_UP: f64 = 4.0;
 
 /// Share of a half cycle the standing feet push in: the rest is for the
 /// swinging feet to leave the ground first.
@@ -202,16 +223,17 @@ impl GaitController {
         }
     }
 
-    /// Walk `commands` from now, replacing what was left; directions are
-    /// taken relative to the body's heading now.
+    /// Walk `commands` from now, replacing what was left; their directions
+    /// are relative to the body's heading now (as the Navigator saw it),
+    /// and walked in the world whatever the body's heading does after.
     pub fn set_plan(&mut self, commands: &[GaitCommand], state: &RobotState) {
-        self.yaw_ref = state.rpy[2];
+        let heading = state.rpy[2];
         self.plan = commands
             .iter()
             .filter(|c| c.distance_m.is_finite() && c.distance_m > 0.0)
             .filter(|c| c.step_length_m.is_finite() && c.step_length_m > 0.0)
             .map(|c| Segment {
-                direction_rad: f64::from(c.direction_in_body_rad),
+                direction_rad: heading + f64::from(c.direction_in_body_rad),
                 step_m: f64::from(c.step_length_m),
                 lift_m: f64::from(c.step_height_m).clamp(0.0, 0.5),
                 rise_m: f64::from(c.rise_m).clamp(0.0, 0.5),
@@ -293,7 +315,7 @@ impl GaitController {
         let ds = (speed * dt).min(seg.left_m).min(self.push_left_m);
         seg.left_m -= ds;
         self.push_left_m -= ds;
-        let phi = self.yaw_ref + seg.direction_rad;
+        let phi = seg.direction_rad;
         if seg.left_m <= 1e-9 {
             self.plan.pop_front();
         }
@@ -370,7 +392,7 @@ impl GaitController {
             let nominal = self.spec.nominal_foot(l);
             let to = match seg {
                 Some(s) => {
-                    let phi = s.direction_rad;
+                    let phi = s.direction_rad - self.yaw_ref;
                     let ahead = 0.25 * s.step_m.min(s.left_m.max(0.0) * 2.0);
                     [
                         nominal[0] + ahead * phi.cos(),
@@ -398,6 +420,8 @@ impl GaitController {
         let late_s = (self.phase_s - self.half()).max(0.0);
         let reach = self.params.max_reach_down_m;
         let probe = self.params.probe_speed_m_s * late_s;
+        let mut stubbed = false;
+        let feet: [[f64; 3]; LEGS] = std::array::from_fn(|l| self.level(state.feet[l]));
         for l in 0..LEGS {
             let z_ref = self.z_ref;
             let leg = &mut self.legs[l];
@@ -417,15 +441,27 @@ impl GaitController {
                 let x = sw.from[0] + (sw.to[0] - sw.from[0]) * k;
                 let xy = [x, sw.from[1] + (sw.to[1] - sw.from[1]) * k];
                 if sw.stubbed.is_none() && state.foot_touches[l] {
-                    sw.stubbed = Some([leg.target[0], leg.target[1]]);
+                    // Back off from what the foot met, so that it comes
+                    // down beside it rather than pressed against it.
+                    let (dx, dy) = (sw.to[0] - sw.from[0], sw.to[1] - sw.from[1]);
+                    let d = dx.hypot(dy).max(1e-9);
+                    let back = STUB_BACK_OFF_M.min(d);
+                    sw.stubbed = Some([feet[l][0] - back * dx / d, feet[l][1] - back * dy / d]);
+                    stubbed = true;
                 }
                 (sw.stubbed.unwrap_or(xy), apex)
             } else if u < 1.0 {
                 let k = (u - sw.move_end) / (1.0 - sw.move_end);
                 (sw.stubbed.unwrap_or(sw.to), apex - sw.lift_m * k)
-            } else {
+            } else if u < RETREAT {
                 let xy = sw.stubbed.unwrap_or(sw.to);
                 (xy, (sw.z0 - probe).max(sw.z0 - reach))
+            } else if u < RETREAT + 0.5 {
+                // No ground within reach there: lift and step back.
+                ([sw.from[0], sw.from[1]], apex)
+            } else {
+                let down = self.params.probe_speed_m_s * (u - RETREAT - 0.5) * self.half_s;
+                ([sw.from[0], sw.from[1]], (apex - down).max(sw.z0 - reach))
             };
             leg.target = [xy[0], xy[1], z - z_ref];
             if lowering && state.contacts[l] {
@@ -433,10 +469,16 @@ impl GaitController {
                 leg.foothold = state.feet[l];
             }
         }
+        if stubbed {
+            // A foot met an obstacle on its way: the body does not walk
+            // into it; this half cycle pushes no further.
+            self.push_left_m = 0.0;
+            self.stats.stubs += 1;
+        }
     }
 
     fn maybe_end_half(&mut self, state: &RobotState) {
-        let timed_out = self.phase_s >= 2.0 * self.half();
+        let timed_out = self.phase_s >= GIVE_UP * self.half();
         let pushed = self.push_left_m <= 1e-9;
         if !(self.half_done() && (self.swing_landed() && pushed || timed_out)) {
             return;
@@ -444,8 +486,11 @@ impl GaitController {
         for l in 0..LEGS {
             if let Some(sw) = self.legs[l].swing.take() {
                 if !sw.touched {
+                    // Standing in the air: hold it there, but do not take
+                    // its height for ground.
                     self.stats.missed_touchdowns += 1;
-                    self.legs[l].foothold = state.feet[l];
+                    let f = state.feet[l];
+                    self.legs[l].foothold = [f[0], f[1], sw.z0.min(f[2])];
                 }
             }
         }

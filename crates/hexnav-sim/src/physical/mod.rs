@@ -41,7 +41,6 @@ use rand_chacha::ChaCha8Rng;
 use crate::closed_loop::{
     SimMessage, Stamped, GROUND_TRUTH_TOPIC, LIDAR_FRAME, START_NS, WORLD_FRAME,
 };
-use crate::lidar::{Lidar, RayHit};
 use crate::SimError;
 use hexnav_core::capability::CapabilityModel;
 use hexnav_msgs::builtin_interfaces::Time;
@@ -77,12 +76,11 @@ pub struct PhysicalSim {
     goal_tolerance_m: f64,
     frames: (String, String),
     robot: Hexapod,
-    caster: GroundCaster,
-    lidar: Lidar,
+    /// The lidar, when the loop casts it (else the planning thread does).
+    lidar: Option<planner::SweepCaster>,
     world_from_odom: Isometry3<f64>,
     base_from_lidar: Isometry3<f64>,
     rng: ChaCha8Rng,
-    lidar_rng: ChaCha8Rng,
     step: u64,
     t0_s: f64,
     sweep: Vec<Isometry3<f64>>,
@@ -141,8 +139,19 @@ impl PhysicalSim {
         );
         let goal_tolerance_m = nav_params.planner.goal_tolerance_m;
         let nav = Navigator::new(nav_params, model)?;
-        let threaded = params.planning_thread && !params.measured_latency;
-        let planner = planner::Planner::new(nav, threaded);
+        let base_from_lidar = Isometry3::translation(lx, ly, lz);
+        let sweeps = planner::SweepCaster {
+            lidar,
+            caster,
+            base_from_lidar,
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x11da_5eed),
+            threads: params.lidar_threads,
+        };
+        let (planner, lidar) = if params.planning_thread && !params.measured_latency {
+            (planner::Planner::new(nav, Some(sweeps)), None)
+        } else {
+            (planner::Planner::new(nav, None), Some(sweeps))
+        };
         let t0_s = robot.state().time_s;
         let start = robot.state().position;
         Ok(Self {
@@ -154,12 +163,10 @@ impl PhysicalSim {
             goal_tolerance_m,
             frames,
             robot,
-            caster,
             lidar,
             world_from_odom,
-            base_from_lidar: Isometry3::translation(lx, ly, lz),
+            base_from_lidar,
             rng,
-            lidar_rng: ChaCha8Rng::seed_from_u64(seed ^ 0x11da_5eed),
             step: 0,
             t0_s,
             sweep: Vec::new(),
@@ -308,7 +315,7 @@ impl PhysicalSim {
                 _ => planner::Owned::Tf(Default::default(), false),
             };
             if let Some(answer) = self.planner.submit(self.step, log_time_ns, input, own) {
-                self.accept(answer);
+                self.accept(answer, out);
             }
         }
         out.push(Stamped {
@@ -318,7 +325,13 @@ impl PhysicalSim {
     }
 
     /// Files an answer of the Navigator's for release after its latency.
-    fn accept(&mut self, a: planner::Answer) {
+    fn accept(&mut self, mut a: planner::Answer, out: &mut Vec<Stamped>) {
+        if let Some((t, cloud)) = a.cloud.take() {
+            out.push(Stamped {
+                log_time_ns: t,
+                message: SimMessage::Cloud(cloud),
+            });
+        }
         let (sum, max, n) = self.planning;
         self.planning = (sum + a.took_s, max.max(a.took_s), n + 1);
         self.counters = a.counters;
@@ -353,7 +366,7 @@ impl PhysicalSim {
         if !self.params.measured_latency {
             let delay = Self::delay_steps(self.params.planning_latency_s);
             for a in self.planner.due(self.step.saturating_sub(delay)) {
-                self.accept(a);
+                self.accept(a, out);
             }
         }
         let now = self.now_ns();
@@ -459,34 +472,17 @@ impl PhysicalSim {
         let steps = self.sweep.len().max(1);
         let start_step = self.step + 1 - steps as u64;
         let start_ns = START_NS + (start_step as f64 * 1e9 / PHYSICS_HZ).round() as u64;
-        let azimuths = self.lidar.steps_per_revolution().max(1);
         let sweep = std::mem::take(&mut self.sweep);
-        let base_from_lidar = self.base_from_lidar;
-        let pose_at = |k: usize| {
-            let i = (k * steps / azimuths).min(steps - 1);
-            sweep[i] * base_from_lidar
-        };
-        let caster = &self.caster;
-        let cast = |o: &Point3<f64>, d: &Vector3<f64>, range: f64| {
-            caster
-                .cast_ray([o.x, o.y, o.z], [d.x, d.y, d.z], range)
-                .map(|h| RayHit {
-                    distance_m: h.distance_m,
-                    normal: Vector3::from(h.normal),
-                })
-        };
-        let started = Instant::now();
-        let (cloud, _) = self.lidar.sweep(
-            &cast,
-            &pose_at,
-            self.params.lidar_threads,
-            Time::from_nanos(start_ns),
-            LIDAR_FRAME,
-            &mut self.lidar_rng,
-        );
-        self.timing.1 += started.elapsed().as_secs_f64();
-        let now = self.now_ns();
-        self.publish(out, now + 3_000, SimMessage::Cloud(cloud));
+        let t = self.now_ns() + 3_000;
+        match self.lidar.as_mut() {
+            Some(lidar) => {
+                let started = Instant::now();
+                let cloud = lidar.cloud(&sweep, start_ns);
+                self.timing.1 += started.elapsed().as_secs_f64();
+                self.publish(out, t, SimMessage::Cloud(cloud));
+            }
+            None => self.planner.submit_sweep(self.step, t, sweep, start_ns),
+        }
     }
 
     fn judge(&mut self) {

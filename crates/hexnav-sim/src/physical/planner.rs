@@ -6,6 +6,14 @@
 //! only waits for the planning thread when an answer falls due.
 
 use std::collections::VecDeque;
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use rand_chacha::ChaCha8Rng;
+
+use crate::closed_loop::LIDAR_FRAME;
+use crate::lidar::{Lidar, RayHit};
+use hexnav_msgs::builtin_interfaces::Time;
+use hexnav_physics::caster::GroundCaster;
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::thread::JoinHandle;
 use std::time::Instant;
@@ -42,8 +50,61 @@ impl Owned {
     }
 }
 
+/// The lidar: its model, the ground it casts against, its mounting and
+/// its noise.
+pub struct SweepCaster {
+    /// The validated lidar.
+    pub lidar: Lidar,
+    /// The ground's caster.
+    pub caster: GroundCaster,
+    /// The lidar on the body.
+    pub base_from_lidar: Isometry3<f64>,
+    /// Range noise.
+    pub rng: ChaCha8Rng,
+    /// Casting threads.
+    pub threads: usize,
+}
+
+impl SweepCaster {
+    /// The cloud of a revolution whose body poses (world from base, one a
+    /// physics step) were `sweep`, stamped `start_ns`.
+    pub fn cloud(&mut self, sweep: &[Isometry3<f64>], start_ns: u64) -> PointCloud2 {
+        let steps = sweep.len().max(1);
+        let azimuths = self.lidar.steps_per_revolution().max(1);
+        let base_from_lidar = self.base_from_lidar;
+        let pose_at = |k: usize| {
+            let i = (k * steps / azimuths).min(steps - 1);
+            sweep
+                .get(i)
+                .map_or(Isometry3::identity(), |p| p * base_from_lidar)
+        };
+        let caster = &self.caster;
+        let cast = |o: &Point3<f64>, d: &Vector3<f64>, range: f64| {
+            caster
+                .cast_ray([o.x, o.y, o.z], [d.x, d.y, d.z], range)
+                .map(|h| RayHit {
+                    distance_m: h.distance_m,
+                    normal: Vector3::from(h.normal),
+                })
+        };
+        let stamp = Time::from_nanos(start_ns);
+        let (cloud, _) = self.lidar.sweep(
+            &cast,
+            &pose_at,
+            self.threads,
+            stamp,
+            LIDAR_FRAME,
+            &mut self.rng,
+        );
+        cloud
+    }
+}
+
 /// The Navigator's answer to one input.
 pub struct Answer {
+    /// The cloud the planning thread cast, with its log time, when the
+    /// input was a sweep.
+    pub cloud: Option<(u64, PointCloud2)>,
     /// The physics step the input was published at.
     pub input_step: u64,
     /// What it published.
@@ -58,6 +119,7 @@ fn answer(nav: &mut Navigator, input_step: u64, log_time_ns: u64, input: Input<'
     let started = Instant::now();
     let outputs = nav.handle(log_time_ns, input);
     Answer {
+        cloud: None,
         input_step,
         outputs,
         took_s: started.elapsed().as_secs_f64(),
@@ -65,7 +127,14 @@ fn answer(nav: &mut Navigator, input_step: u64, log_time_ns: u64, input: Input<'
     }
 }
 
-type Job = (u64, u64, Owned);
+/// Work for the planning thread.
+pub enum Job {
+    /// An input published at a step, with its log time.
+    Input(u64, u64, Owned),
+    /// A revolution to cast and hand the Navigator: its step, log time,
+    /// body poses and stamp.
+    Sweep(u64, u64, Vec<Isometry3<f64>>, u64),
+}
 
 /// Where the Navigator runs.
 pub enum Planner {
@@ -85,20 +154,27 @@ pub enum Planner {
 }
 
 impl Planner {
-    /// `nav` on its own thread if `threaded`.
-    pub fn new(nav: Navigator, threaded: bool) -> Self {
-        if !threaded {
+    /// `nav` on its own thread (casting the lidar's sweeps with
+    /// `lidar`) if `lidar` is given, else on this one.
+    pub fn new(nav: Navigator, lidar: Option<SweepCaster>) -> Self {
+        let Some(mut lidar) = lidar else {
             return Planner::Inline(Box::new(nav));
-        }
+        };
         let (tx, jobs) = channel::<Job>();
         let (answers, rx) = channel();
         let handle = std::thread::spawn(move || {
             let mut nav = nav;
-            for (step, t, owned) in jobs {
-                if answers
-                    .send(answer(&mut nav, step, t, owned.input()))
-                    .is_err()
-                {
+            for job in jobs {
+                let a = match job {
+                    Job::Input(step, t, owned) => answer(&mut nav, step, t, owned.input()),
+                    Job::Sweep(step, t, sweep, start_ns) => {
+                        let cloud = lidar.cloud(&sweep, start_ns);
+                        let mut a = answer(&mut nav, step, t, Input::Cloud(&cloud));
+                        a.cloud = Some((t, cloud));
+                        a
+                    }
+                };
+                if answers.send(a).is_err() {
                     break;
                 }
             }
@@ -125,11 +201,26 @@ impl Planner {
             Planner::Inline(nav) => Some(answer(nav, step, t, input)),
             Planner::Thread { tx, in_flight, .. } => {
                 if let Some(tx) = tx {
-                    if tx.send((step, t, own())).is_ok() {
+                    if tx.send(Job::Input(step, t, own())).is_ok() {
                         in_flight.push_back(step);
                     }
                 }
                 None
+            }
+        }
+    }
+
+    /// Hands the planning thread a revolution to cast and feed to the
+    /// Navigator (logged at `t`, stamped `start_ns`).
+    pub fn submit_sweep(&mut self, step: u64, t: u64, sweep: Vec<Isometry3<f64>>, start_ns: u64) {
+        if let Planner::Thread {
+            tx: Some(tx),
+            in_flight,
+            ..
+        } = self
+        {
+            if tx.send(Job::Sweep(step, t, sweep, start_ns)).is_ok() {
+                in_flight.push_back(step);
             }
         }
     }

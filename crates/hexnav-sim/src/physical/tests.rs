@@ -45,7 +45,15 @@ fn the_planning_thread_gives_the_same_run() {
         inline.0.iter().any(|(_, k)| k.starts_with("plan")),
         "no plan in 4 s"
     );
-    assert_eq!(inline.0, threaded.0);
+    // The planning thread hands back each cloud with its answer: the same
+    // messages at the same log times, in a different order within a step.
+    // (The last answers are still on their way when the runs stop.)
+    let sorted = |mut v: Vec<(u64, String)>| {
+        v.retain(|(t, _)| *t < START_NS + 3_500_000_000);
+        v.sort();
+        v
+    };
+    assert_eq!(sorted(inline.0), sorted(threaded.0));
     assert_eq!(inline.1.walked_m, threaded.1.walked_m);
 }
 
