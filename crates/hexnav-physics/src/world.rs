@@ -49,9 +49,10 @@ pub struct RobotState {
     pub joints: [[f64; 3]; LEGS],
     /// Foot centres in the world [m].
     pub feet: [[f64; 3]; LEGS],
-    /// Feet standing on the ground: touching it where its surface faces
-    /// up (the contact normal within 60 degrees of vertical), so a foot
-    /// against a riser's face or a wall is not standing.
+    /// Feet standing on the ground: touching it where it pushes them up
+    /// (the contact normal, from the ground to the foot, within 60 degrees
+    /// of up), so a foot against a riser's face or under its edge is not
+    /// standing.
     pub contacts: [bool; LEGS],
     /// Feet touching the ground anywhere (a riser's face, a wall, an edge).
     pub foot_touches: [bool; LEGS],
@@ -232,22 +233,28 @@ impl PhysicsWorld {
 
     /// True if `c` touches the ground (closer than [`TOUCH_M`]) where its
     /// contact normal has a vertical component of at least `min_up`.
-    fn touching_with(&self, c: ColliderHandle, min_up: f32) -> bool {
+    /// True if `c` touches the ground (closer than [`TOUCH_M`]) where the
+    /// ground pushes it up with at least `min_up` of the contact normal
+    /// (`None`: in any direction).
+    fn touching_with(&self, c: ColliderHandle, min_up: Option<f32>) -> bool {
         self.world.contact_pairs_with(c).any(|p| {
+            // The manifold's normal points from collider 1 to collider 2:
+            // from the ground to `c` is its own sign when `c` is second.
+            let sign = if p.collider2 == c { 1.0 } else { -1.0 };
             p.solver_manifolds().iter().any(|m| {
-                m.data.normal.z.abs() >= min_up
+                min_up.is_none_or(|up| sign * m.data.normal.z >= up)
                     && m.data.solver_contacts.iter().any(|s| s.dist < TOUCH_M)
             })
         })
     }
 
     fn touching(&self, c: ColliderHandle) -> bool {
-        self.touching_with(c, 0.0)
+        self.touching_with(c, None)
     }
 
     /// True if `c` touches the ground where its surface faces up.
     fn standing_on(&self, c: ColliderHandle) -> bool {
-        self.touching_with(c, 0.5)
+        self.touching_with(c, Some(0.5))
     }
 
     /// The robot now.

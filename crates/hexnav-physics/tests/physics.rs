@@ -133,11 +133,13 @@ fn at_riser(gait: usize, height: f64) -> (bool, f64, Option<Fall>) {
 
 #[test]
 fn a_riser_within_the_feet_reach_is_climbed_and_one_beyond_is_not() {
-    // Step height 0.1 m (gait 2) and 0.3 m (gait 0): a riser below it is
-    // climbed (the whole body ends up on top), one beyond the foot's reach
-    // (its lift, and the 2 cm ball foot riding over an edge up to its
-    // centre's height and a little more) is not.
-    for (gait, below, above) in [(2, 0.07, 0.16), (0, 0.24, 0.36)] {
+    // Step height 0.1 m (gait 2) and 0.3 m (gait 0): a riser within the
+    // foot's reach is climbed (the whole body ends up on top), one beyond
+    // it is not. The reach is more than the lift: a foot that stubs comes
+    // down in front, the body rises over its footholds, and the next lift
+    // starts higher (the sweep in the README: the 0.1 m step climbs up to
+    // 0.20 m, not 0.22 m; the 0.3 m step up to 0.30 m, not 0.32 m).
+    for (gait, below, above) in [(2, 0.14, 0.26), (0, 0.24, 0.36)] {
         let (on_top, rise, fall) = at_riser(gait, below);
         assert!(
             on_top && (rise - below).abs() < 0.05 && fall.is_none(),
