@@ -40,16 +40,7 @@ pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
     let mut nav = load_params(args.params.as_deref(), &args.overrides)?;
     let topics = nav.topics.in_root_namespace();
     let model = load_hexapod_model(&nav)?.1;
-    let mut params = PhysicalParams::default();
-    if let Some(v) = args.lidar_azimuth_step_deg {
-        params.lidar.azimuth_step_deg = v;
-    }
-    if let Some(v) = args.lidar_rate_hz {
-        params.lidar.rate_hz = v;
-    }
-    if let Some(v) = args.lidar_max_range_m {
-        params.lidar.max_range_m = v;
-    }
+    let params = physical_params(args);
     describe_robot(&mut nav, &params);
     let limit = scene.time_limit_s;
     let mut sim = PhysicalSim::new(scene.clone(), params, nav, model, args.seed)
@@ -102,6 +93,26 @@ pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
     } else {
         print_summary(&summary, &out)?;
     }
+    exit(&summary)
+}
+
+/// The physics world's parameters from the command line.
+fn physical_params(args: &SimArgs) -> PhysicalParams {
+    let mut params = PhysicalParams::default();
+    if let Some(v) = args.lidar_azimuth_step_deg {
+        params.lidar.azimuth_step_deg = v;
+    }
+    if let Some(v) = args.lidar_rate_hz {
+        params.lidar.rate_hz = v;
+    }
+    if let Some(v) = args.lidar_max_range_m {
+        params.lidar.max_range_m = v;
+    }
+    params
+}
+
+/// The run's end as an exit: ok when the goal was reached.
+fn exit(summary: &PhysicalSummary) -> anyhow::Result<()> {
     match summary.outcome {
         Some(PhysicalOutcome::Reached) => Ok(()),
         other => Err(CliError::OffMap(format!(

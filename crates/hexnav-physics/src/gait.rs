@@ -415,6 +415,7 @@ impl GaitController {
         }
     }
 
+    #[allow(clippy::needless_range_loop)] // legs by index: state, feet, legs
     fn swing_feet(&mut self, state: &RobotState) {
         let u = self.phase_s / self.half();
         let late_s = (self.phase_s - self.half()).max(0.0);

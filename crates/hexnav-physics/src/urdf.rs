@@ -107,77 +107,81 @@ pub fn urdf(spec: &RobotSpec) -> String {
         spec.body_mass_kg,
         inertia_box(spec.body_mass_kg, spec.body_size_m),
     );
-    let half_pi = std::f64::consts::FRAC_PI_2;
     for leg in 0..LEGS {
-        let ([mx, my], yaw) = spec.mount(leg);
-        let name = LEG_NAMES[leg];
-        let mut parent = "base_link".to_string();
-        for j in 0..3 {
-            let part = JOINT_NAMES[j];
-            let child = format!("{name}_{part}_link");
-            let (len, r, m) = (
-                spec.link_lengths_m[j],
-                spec.link_radii_m[j],
-                spec.link_masses_kg[j],
-            );
-            let geometry = format!(r#"<cylinder radius="{r:.4}" length="{len:.4}"/>"#);
-            let inertia = inertia_box(m, [len, 2.0 * r, 2.0 * r]);
-            link(
-                &mut out,
-                &child,
-                &geometry,
-                [len / 2.0, 0.0, 0.0],
-                half_pi,
-                m,
-                inertia,
-            );
-            let (xyz, jyaw, axis) = match j {
-                0 => ([mx, my, 0.0], yaw, "0 0 1"),
-                _ => ([spec.link_lengths_m[j - 1], 0.0, 0.0], 0.0, "0 1 0"),
-            };
-            let limits = (
-                spec.joint_limits_rad[j],
-                spec.motor_max_torque_nm,
-                spec.joint_max_speed_rad_s,
-            );
-            joint(
-                &mut out,
-                &format!("{name}_{part}_joint"),
-                &parent,
-                &child,
-                xyz,
-                jyaw,
-                axis,
-                Some(limits),
-            );
-            parent = child;
-        }
-        let foot = format!("{name}_foot_link");
-        let sphere = format!(r#"<sphere radius="{:.4}"/>"#, spec.foot_radius_m);
-        let rf = spec.foot_radius_m;
-        link(
-            &mut out,
-            &foot,
-            &sphere,
-            [0.0; 3],
-            0.0,
-            spec.foot_mass_kg,
-            inertia_box(spec.foot_mass_kg, [2.0 * rf; 3]),
-        );
-        let tibia = [spec.link_lengths_m[2], 0.0, 0.0];
-        joint(
-            &mut out,
-            &format!("{name}_foot_joint"),
-            &parent,
-            &foot,
-            tibia,
-            0.0,
-            "",
-            None,
-        );
+        leg_links(&mut out, spec, leg);
     }
     out.push_str("</robot>\n");
     out
+}
+
+/// Leg `leg`'s links and joints.
+fn leg_links(out: &mut String, spec: &RobotSpec, leg: usize) {
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    let ([mx, my], yaw) = spec.mount(leg);
+    let name = LEG_NAMES[leg];
+    let mut parent = "base_link".to_string();
+    for (j, part) in JOINT_NAMES.iter().enumerate() {
+        let child = format!("{name}_{part}_link");
+        let (len, r, m) = (
+            spec.link_lengths_m[j],
+            spec.link_radii_m[j],
+            spec.link_masses_kg[j],
+        );
+        let geometry = format!(r#"<cylinder radius="{r:.4}" length="{len:.4}"/>"#);
+        let inertia = inertia_box(m, [len, 2.0 * r, 2.0 * r]);
+        link(
+            out,
+            &child,
+            &geometry,
+            [len / 2.0, 0.0, 0.0],
+            half_pi,
+            m,
+            inertia,
+        );
+        let (xyz, jyaw, axis) = match j {
+            0 => ([mx, my, 0.0], yaw, "0 0 1"),
+            _ => ([spec.link_lengths_m[j - 1], 0.0, 0.0], 0.0, "0 1 0"),
+        };
+        let limits = (
+            spec.joint_limits_rad[j],
+            spec.motor_max_torque_nm,
+            spec.joint_max_speed_rad_s,
+        );
+        joint(
+            out,
+            &format!("{name}_{part}_joint"),
+            &parent,
+            &child,
+            xyz,
+            jyaw,
+            axis,
+            Some(limits),
+        );
+        parent = child;
+    }
+    let foot = format!("{name}_foot_link");
+    let sphere = format!(r#"<sphere radius="{:.4}"/>"#, spec.foot_radius_m);
+    let rf = spec.foot_radius_m;
+    link(
+        out,
+        &foot,
+        &sphere,
+        [0.0; 3],
+        0.0,
+        spec.foot_mass_kg,
+        inertia_box(spec.foot_mass_kg, [2.0 * rf; 3]),
+    );
+    let tibia = [spec.link_lengths_m[2], 0.0, 0.0];
+    joint(
+        out,
+        &format!("{name}_foot_joint"),
+        &parent,
+        &foot,
+        tibia,
+        0.0,
+        "",
+        None,
+    );
 }
 
 #[cfg(test)]

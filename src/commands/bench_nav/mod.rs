@@ -113,32 +113,7 @@ struct Job {
 /// Runs the command.
 pub fn run(args: BenchNavArgs, quiet: bool) -> anyhow::Result<()> {
     if !args.merge.is_empty() {
-        let mut records = Vec::new();
-        for dir in &args.merge {
-            let path = dir.join("runs.json");
-            let text = super::read_text(&path)?;
-            let mut runs: Vec<RunRecord> = serde_json::from_str(&text)
-                .with_context(|| format!("{}: not a suite's runs.json", path.display()))?;
-            records.append(&mut runs);
-        }
-        records.sort_by(|a, b| {
-            (&a.summary.family, a.summary.seed).cmp(&(&b.summary.family, b.summary.seed))
-        });
-        records.dedup_by(|a, b| {
-            a.summary.family == b.summary.family && a.summary.seed == b.summary.seed
-        });
-        // The scenes again, from their seeds, for the pictures.
-        let scenes: anyhow::Result<Vec<Scene>> = records
-            .iter()
-            .map(|r| {
-                scene(
-                    &r.summary.family,
-                    r.summary.seed,
-                    args.real_terrain.as_deref(),
-                )
-            })
-            .collect();
-        return write_outputs(&args.out, &records, scenes.ok().as_deref());
+        return merge(&args);
     }
     let jobs = plan_jobs(&args)?;
     if let Some(t) = args.time_limit {
@@ -160,34 +135,10 @@ pub fn run(args: BenchNavArgs, quiet: bool) -> anyhow::Result<()> {
     params
         .validate()
         .map_err(|e| CliError::Usage(e.to_string()))?;
-    let bar = super::progress_bar(jobs.len() as u64, quiet, "worlds");
-    let next = AtomicUsize::new(0);
-    let done = Mutex::new(Vec::with_capacity(jobs.len()));
-    let real = args.real_terrain.clone();
-    std::thread::scope(|scope| {
-        for _ in 0..threads.min(jobs.len().max(1)) {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(job) = jobs.get(i) else { break };
-                let result = run_job(
-                    job,
-                    real.as_deref(),
-                    &params,
-                    &nav_params,
-                    &model,
-                    args.time_limit,
-                );
-                bar.inc(1);
-                if let Ok(mut d) = done.lock() {
-                    d.push((job.clone(), result));
-                }
-            });
-        }
-    });
-    bar.finish_and_clear();
+    let done = run_jobs(&jobs, threads, &args, &params, &nav_params, &model, quiet);
     let mut records = Vec::new();
     let mut scenes = Vec::new();
-    for (job, result) in done.into_inner().unwrap_or_default() {
+    for (job, result) in done {
         match result {
             Ok((record, scene)) => {
                 records.push(record);
@@ -205,6 +156,65 @@ pub fn run(args: BenchNavArgs, quiet: bool) -> anyhow::Result<()> {
         print!("{}", markdown(&records));
     }
     Ok(())
+}
+
+/// `--merge`: the shards' runs joined, their pictures drawn again.
+fn merge(args: &BenchNavArgs) -> anyhow::Result<()> {
+    let mut records = Vec::new();
+    for dir in &args.merge {
+        let path = dir.join("runs.json");
+        let text = super::read_text(&path)?;
+        let mut runs: Vec<RunRecord> = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not a suite's runs.json", path.display()))?;
+        records.append(&mut runs);
+    }
+    let key = |r: &RunRecord| (r.summary.family.clone(), r.summary.seed);
+    records.sort_by_key(key);
+    records.dedup_by_key(|r| key(r));
+    // The scenes again, from their seeds, for the pictures.
+    let scenes: anyhow::Result<Vec<Scene>> = records
+        .iter()
+        .map(|r| {
+            scene(
+                &r.summary.family,
+                r.summary.seed,
+                args.real_terrain.as_deref(),
+            )
+        })
+        .collect();
+    write_outputs(&args.out, &records, scenes.ok().as_deref())
+}
+
+/// Runs `jobs` on `threads` threads with a progress bar: each run's
+/// record and scene, or why it could not run.
+fn run_jobs(
+    jobs: &[Job],
+    threads: usize,
+    args: &BenchNavArgs,
+    params: &PhysicalParams,
+    nav_params: &hexnav::nav::params::Params,
+    model: &hexnav::core::capability::CapabilityModel,
+    quiet: bool,
+) -> Vec<(Job, anyhow::Result<(RunRecord, Scene)>)> {
+    let bar = super::progress_bar(jobs.len() as u64, quiet, "worlds");
+    let next = AtomicUsize::new(0);
+    let done = Mutex::new(Vec::with_capacity(jobs.len()));
+    let real = args.real_terrain.as_deref();
+    std::thread::scope(|scope| {
+        for _ in 0..threads.min(jobs.len().max(1)) {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(job) = jobs.get(i) else { break };
+                let result = run_job(job, real, params, nav_params, model, args.time_limit);
+                bar.inc(1);
+                if let Ok(mut d) = done.lock() {
+                    d.push((job.clone(), result));
+                }
+            });
+        }
+    });
+    bar.finish_and_clear();
+    done.into_inner().unwrap_or_default()
 }
 
 /// The real-terrain worlds: family name, file in `--real-terrain`.

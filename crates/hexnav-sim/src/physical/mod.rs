@@ -112,19 +112,7 @@ impl PhysicalSim {
         let lidar = params.lidar.validate()?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let [sx, sy, syaw] = scene.start;
-        let world_from_odom = if params.random_odom_frame {
-            let (ox, oy) = (rng.random::<f64>() * 0.2, rng.random::<f64>() * 0.2);
-            let yaw = (rng.random::<f64>() * 2.0 - 1.0) * std::f64::consts::PI;
-            Isometry3::from_parts(
-                Translation3::new(sx + ox, sy + oy, 0.0),
-                UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
-            )
-        } else {
-            Isometry3::from_parts(
-                Translation3::new(sx, sy, 0.0),
-                UnitQuaternion::from_euler_angles(0.0, 0.0, syaw),
-            )
-        };
+        let world_from_odom = odom_frame(scene.start, params.random_odom_frame, &mut rng);
         let robot = Hexapod::new(
             &scene.ground,
             params.robot.clone(),
@@ -308,7 +296,7 @@ impl PhysicalSim {
         if let Some(input) = input {
             let own = || match &message {
                 SimMessage::Cloud(c) => planner::Owned::Cloud(c.clone()),
-                SimMessage::Odometry(o) => planner::Owned::Odometry((**o).clone()),
+                SimMessage::Odometry(o) => planner::Owned::Odometry(o.clone()),
                 SimMessage::Tf(tf) => planner::Owned::Tf(tf.clone(), false),
                 SimMessage::TfStatic(tf) => planner::Owned::Tf(tf.clone(), true),
                 SimMessage::Goal(g) => planner::Owned::Goal(g.clone()),
@@ -562,6 +550,25 @@ impl PhysicalSim {
     pub fn physics_time_s(&self) -> f64 {
         self.t0_s + self.time_s()
     }
+}
+
+/// The odom frame in the world: at the start with the start's heading, or
+/// (`random`) 0..0.2 m from it in x and y with any yaw.
+fn odom_frame([sx, sy, syaw]: [f64; 3], random: bool, rng: &mut ChaCha8Rng) -> Isometry3<f64> {
+    let (ox, oy, yaw) = if random {
+        let (ox, oy) = (rng.random::<f64>() * 0.2, rng.random::<f64>() * 0.2);
+        (
+            ox,
+            oy,
+            (rng.random::<f64>() * 2.0 - 1.0) * std::f64::consts::PI,
+        )
+    } else {
+        (0.0, 0.0, syaw)
+    };
+    Isometry3::from_parts(
+        Translation3::new(sx + ox, sy + oy, 0.0),
+        UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
+    )
 }
 
 /// Sets the robot-description parameters of `nav` for the physics robot

@@ -29,7 +29,7 @@ pub enum Owned {
     /// A cloud.
     Cloud(PointCloud2),
     /// Odometry.
-    Odometry(Odometry),
+    Odometry(Box<Odometry>),
     /// A goal.
     Goal(PoseStamped),
     /// Transforms; true for `/tf_static`.
@@ -40,7 +40,7 @@ impl Owned {
     fn input(&self) -> Input<'_> {
         match self {
             Owned::Cloud(c) => Input::Cloud(c),
-            Owned::Odometry(o) => Input::Odometry(o),
+            Owned::Odometry(o) => Input::Odometry(o.as_ref()),
             Owned::Goal(g) => Input::Goal(g),
             Owned::Tf(msg, is_static) => Input::Transforms {
                 msg,
