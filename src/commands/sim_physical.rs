@@ -43,8 +43,12 @@ pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
     let params = physical_params(args);
     describe_robot(&mut nav, &params);
     let limit = scene.time_limit_s;
-    let mut sim = PhysicalSim::new(scene.clone(), params, nav, model, args.seed)
-        .map_err(|e| CliError::Usage(e.to_string()))?;
+    let mut sim = match PhysicalSim::new(scene.clone(), params, nav, model, args.seed) {
+        Ok(sim) => sim,
+        // The weights error itself, so that its kind decides the exit code.
+        Err(hexnav::sim::SimError::Capability(e)) => return Err(e.into()),
+        Err(e) => return Err(CliError::Usage(e.to_string()).into()),
+    };
     let is_default = args.out.is_none();
     let out = args
         .out
