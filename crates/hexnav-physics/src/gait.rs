@@ -65,7 +65,11 @@ pub struct GaitParams {
     /// How far below its lift-off height a foot reaches for the ground [m].
     pub max_reach_down_m: f64,
     /// Farthest the body's planned position may run ahead of (or lag
-    /// behind) where it is, before the plan waits for it [m].
+    /// behind) where it is, before the plan waits for it [m]. It bounds
+    /// how hard the legs pull a body that something holds back (0.2 m let
+    /// them tip it over against walls and risers: on train seeds 0-2 of
+    /// u_turn, walls, stairs and left_turn, 8 falls of 12 against 4 at
+    /// 0.1 m; below 0.1 m, walking loses up to 12% of its step length).
     pub max_lead_m: f64,
     /// Weight of the highest foothold in the body's height reference
     /// (0: the mean of the footholds, 1: the highest).
@@ -86,7 +90,7 @@ impl Default for GaitParams {
         Self {
             cycle_s: 0.5,
             max_reach_down_m: 0.3,
-            max_lead_m: 0.2,
+            max_lead_m: 0.1,
             climb_bias: 0.5,
             max_foot_speed_m_s: 1.2,
             probe_speed_m_s: 0.5,
