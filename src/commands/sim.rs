@@ -174,14 +174,7 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     let name = world.name.clone();
     let mut sim = build(&args, world, params)?;
 
-    let is_default = args.out.is_none();
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("sim_{name}_{}", args.seed)));
-    super::replay::clear_out(&out, args.force, is_default)?;
-    let mut writer = BagWriter::create(&out, &WriteOptions::default())
-        .with_context(|| format!("creating {}", out.display()))?;
+    let (out, mut writer) = output_bag(&args, &name)?;
     let recorder = Recorder::new(&mut writer, &topics)?;
     let bar = super::progress_bar((limit * 10.0) as u64, quiet, "sim");
     let mut failed = None;
@@ -266,16 +259,36 @@ fn sim_params(args: &SimArgs) -> SimParams {
         },
         ..SimParams::default()
     };
+    lidar_args(args, &mut sim_params.lidar);
+    sim_params
+}
+
+/// The run's bag: `--out`, or `sim_<name>_<seed>` (a previous run's is
+/// replaced).
+pub fn output_bag(args: &SimArgs, name: &str) -> anyhow::Result<(PathBuf, BagWriter)> {
+    let is_default = args.out.is_none();
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("sim_{name}_{}", args.seed)));
+    super::replay::clear_out(&out, args.force, is_default)?;
+    let writer = BagWriter::create(&out, &WriteOptions::default())
+        .with_context(|| format!("creating {}", out.display()))?;
+    Ok((out, writer))
+}
+
+/// The lidar flags (`--lidar-azimuth-step-deg`, `--lidar-rate-hz`,
+/// `--lidar-max-range-m`) over `lidar`.
+pub fn lidar_args(args: &SimArgs, lidar: &mut hexnav::sim::lidar::LidarModel) {
     if let Some(v) = args.lidar_azimuth_step_deg {
-        sim_params.lidar.azimuth_step_deg = v;
+        lidar.azimuth_step_deg = v;
     }
     if let Some(v) = args.lidar_rate_hz {
-        sim_params.lidar.rate_hz = v;
+        lidar.rate_hz = v;
     }
     if let Some(v) = args.lidar_max_range_m {
-        sim_params.lidar.max_range_m = v;
+        lidar.max_range_m = v;
     }
-    sim_params
 }
 
 /// The run's end as an exit: ok when the goal was reached.

@@ -2,12 +2,10 @@
 //! recorded (with `/joint_states` and the legs' `/tf`, so RViz and
 //! Foxglove draw the robot from `ros/hexnav_description`), and drawn.
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
 
-use hexnav::bag::{BagWriter, WriteOptions};
 use hexnav::sim::closed_loop::{SimMessage, Stamped};
 use hexnav::sim::physical::{
     describe_robot, PhysicalOutcome, PhysicalParams, PhysicalSim, PhysicalSummary,
@@ -49,14 +47,7 @@ pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
         Err(hexnav::sim::SimError::Capability(e)) => return Err(e.into()),
         Err(e) => return Err(CliError::Usage(e.to_string()).into()),
     };
-    let is_default = args.out.is_none();
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("sim_{family}_{}", args.seed)));
-    super::replay::clear_out(&out, args.force, is_default)?;
-    let mut writer = BagWriter::create(&out, &WriteOptions::default())
-        .with_context(|| format!("creating {}", out.display()))?;
+    let (out, mut writer) = super::sim::output_bag(args, &family)?;
     let recorder = Recorder::with_joints(&mut writer, &topics)?;
     let bar = super::progress_bar((limit * 10.0) as u64, quiet, "sim");
     let mut failed = None;
@@ -103,15 +94,7 @@ pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
 /// The physics world's parameters from the command line.
 fn physical_params(args: &SimArgs) -> PhysicalParams {
     let mut params = PhysicalParams::default();
-    if let Some(v) = args.lidar_azimuth_step_deg {
-        params.lidar.azimuth_step_deg = v;
-    }
-    if let Some(v) = args.lidar_rate_hz {
-        params.lidar.rate_hz = v;
-    }
-    if let Some(v) = args.lidar_max_range_m {
-        params.lidar.max_range_m = v;
-    }
+    super::sim::lidar_args(args, &mut params.lidar);
     params
 }
 

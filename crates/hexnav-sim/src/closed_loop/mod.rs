@@ -361,20 +361,7 @@ impl Sim {
     /// what the Navigator publishes on being fed it (every message but the
     /// ground truth is an input).
     fn publish(&mut self, out: &mut Vec<Stamped>, log_time_ns: u64, message: SimMessage) {
-        let input = match &message {
-            SimMessage::Cloud(cloud) => Some(Input::Cloud(cloud)),
-            SimMessage::Odometry(odom) => Some(Input::Odometry(odom)),
-            SimMessage::Tf(tf) => Some(Input::Transforms {
-                msg: tf,
-                is_static: false,
-            }),
-            SimMessage::TfStatic(tf) => Some(Input::Transforms {
-                msg: tf,
-                is_static: true,
-            }),
-            SimMessage::Goal(goal) => Some(Input::Goal(goal)),
-            SimMessage::GroundTruth(_) | SimMessage::JointState(_) | SimMessage::Nav(_) => None,
-        };
+        let input = message.input();
         let outputs = match input {
             Some(input) => self.feed(log_time_ns, input),
             None => Vec::new(),

@@ -10,7 +10,7 @@ use hexnav_msgs::geometry_msgs::PoseStamped;
 use hexnav_msgs::nav_msgs::Odometry;
 use hexnav_msgs::sensor_msgs::{JointState, PointCloud2};
 use hexnav_msgs::tf2_msgs::TFMessage;
-use hexnav_nav::navigator::Output;
+use hexnav_nav::navigator::{Input, Output};
 
 /// Everything the simulation adds to the Navigator's parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -70,6 +70,27 @@ pub enum SimMessage {
     JointState(Box<JointState>),
     /// Something the Navigator published.
     Nav(Output),
+}
+
+impl SimMessage {
+    /// The message as the Navigator's input (the ground truth, joint
+    /// states and the Navigator's own outputs are not inputs).
+    pub fn input(&self) -> Option<Input<'_>> {
+        match self {
+            SimMessage::Cloud(cloud) => Some(Input::Cloud(cloud)),
+            SimMessage::Odometry(odom) => Some(Input::Odometry(odom)),
+            SimMessage::Tf(tf) => Some(Input::Transforms {
+                msg: tf,
+                is_static: false,
+            }),
+            SimMessage::TfStatic(tf) => Some(Input::Transforms {
+                msg: tf,
+                is_static: true,
+            }),
+            SimMessage::Goal(goal) => Some(Input::Goal(goal)),
+            SimMessage::GroundTruth(_) | SimMessage::JointState(_) | SimMessage::Nav(_) => None,
+        }
+    }
 }
 
 /// A message and its bag log time.

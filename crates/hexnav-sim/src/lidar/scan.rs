@@ -16,7 +16,7 @@ use super::*;
 const UPRIGHT_TOLERANCE: f64 = 1e-12;
 
 /// How far past `max_range_m` rays are cast, in noise sigmas.
-const NOISE_MARGIN_SIGMAS: f64 = 4.0;
+pub(super) const NOISE_MARGIN_SIGMAS: f64 = 4.0;
 
 /// What one scan did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -83,23 +83,8 @@ impl Lidar {
                 let time_s = (step as f64 * seconds_per_step) as f32;
                 for (beam, hit) in hits.iter().enumerate() {
                     let Some(hit) = hit else { continue };
-                    stats.hits += 1;
-                    let range_m = if sigma_m > 0.0 {
-                        hit.distance_m + sigma_m * noise.sample(rng)
-                    } else {
-                        hit.distance_m
-                    };
-                    if !(model.min_range_m..=model.max_range_m).contains(&range_m) {
-                        continue;
-                    }
-                    let Some(dir_in_lidar) = self.direction(step, beam) else {
-                        continue;
-                    };
-                    let cos_incidence = (world_rot_lidar * dir_in_lidar).dot(&hit.normal).abs();
-                    let intensity = 100.0 * cos_incidence / (1.0 + 0.02 * range_m);
-                    let point = dir_in_lidar * range_m;
-                    push_point(&mut data, &point, intensity, beam, time_s);
-                    stats.returns += 1;
+                    let ray = (step, beam, &world_rot_lidar, time_s);
+                    self.emit_return(&mut data, &mut stats, &mut noise, rng, ray, hit);
                 }
             },
         );
@@ -196,6 +181,40 @@ impl Lidar {
             visit(step, &hits);
         }
         Some(fast_path)
+    }
+}
+
+impl Lidar {
+    /// One hit's return: noise on its range, the range limits, intensity,
+    /// the point (in the lidar frame) into `data`. `ray` is the azimuth
+    /// step, the beam, the lidar's rotation in the world and the point's
+    /// time.
+    pub(super) fn emit_return(
+        &self,
+        data: &mut Vec<u8>,
+        stats: &mut ScanStats,
+        noise: &mut Gaussian,
+        rng: &mut impl Rng,
+        (step, beam, world_rot_lidar, time_s): (usize, usize, &Matrix3<f64>, f32),
+        hit: &RayHit,
+    ) {
+        let (model, sigma_m) = (&self.model, self.model.range_noise_m);
+        stats.hits += 1;
+        let range_m = if sigma_m > 0.0 {
+            hit.distance_m + sigma_m * noise.sample(rng)
+        } else {
+            hit.distance_m
+        };
+        if !(model.min_range_m..=model.max_range_m).contains(&range_m) {
+            return;
+        }
+        let Some(dir_in_lidar) = self.direction(step, beam) else {
+            return;
+        };
+        let cos_incidence = (world_rot_lidar * dir_in_lidar).dot(&hit.normal).abs();
+        let intensity = 100.0 * cos_incidence / (1.0 + 0.02 * range_m);
+        push_point(data, &(dir_in_lidar * range_m), intensity, beam, time_s);
+        stats.returns += 1;
     }
 }
 

@@ -7,7 +7,7 @@
 use nalgebra::{Isometry3, Point3, Vector3};
 use rand::Rng;
 
-use super::cloud::{push_point, velodyne_cloud};
+use super::cloud::velodyne_cloud;
 use super::scan::Gaussian;
 use super::*;
 
@@ -33,7 +33,7 @@ impl Lidar {
     {
         let model = &self.model;
         let sigma_m = model.range_noise_m;
-        let cast_range_m = model.max_range_m + 4.0 * sigma_m;
+        let cast_range_m = model.max_range_m + super::scan::NOISE_MARGIN_SIGMAS * sigma_m;
         let steps = self.azimuths.len();
         let beams = self.elevations.len();
         let hits = self.cast_steps(cast, pose_at, threads.max(1), cast_range_m);
@@ -48,25 +48,10 @@ impl Lidar {
             let time_s = (step as f64 * seconds_per_step) as f32;
             let rot = rotation_matrix(&pose_at(step));
             for beam in 0..beams {
-                let Some(hit) = hits[step * beams + beam] else {
-                    continue;
-                };
-                stats.hits += 1;
-                let range_m = if sigma_m > 0.0 {
-                    hit.distance_m + sigma_m * noise.sample(rng)
-                } else {
-                    hit.distance_m
-                };
-                if !(model.min_range_m..=model.max_range_m).contains(&range_m) {
-                    continue;
+                if let Some(hit) = hits[step * beams + beam] {
+                    let ray = (step, beam, &rot, time_s);
+                    self.emit_return(&mut data, &mut stats, &mut noise, rng, ray, &hit);
                 }
-                let Some(dir) = self.direction(step, beam) else {
-                    continue;
-                };
-                let cos_incidence = (rot * dir).dot(&hit.normal).abs();
-                let intensity = 100.0 * cos_incidence / (1.0 + 0.02 * range_m);
-                push_point(&mut data, &(dir * range_m), intensity, beam, time_s);
-                stats.returns += 1;
             }
         }
         (velodyne_cloud(stamp, frame_id, data), stats)

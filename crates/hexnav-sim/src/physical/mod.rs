@@ -47,7 +47,7 @@ use hexnav_msgs::builtin_interfaces::Time;
 use hexnav_msgs::geometry_msgs::PoseStamped;
 use hexnav_msgs::hexnav_msgs::NavigatorStatus;
 use hexnav_msgs::std_msgs::Header;
-use hexnav_nav::navigator::{Input, Navigator, Output};
+use hexnav_nav::navigator::{Navigator, Output};
 use hexnav_nav::params::Params;
 use hexnav_physics::caster::GroundCaster;
 use hexnav_physics::hexapod::Hexapod;
@@ -279,20 +279,7 @@ impl PhysicalSim {
     /// Appends `message` and feeds it to the Navigator; what it answers is
     /// held back for the planning latency.
     fn publish(&mut self, out: &mut Vec<Stamped>, log_time_ns: u64, message: SimMessage) {
-        let input = match &message {
-            SimMessage::Cloud(cloud) => Some(Input::Cloud(cloud)),
-            SimMessage::Odometry(odom) => Some(Input::Odometry(odom)),
-            SimMessage::Tf(tf) => Some(Input::Transforms {
-                msg: tf,
-                is_static: false,
-            }),
-            SimMessage::TfStatic(tf) => Some(Input::Transforms {
-                msg: tf,
-                is_static: true,
-            }),
-            SimMessage::Goal(goal) => Some(Input::Goal(goal)),
-            _ => None,
-        };
+        let input = message.input();
         if let Some(input) = input {
             let own = || match &message {
                 SimMessage::Cloud(c) => planner::Owned::Cloud(c.clone()),
