@@ -62,7 +62,7 @@ impl Wire {
             SimMessage::TfStatic(t) => self.tf_static.publish(t.clone()).is_ok(),
             SimMessage::Goal(g) => self.goal.publish(g.clone()).is_ok(),
             SimMessage::GroundTruth(o) => self.truth.publish((**o).clone()).is_ok(),
-            SimMessage::Nav(_) | SimMessage::JointState(_) => true,
+            SimMessage::Nav(_) | SimMessage::JointState(_) | SimMessage::FootContacts(_) => true,
         };
         if !ok {
             tracing::debug!("a simulated message was not sent");

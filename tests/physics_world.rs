@@ -135,6 +135,7 @@ fn a_physics_run_records_a_bag_that_replays_and_decodes_independently() {
         "/tf_static",
         "/goal_pose",
         "/joint_states",
+        "/sim/foot_contacts",
         "/sim/ground_truth",
         "/hexnav/gait_plan",
     ] {
@@ -145,6 +146,7 @@ fn a_physics_run_records_a_bag_that_replays_and_decodes_independently() {
     }
     // 4 s at 24 Hz of joint states, 10 Hz of clouds.
     assert_eq!(ours["/joint_states"], 96, "{ours:?}");
+    assert_eq!(ours["/sim/foot_contacts"], 96, "{ours:?}");
     assert_eq!(ours["/points"], 40, "{ours:?}");
 
     let replayed = dir.path().join("replayed");

@@ -9,6 +9,7 @@ use hexnav_msgs::grid_map_msgs::GridMap;
 use hexnav_msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
 use hexnav_msgs::nav_msgs::{Odometry, Path};
 use hexnav_msgs::sensor_msgs::{JointState, PointCloud2};
+use hexnav_msgs::std_msgs::Float32MultiArray;
 use hexnav_msgs::tf2_msgs::TFMessage;
 use hexnav_msgs::{encode, RosMessage};
 use hexnav_nav::navigator::Output;
@@ -26,23 +27,35 @@ pub struct Recorder {
     gait: TopicId,
     map: TopicId,
     status: TopicId,
-    joints: Option<TopicId>,
+    joints: Option<(TopicId, TopicId)>,
 }
 
 /// The joint states' topic.
 pub const JOINT_STATES_TOPIC: &str = "/joint_states";
 
+/// The feet's contacts' topic.
+pub const FOOT_CONTACTS_TOPIC: &str = "/sim/foot_contacts";
+
 impl Recorder {
     /// Registers the run's topics (names from `topics`) on `writer`, with
-    /// `/joint_states` too (the physics world's robot has joints).
+    /// `/joint_states` and `/sim/foot_contacts` too (the physics world's
+    /// robot has joints and feet).
     pub fn with_joints(writer: &mut BagWriter, topics: &Topics) -> Result<Self, BagError> {
         let mut r = Self::new(writer, topics)?;
-        r.joints = Some(writer.add_topic(
+        let qos = OfferedQos::reliable(10);
+        let joints = writer.add_topic(
             JOINT_STATES_TOPIC,
             JointState::TYPE_NAME,
             &JointState::schema_text(),
-            &OfferedQos::reliable(10),
-        )?);
+            &qos,
+        )?;
+        let feet = writer.add_topic(
+            FOOT_CONTACTS_TOPIC,
+            Float32MultiArray::TYPE_NAME,
+            &Float32MultiArray::schema_text(),
+            &qos,
+        )?;
+        r.joints = Some((joints, feet));
         Ok(r)
     }
 
@@ -86,7 +99,11 @@ impl Recorder {
             SimMessage::Nav(Output::HeightMap(p)) => (self.map, encode(p)),
             SimMessage::Nav(Output::Status(p)) => (self.status, encode(p)),
             SimMessage::JointState(j) => match self.joints {
-                Some(topic) => (topic, encode(j.as_ref())),
+                Some((topic, _)) => (topic, encode(j.as_ref())),
+                None => return Ok(()),
+            },
+            SimMessage::FootContacts(c) => match self.joints {
+                Some((_, topic)) => (topic, encode(c)),
                 None => return Ok(()),
             },
             SimMessage::Nav(Output::Skipped { .. }) => return Ok(()),

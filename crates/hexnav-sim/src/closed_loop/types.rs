@@ -9,6 +9,7 @@ use crate::lidar::{LidarModel, RaycastMethod};
 use hexnav_msgs::geometry_msgs::PoseStamped;
 use hexnav_msgs::nav_msgs::Odometry;
 use hexnav_msgs::sensor_msgs::{JointState, PointCloud2};
+use hexnav_msgs::std_msgs::Float32MultiArray;
 use hexnav_msgs::tf2_msgs::TFMessage;
 use hexnav_nav::navigator::{Input, Output};
 
@@ -68,6 +69,9 @@ pub enum SimMessage {
     GroundTruth(Box<Odometry>),
     /// `/joint_states` (the physics world's robot).
     JointState(Box<JointState>),
+    /// `/sim/foot_contacts`: 1 for each foot standing on the ground, 0 in
+    /// the air (legs fl ml rl fr mr rr; the physics world's robot).
+    FootContacts(Float32MultiArray),
     /// Something the Navigator published.
     Nav(Output),
 }
@@ -88,7 +92,10 @@ impl SimMessage {
                 is_static: true,
             }),
             SimMessage::Goal(goal) => Some(Input::Goal(goal)),
-            SimMessage::GroundTruth(_) | SimMessage::JointState(_) | SimMessage::Nav(_) => None,
+            SimMessage::GroundTruth(_)
+            | SimMessage::JointState(_)
+            | SimMessage::FootContacts(_)
+            | SimMessage::Nav(_) => None,
         }
     }
 }

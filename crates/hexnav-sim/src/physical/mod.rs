@@ -439,6 +439,10 @@ impl PhysicalSim {
             log_time_ns: now + 7_000,
             message: SimMessage::Tf(sensors::tf_message(stamp, &refs)),
         });
+        out.push(Stamped {
+            log_time_ns: now + 8_000,
+            message: SimMessage::FootContacts(sensors::foot_contacts(s)),
+        });
     }
 
     /// The revolution that just ended, each azimuth cast from the pose the

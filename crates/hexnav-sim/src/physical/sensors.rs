@@ -10,7 +10,7 @@ use hexnav_msgs::builtin_interfaces::Time;
 use hexnav_msgs::geometry_msgs::TransformStamped;
 use hexnav_msgs::nav_msgs::Odometry;
 use hexnav_msgs::sensor_msgs::JointState;
-use hexnav_msgs::std_msgs::Header;
+use hexnav_msgs::std_msgs::{Float32MultiArray, Header, MultiArrayDimension, MultiArrayLayout};
 use hexnav_msgs::tf2_msgs::TFMessage;
 use hexnav_nav::transforms::{pose_from_isometry, transform_from_isometry};
 use hexnav_physics::robot::{RobotSpec, JOINT_NAMES, LEGS, LEG_NAMES};
@@ -140,6 +140,26 @@ pub fn joint_state(
         }
     }
     m
+}
+
+/// `/sim/foot_contacts`: 1.0 for each foot standing on the ground, in leg
+/// order (the layout's one dimension is labelled with the legs' names).
+pub fn foot_contacts(s: &RobotState) -> Float32MultiArray {
+    Float32MultiArray {
+        layout: MultiArrayLayout {
+            dim: vec![MultiArrayDimension {
+                label: LEG_NAMES.join(" "),
+                size: LEGS as u32,
+                stride: LEGS as u32,
+            }],
+            data_offset: 0,
+        },
+        data: s
+            .contacts
+            .iter()
+            .map(|&c| if c { 1.0 } else { 0.0 })
+            .collect(),
+    }
 }
 
 /// The legs' links as `/tf` transforms from `base`, as the URDF's joints
