@@ -118,6 +118,18 @@ fn a_suite_writes_its_table_and_pictures_and_shards_merge_to_it() {
 
 #[test]
 fn bad_suites_are_refused_with_a_reason() {
+    let missing = [
+        "bench-nav",
+        "--families",
+        "hdl_map",
+        "--real-terrain",
+        "/nonexistent",
+        "--count",
+        "1",
+        "-q",
+    ];
+    let o = hexnav(&missing);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
     for (args, reason) in [
         (
             &["bench-nav", "--families", "moon"][..],

@@ -93,7 +93,12 @@ pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
 
 /// The physics world's parameters from the command line.
 fn physical_params(args: &SimArgs) -> PhysicalParams {
-    let mut params = PhysicalParams::default();
+    // One run: the Navigator and the lidar on a thread of their own (the
+    // same run as on one thread, in about half the time on two cores).
+    let mut params = PhysicalParams {
+        planning_thread: true,
+        ..PhysicalParams::default()
+    };
     super::sim::lidar_args(args, &mut params.lidar);
     params
 }

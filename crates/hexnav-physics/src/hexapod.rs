@@ -58,7 +58,8 @@ pub struct Hexapod {
 
 impl Hexapod {
     /// The robot built as `spec` standing at `start` (`x, y, yaw`) on
-    /// `ground`, settled for half a second (simulated time starts after).
+    /// `ground`, settled for half a second (its state's time counts the
+    /// settling; falls and contacts count from after it).
     pub fn new(
         ground: &Ground,
         spec: RobotSpec,
@@ -91,6 +92,9 @@ impl Hexapod {
         robot.controller = GaitController::new(spec, gait, &robot.state);
         robot.contacts = ContactStats::default();
         robot.fall = None;
+        robot.resting_s = 0.0;
+        robot.was_body = false;
+        robot.was_link = false;
         Ok(robot)
     }
 

@@ -4,7 +4,7 @@
 //! grid plus boxes, placed anywhere), a hexapod of rigid links, revolute
 //! joints and torque-limited position motors in rapier3d ([`robot`],
 //! [`world`]), and a triangle-gait controller ([`gait`]) that executes the
-//! Navigator's `GaitCommand`s with leg inverse kinematics ([`ik`]), feet
+//! Navigator's `GaitCommand`s with leg inverse kinematics ([`robot`]), feet
 //! that swing to the command's height and come down until they touch.
 //!
 //! [`scenes`] draws the worlds to walk: the paper's scenes rebuilt as

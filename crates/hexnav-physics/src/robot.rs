@@ -18,7 +18,8 @@
 //! The default build is sized for the paper's three triangle gaits: the
 //! body stands 0.35 m over flat ground with its underside at 0.31 m, and a
 //! foot reaches from 0.33 m below the femur joint (standing) to above it
-//! (a 0.3 m step height), 0.79 m long and 0.80 m wide over its feet,
+//! (a 0.3 m step height), its feet's centres 0.81 m apart lengthwise and
+//! 0.84 m across,
 //! 10.2 kg in all. Legs are numbered front-left, middle-left, rear-left,
 //! front-right, middle-right, rear-right; tripod A is legs 0, 2, 4 and
 //! tripod B legs 1, 3, 5.

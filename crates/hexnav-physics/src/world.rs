@@ -231,8 +231,6 @@ impl PhysicsWorld {
             || !self.world.bodies[self.body].translation().is_finite()
     }
 
-    /// True if `c` touches the ground (closer than [`TOUCH_M`]) where its
-    /// contact normal has a vertical component of at least `min_up`.
     /// True if `c` touches the ground (closer than [`TOUCH_M`]) where the
     /// ground pushes it up with at least `min_up` of the contact normal
     /// (`None`: in any direction).

@@ -110,9 +110,8 @@ fn each_gait_walks_its_step_length_per_cycle_in_every_direction() {
     println!("worst step-length error {:.1}%", 100.0 * worst);
 }
 
-/// Walks `cycles` of `gait` at a riser of `height` 0.9 m ahead: the body's
-/// final x and rise.
-/// final rise and whether every foot ended on top.
+/// Walks 2.4 m of `gait` at a riser of `height` 0.9 m ahead: whether
+/// every foot ended on top, the body's rise, and how it fell.
 fn at_riser(gait: usize, height: f64) -> (bool, f64, Option<Fall>) {
     let mut ground = field(|_, _| 0.0);
     ground

@@ -8,8 +8,9 @@
 //! goal tolerance. A move is allowed when
 //! - the height difference between the two cells is at most
 //!   [`Abilities::max_step_m`] (a riser the robot was measured to climb),
-//! - the destination's slope (central differences over +-0.2 m, where the
-//!   ground is smooth there) is at most [`Abilities::max_slope_deg`], and
+//! - the destination's slope (along x and y, the gentler of the two
+//!   one-sided differences over 0.2 m, so that a riser's edge is not a
+//!   slope) is at most [`Abilities::max_slope_deg`], and
 //! - nothing within [`Abilities::clearance_m`] of the destination's centre
 //!   stands more than `max_step_m` above it (walls, boxes too high to step
 //!   on, the scene's fence).
@@ -19,8 +20,8 @@
 //! the planner's climb limits. The model is deliberately generous — a
 //! flight of risers each within reach is taken as walkable, a narrow gap
 //! as passable if the body's centre keeps its clearance — so `l_opt` is a
-//! lower bound on what any planner could walk and SPL an upper bound's
-//! complement: a run is not penalised for a path the reference missed.
+//! lower bound on what any planner could walk (SPL, if anything, is
+//! strict): a run is not credited with a path the reference missed.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -131,10 +132,16 @@ impl Lattice {
             (rr >= 0 && cc >= 0 && (rr as usize) < self.rows && (cc as usize) < self.cols)
                 .then(|| self.h[rr as usize * self.cols + cc as usize])
         };
-        // Slope where the ground is smooth (no step between the samples).
-        let grad = |a: Option<f64>, b: Option<f64>| match (a, b) {
-            (Some(a), Some(b)) if (a - here).abs() < 0.1 && (b - here).abs() < 0.1 => (b - a) / 0.4,
-            _ => 0.0,
+        // Slope: of the two one-sided differences over 0.2 m along each
+        // axis, the gentler (a step on one side is a riser, not a slope;
+        // on a ramp both sides agree).
+        let grad = |a: Option<f64>, b: Option<f64>| {
+            let sides = [a.map(|a| (here - a) / 0.2), b.map(|b| (b - here) / 0.2)];
+            sides
+                .into_iter()
+                .flatten()
+                .min_by(|x, y| x.abs().total_cmp(&y.abs()))
+                .unwrap_or(0.0)
         };
         let (gx, gy) = (grad(at(0, -2), at(0, 2)), grad(at(-2, 0), at(2, 0)));
         if !here.is_finite() || gx.hypot(gy) > tan {
@@ -240,6 +247,21 @@ mod tests {
         g.blocks.push(Block::aabb([3.9, 3.0, 0.0], [4.1, 4.0, 1.0]));
         assert_eq!(
             shortest_feasible_path(&g, [1.0, 1.0], [7.0, 1.0], 0.3, &ab),
+            None
+        );
+        // A slope within the robot's ability is walked; a 35 deg ramp is not.
+        let ramp = |deg: f64| {
+            let tan = deg.to_radians().tan();
+            Ground::new(
+                HeightField::from_fn([0.0, 0.0], [8.0, 4.0], 0.05, move |x, _| {
+                    (x - 3.0).clamp(0.0, 2.0) * tan
+                })
+                .unwrap(),
+            )
+        };
+        assert!(shortest_feasible_path(&ramp(15.0), [1.0, 2.0], [7.0, 2.0], 0.3, &ab).is_some());
+        assert_eq!(
+            shortest_feasible_path(&ramp(35.0), [1.0, 2.0], [7.0, 2.0], 0.3, &ab),
             None
         );
         // A riser within reach is climbed; one beyond it is not.

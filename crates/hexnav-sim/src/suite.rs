@@ -92,10 +92,7 @@ impl RunRecord {
         trajectory: &[[f64; 2]],
         last_path: &[[f64; 2]],
     ) -> Self {
-        let spl = match (summary.success(), l_opt_m) {
-            (true, Some(l)) => l / summary.walked_m.max(l).max(1e-9),
-            _ => 0.0,
-        };
+        let spl = spl(&summary, l_opt_m);
         let keep = trajectory.len().div_ceil(400).max(1);
         Self {
             split: Split::of(summary.seed).unwrap_or(Split::Train),
@@ -105,6 +102,21 @@ impl RunRecord {
             last_path: last_path.to_vec(),
             summary,
         }
+    }
+}
+
+impl RunRecord {
+    /// SPL again against another reference path `l_opt_m`.
+    pub fn rescore(&mut self, l_opt_m: Option<f64>) {
+        self.l_opt_m = l_opt_m;
+        self.spl = spl(&self.summary, l_opt_m);
+    }
+}
+
+fn spl(summary: &PhysicalSummary, l_opt_m: Option<f64>) -> f64 {
+    match (summary.success(), l_opt_m) {
+        (true, Some(l)) => l / summary.walked_m.max(l).max(1e-9),
+        _ => 0.0,
     }
 }
 

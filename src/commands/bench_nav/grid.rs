@@ -60,14 +60,32 @@ pub fn picture(record: &RunRecord, scene: &Scene) -> anyhow::Result<RgbImage> {
     Ok(render_run(&run)?)
 }
 
-/// grid.png (every run) and failures/<family>_<seed>.png.
-pub fn write_pictures(out: &Path, records: &[RunRecord], scenes: &[Scene]) -> anyhow::Result<()> {
+/// Runs drawn in the grid at most (the rest are in the table).
+const GRID_RUNS: usize = 240;
+
+/// grid.png (every run, up to [`GRID_RUNS`]) and
+/// failures/<family>_<seed>.png, each run's scene from `scene_of`.
+pub fn write_pictures(
+    out: &Path,
+    records: &[RunRecord],
+    scene_of: impl Fn(&RunRecord) -> anyhow::Result<Scene>,
+) -> anyhow::Result<()> {
     let failures = out.join("failures");
     std::fs::create_dir_all(&failures)
         .with_context(|| format!("creating {}", failures.display()))?;
-    let mut tiles = Vec::with_capacity(records.len());
-    for (record, scene) in records.iter().zip(scenes) {
-        let big = picture(record, scene)?;
+    let mut tiles = Vec::new();
+    for (i, record) in records.iter().enumerate() {
+        let scene = match scene_of(record) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!(
+                    "{} seed {}: no picture ({e:#})",
+                    record.summary.family, record.summary.seed
+                );
+                continue;
+            }
+        };
+        let big = picture(record, &scene)?;
         if !record.summary.success() {
             let path = failures.join(format!(
                 "{}_{}.png",
@@ -76,13 +94,15 @@ pub fn write_pictures(out: &Path, records: &[RunRecord], scenes: &[Scene]) -> an
             big.save(&path)
                 .with_context(|| format!("writing {}", path.display()))?;
         }
-        let h = (big.height() as f64 * TILE_PX as f64 / big.width() as f64).round() as u32;
-        tiles.push(imageops::resize(
-            &big,
-            TILE_PX,
-            h.max(1),
-            imageops::FilterType::Triangle,
-        ));
+        if i < GRID_RUNS {
+            let h = (big.height() as f64 * TILE_PX as f64 / big.width() as f64).round() as u32;
+            tiles.push(imageops::resize(
+                &big,
+                TILE_PX,
+                h.max(1),
+                imageops::FilterType::Triangle,
+            ));
+        }
     }
     if tiles.is_empty() {
         return Ok(());

@@ -116,6 +116,14 @@ pub fn run(args: BenchNavArgs, quiet: bool) -> anyhow::Result<()> {
         return merge(&args);
     }
     let jobs = plan_jobs(&args)?;
+    // Each real-terrain file once before the runs: a bad one is the
+    // command's error (exit 3), not every run's.
+    for (family, _) in REAL_WORLDS
+        .iter()
+        .filter(|(f, _)| jobs.iter().any(|j| j.family == *f))
+    {
+        scene(family, 0, args.real_terrain.as_deref())?;
+    }
     if let Some(t) = args.time_limit {
         if !(t.is_finite() && t > 0.0) {
             return Err(CliError::Usage(format!("--time-limit {t}: must be > 0")).into());
@@ -137,23 +145,26 @@ pub fn run(args: BenchNavArgs, quiet: bool) -> anyhow::Result<()> {
         .map_err(|e| CliError::Usage(e.to_string()))?;
     let done = run_jobs(&jobs, threads, &args, &params, &nav_params, &model, quiet);
     let mut records = Vec::new();
-    let mut scenes = Vec::new();
+    let mut failed = 0;
     for (job, result) in done {
         match result {
-            Ok((record, scene)) => {
-                records.push(record);
-                scenes.push(scene);
+            Ok(record) => records.push(record),
+            Err(e) => {
+                failed += 1;
+                eprintln!("{} seed {}: {e:#}", job.family, job.seed);
             }
-            Err(e) => eprintln!("{} seed {}: {e:#}", job.family, job.seed),
         }
     }
-    let mut order: Vec<usize> = (0..records.len()).collect();
-    order.sort_by_key(|&i| (records[i].summary.family.clone(), records[i].summary.seed));
-    let records: Vec<RunRecord> = order.iter().map(|&i| records[i].clone()).collect();
-    let scenes: Vec<Scene> = order.iter().map(|&i| scenes[i].clone()).collect();
-    write_outputs(&args.out, &records, Some(&scenes))?;
+    records.sort_by_key(|r| (r.summary.family.clone(), r.summary.seed));
+    write_outputs(&args.out, &records, args.real_terrain.as_deref())?;
     if !quiet {
         print!("{}", markdown(&records));
+    }
+    if failed > 0 {
+        anyhow::bail!(
+            "{failed} of {} runs could not run (above); the table leaves them out",
+            jobs.len()
+        );
     }
     Ok(())
 }
@@ -171,18 +182,31 @@ fn merge(args: &BenchNavArgs) -> anyhow::Result<()> {
     let key = |r: &RunRecord| (r.summary.family.clone(), r.summary.seed);
     records.sort_by_key(key);
     records.dedup_by_key(|r| key(r));
-    // The scenes again, from their seeds, for the pictures.
-    let scenes: anyhow::Result<Vec<Scene>> = records
-        .iter()
-        .map(|r| {
-            scene(
-                &r.summary.family,
-                r.summary.seed,
-                args.real_terrain.as_deref(),
-            )
-        })
-        .collect();
-    write_outputs(&args.out, &records, scenes.ok().as_deref())
+    // SPL again with this build's reference, on the scenes rebuilt from
+    // their seeds.
+    let nav = load_params(args.params.as_deref(), &args.overrides)?;
+    let real = args.real_terrain.as_deref();
+    for r in &mut records {
+        match scene(&r.summary.family, r.summary.seed, real) {
+            Ok(sc) => r.rescore(reference_path(&sc, &nav)),
+            Err(e) => eprintln!(
+                "{} seed {}: SPL kept as recorded ({e:#})",
+                r.summary.family, r.summary.seed
+            ),
+        }
+    }
+    write_outputs(&args.out, &records, real)
+}
+
+/// The reference's shortest feasible path of `scene` [m].
+fn reference_path(scene: &Scene, nav: &hexnav::nav::params::Params) -> Option<f64> {
+    shortest_feasible_path(
+        &scene.ground,
+        [scene.start[0], scene.start[1]],
+        scene.goal,
+        nav.planner.goal_tolerance_m,
+        &Abilities::default(),
+    )
 }
 
 /// Runs `jobs` on `threads` threads with a progress bar: each run's
@@ -195,7 +219,7 @@ fn run_jobs(
     nav_params: &hexnav::nav::params::Params,
     model: &hexnav::core::capability::CapabilityModel,
     quiet: bool,
-) -> Vec<(Job, anyhow::Result<(RunRecord, Scene)>)> {
+) -> Vec<(Job, anyhow::Result<RunRecord>)> {
     let bar = super::progress_bar(jobs.len() as u64, quiet, "worlds");
     let next = AtomicUsize::new(0);
     let done = Mutex::new(Vec::with_capacity(jobs.len()));
@@ -243,7 +267,7 @@ fn plan_jobs(args: &BenchNavArgs) -> anyhow::Result<Vec<Job>> {
         if real && args.real_terrain.is_none() {
             return Err(CliError::Usage(format!("world {f} needs --real-terrain DIR")).into());
         }
-        if !real && f.parse::<Family>().is_err() {
+        if !real && !f.parse::<Family>().is_ok_and(|f| f != Family::Real) {
             let known: Vec<&str> = Family::ALL
                 .iter()
                 .map(|f| f.name())
@@ -280,15 +304,27 @@ pub(super) fn scene(family: &str, seed: u64, real: Option<&Path>) -> anyhow::Res
         let dir = real
             .ok_or_else(|| CliError::Usage(format!("world {family} needs --real-terrain DIR")))?;
         let path = dir.join(file);
-        return Ok(match family {
-            "hdl_map" => hdl_map(&path, seed)?,
-            "grid_map_terrain" => grid_map_image(&path, GridMapImage::Terrain, seed)?,
-            _ => grid_map_image(&path, GridMapImage::HeightmapGenerated, seed)?,
+        let loaded = match family {
+            "hdl_map" => hdl_map(&path, seed),
+            "grid_map_terrain" => grid_map_image(&path, GridMapImage::Terrain, seed),
+            _ => grid_map_image(&path, GridMapImage::HeightmapGenerated, seed),
+        };
+        // A file that cannot be read or used is bad input (exit 3).
+        return loaded.map_err(|e| {
+            let (e, shown) = (e.to_string(), path.display().to_string());
+            CliError::Input(if e.contains(&shown) {
+                e
+            } else {
+                format!("{shown}: {e}")
+            })
+            .into()
         });
     }
     let family: Family = family
         .parse()
-        .map_err(|e: hexnav::physics::PhysicsError| CliError::Usage(e.to_string()))?;
+        .ok()
+        .filter(|f| *f != Family::Real)
+        .ok_or_else(|| CliError::Usage(format!("unknown family '{family}'")))?;
     Ok(Scene::generate(family, seed)?)
 }
 
@@ -300,34 +336,28 @@ fn run_job(
     nav_params: &hexnav::nav::params::Params,
     model: &hexnav::core::capability::CapabilityModel,
     time_limit: Option<f64>,
-) -> anyhow::Result<(RunRecord, Scene)> {
+) -> anyhow::Result<RunRecord> {
     let mut scene = scene(&job.family, job.seed, real)?;
     if let Some(limit) = time_limit {
         scene.time_limit_s = scene.time_limit_s.min(limit);
     }
-    let l_opt = shortest_feasible_path(
-        &scene.ground,
-        [scene.start[0], scene.start[1]],
-        scene.goal,
-        nav_params.planner.goal_tolerance_m,
-        &Abilities::default(),
-    );
+    let l_opt = reference_path(&scene, nav_params);
     let mut nav = nav_params.clone();
     hexnav::sim::physical::describe_robot(&mut nav, params);
     let started = std::time::Instant::now();
-    let mut sim = PhysicalSim::new(scene.clone(), params.clone(), nav, model.clone(), job.seed)?;
+    let mut sim = PhysicalSim::new(scene, params.clone(), nav, model.clone(), job.seed)?;
     let mut summary = sim.run(|_, _| {});
     summary.wall_s = started.elapsed().as_secs_f64();
-    let record = RunRecord::new(summary, l_opt, sim.trajectory(), sim.last_path());
-    Ok((record, scene))
+    Ok(RunRecord::new(
+        summary,
+        l_opt,
+        sim.trajectory(),
+        sim.last_path(),
+    ))
 }
 
 /// runs.json, table.md, table.json, and with the scenes the pictures.
-fn write_outputs(
-    out: &Path,
-    records: &[RunRecord],
-    scenes: Option<&[Scene]>,
-) -> anyhow::Result<()> {
+fn write_outputs(out: &Path, records: &[RunRecord], real: Option<&Path>) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let write = |name: &str, text: String| {
         let path = out.join(name);
@@ -340,8 +370,8 @@ fn write_outputs(
         .map(|((family, split), row)| serde_json::json!({"family": family, "split": split, "row": row}))
         .collect();
     write("table.json", serde_json::to_string_pretty(&rows)?)?;
-    if let Some(scenes) = scenes {
-        grid::write_pictures(out, records, scenes)?;
-    }
+    grid::write_pictures(out, records, |r| {
+        scene(&r.summary.family, r.summary.seed, real)
+    })?;
     Ok(())
 }

@@ -104,7 +104,7 @@
 //! `benches/caster.rs`: one VLP-16-like scan (16 beams, -15..+15 degrees,
 //! 1800 azimuths: 28,800 rays to 30 m) from 0.5 m above a 12 m x 12 m field
 //! at 0.05 m (rolling hills, 58,081 samples) with 20 yawed boxes; 11,997
-//! hits, as parry finds. Criterion medians on this 2-core machine, shared
+//! hits, as parry finds. Criterion medians on a 2-core machine, shared
 //! with other builds while it ran (the two-thread figures had rather more
 //! than one core, not two; runs under heavier load were up to half as slow
 //! again):

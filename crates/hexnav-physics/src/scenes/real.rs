@@ -12,9 +12,9 @@
 //!   the surface does not dig a pit), averaged with weights falling with
 //!   distance: tree crowns, overhangs and the upper parts of walls above
 //!   that band do not count, and the surface is interpolated, not stepped;
-//! - unless points stand over that ground in the robot's way: if any of
-//!   the sample's own points (the nearest-sample bin) is more than
-//!   [`OBSTACLE_RISE_M`] above the ground but no more than [`CLEARANCE_M`],
+//! - unless points stand over that ground in the robot's way: if at least
+//!   [`OBSTACLE_POINTS`] of the sample's own points (the nearest-sample
+//!   bin) are more than [`OBSTACLE_RISE_M`] above the ground but no more than [`CLEARANCE_M`],
 //!   the sample is as high as the highest of those (trunks, posts and walls
 //!   stand; a crown higher than the robot does not).
 //!
@@ -104,11 +104,16 @@ pub fn from_points(
         lo(0) - rng.random_range(0.0..s),
         lo(1) - rng.random_range(0.0..s),
     ];
-    let cols = ((hi(0) - origin[0]) / s).ceil() as usize + 1;
-    let rows = ((hi(1) - origin[1]) / s).ceil() as usize + 1;
-    if rows.saturating_mul(cols) > crate::ground::MAX_SAMPLES {
-        return Err(err(format!("{cols} x {rows} samples of {s} m: too many")));
+    let (fc, fr) = (
+        ((hi(0) - origin[0]) / s).ceil(),
+        ((hi(1) - origin[1]) / s).ceil(),
+    );
+    if !(fc.is_finite() && fr.is_finite())
+        || (fc + 1.0) * (fr + 1.0) > crate::ground::MAX_SAMPLES as f64
+    {
+        return Err(err(format!("{fc} x {fr} cells of {s} m: too many")));
     }
+    let (cols, rows) = (fc as usize + 1, fr as usize + 1);
     let bins = Bins::new(&pts, origin, s, rows, cols);
     let mut heights: Vec<f64> = (0..rows * cols).map(|i| bins.estimate(i)).collect();
     let rings = fill_holes(&mut heights, rows, cols)?;

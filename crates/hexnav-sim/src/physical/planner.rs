@@ -234,7 +234,15 @@ impl Planner {
                 in_flight.pop_front();
                 match rx.recv() {
                     Ok(a) => out.push(a),
-                    Err(_) => in_flight.clear(),
+                    // The thread is gone: it panicked. So does the run.
+                    Err(_) => {
+                        if let Planner::Thread { handle, .. } = self {
+                            if let Some(Err(panic)) = handle.take().map(|h| h.join()) {
+                                std::panic::resume_unwind(panic);
+                            }
+                        }
+                        panic!("the planning thread stopped");
+                    }
                 }
             }
         }
