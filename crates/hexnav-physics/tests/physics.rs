@@ -134,11 +134,11 @@ fn at_riser(gait: usize, height: f64) -> (bool, f64, Option<Fall>) {
 fn a_riser_within_the_feet_reach_is_climbed_and_one_beyond_is_not() {
     // Step height 0.1 m (gait 2) and 0.3 m (gait 0): a riser within the
     // foot's reach is climbed (the whole body ends up on top), one beyond
-    // it is not. The reach is more than the lift: a foot that stubs comes
-    // down in front, the body rises over its footholds, and the next lift
-    // starts higher (the sweep in the README: the 0.1 m step climbs up to
-    // 0.20 m, not 0.22 m; the 0.3 m step up to 0.30 m, not 0.32 m).
-    for (gait, below, above) in [(2, 0.14, 0.26), (0, 0.24, 0.36)] {
+    // it is not. The reach is the lift and a little more (the 2 cm ball
+    // rides over an edge near its centre's height): in the README's sweep
+    // the 0.1 m step climbs 0.14 m and not 0.16 m, the 0.3 m step 0.28 m;
+    // 0.30 and 0.32 m tip it over, 0.34 m and more stop it.
+    for (gait, below, above) in [(2, 0.12, 0.18), (0, 0.24, 0.36)] {
         let (on_top, rise, fall) = at_riser(gait, below);
         assert!(
             on_top && (rise - below).abs() < 0.05 && fall.is_none(),

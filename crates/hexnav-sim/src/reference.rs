@@ -41,13 +41,13 @@ pub struct Abilities {
 
 impl Default for Abilities {
     /// The default robot, measured in the physics world's riser and slope
-    /// sweeps: climbs 0.30 m risers with the slow gait (not 0.32 m), walks
-    /// 20 deg slopes at 80% of its commanded pace and 30 deg at 40% (25 deg
+    /// sweeps: climbs 0.28 m risers with the slow gait (0.30 m tips it), walks
+    /// 20 deg slopes at 67% of its commanded pace and 30 deg at 47% (25 deg
     /// taken as its limit), and is 0.40 m from its centre to its feet's
     /// outer reach sideways.
     fn default() -> Self {
         Self {
-            max_step_m: 0.30,
+            max_step_m: 0.28,
             max_slope_deg: 25.0,
             clearance_m: 0.4,
         }
