@@ -254,7 +254,23 @@ impl PhysicalSim {
             let messages = self.step();
             sink(self, messages);
         }
+        let rest = self.finish();
+        sink(self, rest);
         self.summary()
+    }
+
+    /// After the end: the clouds the planning thread still had (published
+    /// before the end, as on one thread), and its last answers counted.
+    /// What the Navigator answered after the end is not released, on one
+    /// thread or two.
+    pub fn finish(&mut self) -> Vec<Stamped> {
+        let mut out = Vec::new();
+        for a in self.planner.due(u64::MAX) {
+            let mut a = a;
+            a.outputs.clear();
+            self.accept(a, &mut out);
+        }
+        out
     }
 
     fn first_messages(&mut self, out: &mut Vec<Stamped>) {

@@ -9,7 +9,25 @@ fn model() -> CapabilityModel {
     CapabilityModel::from_safetensors(&std::fs::read(path).unwrap()).unwrap()
 }
 
-/// Every message of the first `seconds` of a run: (log time, kind).
+fn bytes(m: &SimMessage) -> Vec<u8> {
+    use hexnav_msgs::encode;
+    match m {
+        SimMessage::Cloud(c) => encode(c),
+        SimMessage::Odometry(o) | SimMessage::GroundTruth(o) => encode(o.as_ref()),
+        SimMessage::Tf(t) | SimMessage::TfStatic(t) => encode(t),
+        SimMessage::Goal(g) => encode(g),
+        SimMessage::JointState(j) => encode(j.as_ref()),
+        SimMessage::FootContacts(c) => encode(c),
+        SimMessage::Nav(Output::GaitPlan(p)) => encode(p),
+        SimMessage::Nav(Output::Path(p)) => encode(p),
+        SimMessage::Nav(Output::HeightMap(p)) => encode(p),
+        SimMessage::Nav(Output::Status(p)) => encode(p),
+        SimMessage::Nav(_) => Vec::new(),
+    }
+}
+
+/// Every message of the first `seconds` of a run: (log time, its kind and
+/// bytes).
 fn run(params: PhysicalParams, seconds: f64) -> (Vec<(u64, String)>, PhysicalSummary) {
     let scene = Scene::generate(Family::Hills, 3).unwrap();
     let mut nav = Params::default();
@@ -17,14 +35,18 @@ fn run(params: PhysicalParams, seconds: f64) -> (Vec<(u64, String)>, PhysicalSum
     let mut sim = PhysicalSim::new(scene, params, nav, model(), 3).unwrap();
     let mut log = Vec::new();
     while sim.time_s() < seconds && sim.outcome().is_none() {
-        for m in sim.step() {
+        let mut messages = sim.step();
+        if sim.time_s() >= seconds {
+            messages.extend(sim.finish());
+        }
+        for m in messages {
             let kind = match &m.message {
                 SimMessage::Nav(Output::GaitPlan(p)) => format!("plan {:?}", p.commands),
-                SimMessage::Cloud(c) => format!("cloud {}", c.width),
-                SimMessage::Odometry(o) => format!("odom {:.6}", o.pose.pose.position.x),
+                SimMessage::Cloud(_) => "cloud".to_string(),
                 other => format!("{:?}", std::mem::discriminant(other)),
             };
-            log.push((m.log_time_ns, kind));
+            // Every message whole, as it goes into a bag.
+            log.push((m.log_time_ns, format!("{kind} {:x?}", bytes(&m.message))));
         }
     }
     (log, sim.summary())
@@ -45,11 +67,9 @@ fn the_planning_thread_gives_the_same_run() {
         inline.0.iter().any(|(_, k)| k.starts_with("plan")),
         "no plan in 4 s"
     );
-    // The planning thread hands back each cloud with its answer: the same
-    // messages at the same log times, in a different order within a step.
-    // (The last answers are still on their way when the runs stop.)
+    // The planning thread hands back each cloud with its answer, a latency
+    // later: the same messages at the same log times, in another order.
     let sorted = |mut v: Vec<(u64, String)>| {
-        v.retain(|(t, _)| *t < START_NS + 3_500_000_000);
         v.sort();
         v
     };
