@@ -511,13 +511,14 @@ pub(super) fn route_check(
             )));
         }
     }
-    let dist = w.distances(start).expect("the start is walkable");
+    let unwalkable = || PhysicsError::Scene("the start or goal is off the field".into());
+    let dist = w.distances(start).ok_or_else(unwalkable)?;
     if w.reaches_border(&dist) {
         return Err(PhysicsError::Scene(
             "the walls leak: the field's border is reachable from the start".into(),
         ));
     }
-    let g = w.index(goal).expect("the goal is on the field");
+    let g = w.index(goal).ok_or_else(unwalkable)?;
     if !dist[g].is_finite() {
         return Err(PhysicsError::Scene(format!(
             "no walkable route from ({:.2}, {:.2}) to ({:.2}, {:.2})",

@@ -470,7 +470,10 @@ fn ends(
     for _ in 0..40 {
         let s = candidates[rng.random_range(0..candidates.len())];
         let from = w.position(s);
-        let dist = w.distances(from).expect("candidates are walkable");
+        // Candidates are walkable; a point off the field is skipped all the same.
+        let Some(dist) = w.distances(from) else {
+            continue;
+        };
         let apart = |i: usize| {
             let p = w.position(i);
             (p[0] - from[0]).hypot(p[1] - from[1])
