@@ -200,12 +200,7 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
         sim.run(sink)
     };
     bar.finish_and_clear();
-    if let Some(e) = failed {
-        return Err(anyhow::Error::new(e).context(format!("writing {}", out.display())));
-    }
-    writer
-        .finish()
-        .with_context(|| format!("finishing {}", out.display()))?;
+    finish_bag(writer, failed, &out)?;
     let png = args
         .png
         .clone()
@@ -275,6 +270,21 @@ pub fn output_bag(args: &SimArgs, name: &str) -> anyhow::Result<(PathBuf, BagWri
     let writer = BagWriter::create(&out, &WriteOptions::default())
         .with_context(|| format!("creating {}", out.display()))?;
     Ok((out, writer))
+}
+
+/// Closes a run's bag, or says why a message of it could not be written.
+pub fn finish_bag(
+    writer: BagWriter,
+    failed: Option<hexnav::bag::BagError>,
+    out: &Path,
+) -> anyhow::Result<()> {
+    if let Some(e) = failed {
+        return Err(anyhow::Error::new(e).context(format!("writing {}", out.display())));
+    }
+    writer
+        .finish()
+        .with_context(|| format!("finishing {}", out.display()))?;
+    Ok(())
 }
 
 /// The lidar flags (`--lidar-azimuth-step-deg`, `--lidar-rate-hz`,

@@ -64,12 +64,7 @@ pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
     };
     let mut summary = sim.run(sink);
     bar.finish_and_clear();
-    if let Some(e) = failed {
-        return Err(anyhow::Error::new(e).context(format!("writing {}", out.display())));
-    }
-    writer
-        .finish()
-        .with_context(|| format!("finishing {}", out.display()))?;
+    super::sim::finish_bag(writer, failed, &out)?;
     summary.wall_s = wall.elapsed().as_secs_f64();
     let png = args
         .png

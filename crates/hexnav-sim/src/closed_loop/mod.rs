@@ -478,9 +478,15 @@ fn odometry_message(
     let (c, s) = (yaw.cos(), yaw.sin());
     m.twist.twist.linear.x = c * velocity.0 + s * velocity.1;
     m.twist.twist.linear.y = -s * velocity.0 + c * velocity.1;
+    set_covariances(&mut m);
+    m
+}
+
+/// The simulators' odometry covariances: 1e-4 on the pose's diagonal, 1e-3
+/// on the twist's.
+pub(crate) fn set_covariances(m: &mut Odometry) {
     for i in [0, 7, 14, 21, 28, 35] {
         m.pose.covariance[i] = 1e-4;
         m.twist.covariance[i] = 1e-3;
     }
-    m
 }

@@ -86,10 +86,7 @@ pub fn odometry(
     m.twist.twist.linear.x = v.x;
     m.twist.twist.linear.y = v.y;
     m.twist.twist.linear.z = v.z;
-    for i in [0, 7, 14, 21, 28, 35] {
-        m.pose.covariance[i] = 1e-4;
-        m.twist.covariance[i] = 1e-3;
-    }
+    crate::closed_loop::set_covariances(&mut m);
     m
 }
 
