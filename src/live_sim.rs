@@ -1,7 +1,8 @@
-//! `hexnav sim --live`: the simulator as a stand-in robot over DDS. It
-//! publishes the simulated lidar, odometry, TF, the goal, `/clock` and the
-//! true pose in real time, and walks the gait plans a `hexnav run` (or any
-//! node speaking `hexnav_msgs/GaitPlan`) publishes back.
+//! `hexnav sim --family F --live`: the physics world as a stand-in robot
+//! over DDS. It publishes the simulated lidar, odometry, TF (the legs'
+//! links too), `/joint_states`, the feet's contacts, the goal, `/clock` and
+//! the true pose in real time, and walks the gait plans a `hexnav run` (or
+//! any node speaking `hexnav_msgs/GaitPlan`) publishes back.
 
 use std::time::{Duration, Instant};
 
@@ -13,12 +14,15 @@ use crate::msgs::geometry_msgs::PoseStamped;
 use crate::msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
 use crate::msgs::nav_msgs::{Odometry, Path};
 use crate::msgs::rosgraph_msgs::Clock;
-use crate::msgs::sensor_msgs::PointCloud2;
+use crate::msgs::sensor_msgs::{JointState, PointCloud2};
+use crate::msgs::std_msgs::Float32MultiArray;
 use crate::msgs::tf2_msgs::TFMessage;
 use crate::nav::navigator::Output;
 use crate::nav::params::Topics;
 use crate::ros::dds;
-use crate::sim::closed_loop::{Sim, SimMessage, SimSummary, Stamped};
+use crate::sim::closed_loop::{SimMessage, Stamped};
+use crate::sim::physical::{PhysicalSim, PhysicalSummary};
+use crate::sim::record::{FOOT_CONTACTS_TOPIC, JOINT_STATES_TOPIC};
 
 /// The true pose topic (`nav_msgs/Odometry` in the world frame).
 pub const GROUND_TRUTH_TOPIC: &str = "/sim/ground_truth";
@@ -31,6 +35,8 @@ struct Wire {
     goal: Publisher<PoseStamped>,
     truth: Publisher<Odometry>,
     clock: Publisher<Clock>,
+    joints: Publisher<JointState>,
+    feet: Publisher<Float32MultiArray>,
     gait: Subscription<GaitPlan>,
     path: Subscription<Path>,
     status: Subscription<NavigatorStatus>,
@@ -47,6 +53,8 @@ impl Wire {
             goal: dds::publisher(node, &t.goal, &dds::latched(1))?,
             truth: dds::publisher(node, GROUND_TRUTH_TOPIC, &dds::reliable(10))?,
             clock: dds::publisher(node, "/clock", &dds::best_effort(1))?,
+            joints: dds::publisher(node, JOINT_STATES_TOPIC, &dds::reliable(10))?,
+            feet: dds::publisher(node, FOOT_CONTACTS_TOPIC, &dds::reliable(10))?,
             gait: dds::subscription(node, &t.gait_plan, &dds::latched(10))?,
             path: dds::subscription(node, &t.path, &dds::latched(10))?,
             status: dds::subscription(node, &t.status, &dds::reliable(100))?,
@@ -62,7 +70,9 @@ impl Wire {
             SimMessage::TfStatic(t) => self.tf_static.publish(t.clone()).is_ok(),
             SimMessage::Goal(g) => self.goal.publish(g.clone()).is_ok(),
             SimMessage::GroundTruth(o) => self.truth.publish((**o).clone()).is_ok(),
-            SimMessage::Nav(_) | SimMessage::JointState(_) | SimMessage::FootContacts(_) => true,
+            SimMessage::JointState(j) => self.joints.publish((**j).clone()).is_ok(),
+            SimMessage::FootContacts(f) => self.feet.publish(f.clone()).is_ok(),
+            SimMessage::Nav(_) => true,
         };
         if !ok {
             tracing::debug!("a simulated message was not sent");
@@ -70,44 +80,40 @@ impl Wire {
     }
 
     /// What the node published since the last call, handed to the robot.
-    fn take(&self, sim: &mut Sim, log_time_ns: u64, out: &mut Vec<Stamped>) {
+    fn take(&self, sim: &mut PhysicalSim, log_time_ns: u64, out: &mut Vec<Stamped>) {
+        let mut came = Vec::new();
         while let Ok(Some((plan, _))) = self.gait.take() {
-            sim.set_plan(&plan);
-            out.push(Stamped {
-                log_time_ns,
-                message: SimMessage::Nav(Output::GaitPlan(plan)),
-            });
+            came.push(Output::GaitPlan(plan));
         }
         while let Ok(Some((path, _))) = self.path.take() {
-            sim.set_path(&path);
-            out.push(Stamped {
-                log_time_ns,
-                message: SimMessage::Nav(Output::Path(path)),
-            });
+            came.push(Output::Path(path));
         }
         while let Ok(Some((status, _))) = self.status.take() {
-            sim.set_status(&status);
+            came.push(Output::Status(status));
+        }
+        for o in came {
+            sim.deliver(&o);
             out.push(Stamped {
                 log_time_ns,
-                message: SimMessage::Nav(Output::Status(status)),
+                message: SimMessage::Nav(o),
             });
         }
     }
 }
 
-/// Runs `sim` (made with [`Sim::new_external`]) in real time times `rate`
+/// Runs `sim` (made with [`PhysicalSim::new_external`]) in real time times `rate`
 /// over DDS on `node`, until it ends or `shutdown` completes. Waits first
 /// for a subscriber on the points topic (the node), up to `wait`. Each
-/// odometry period's messages, and what came back, go to `sink`.
+/// physics step's messages, and what came back during it, go to `sink`.
 pub async fn run(
-    sim: &mut Sim,
+    sim: &mut PhysicalSim,
     node: &mut Node,
     topics: &Topics,
     rate: f64,
     wait: Duration,
-    mut sink: impl FnMut(&Sim, Vec<Stamped>),
+    mut sink: impl FnMut(&PhysicalSim, Vec<Stamped>),
     shutdown: impl std::future::Future<Output = ()>,
-) -> anyhow::Result<SimSummary> {
+) -> anyhow::Result<PhysicalSummary> {
     if !(rate.is_finite() && rate > 0.0) {
         anyhow::bail!("the real-time factor must be positive, not {rate}");
     }
@@ -131,10 +137,8 @@ pub async fn run(
     tokio::time::sleep(Duration::from_millis(500)).await;
     let started = Instant::now();
     let start_sim_s = sim.time_s();
-    loop {
-        if sim.outcome().is_some() {
-            break;
-        }
+    let mut log_time = 0;
+    while sim.outcome().is_none() {
         let due = Duration::from_secs_f64((sim.time_s() - start_sim_s) / rate);
         if let Some(wait) = due.checked_sub(started.elapsed()) {
             tokio::select! {
@@ -143,7 +147,7 @@ pub async fn run(
             }
         }
         let mut messages = sim.step();
-        let log_time = messages.last().map_or(0, |m| m.log_time_ns);
+        log_time = messages.last().map_or(log_time, |m| m.log_time_ns);
         if let Some(first) = messages.first() {
             let _ = wire.clock.publish(Clock {
                 clock: Time::from_nanos(first.log_time_ns),

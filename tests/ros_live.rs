@@ -1,7 +1,8 @@
 //! The live node over DDS, on loopback only: a bag played by `hexnav play`
 //! into `hexnav run` (separate processes) gives the plans `hexnav replay`
 //! gives; malformed CDR on every input topic is counted and skipped while
-//! the node keeps planning; stopped odometry gives a stop and "stale input".
+//! the node keeps planning; stopped odometry gives a stop and "stale input";
+//! the physics world, as the robot over DDS, is walked to its goal.
 //!
 //! Every participant is on 127.0.0.1 (`--localhost-only`,
 //! `Domain::loopback`), each test on its own domain id.
@@ -407,19 +408,21 @@ fn the_simulator_is_the_robot_for_a_node_over_dds() {
             "run",
             "--localhost-only",
             "--duration",
-            "40",
+            "60",
             "--ros-args",
             "-p",
             "use_sim_time:=true",
+            "-p",
+            "planner.base_height_m:=0.36",
         ],
     );
     let dir = scratch("sim-live");
-    let out = dir.join("narrow");
+    let out = dir.join("hills");
     let sim = Command::new(env!("CARGO_BIN_EXE_hexnav"))
         .args([
             "sim",
-            "--world",
-            "narrow",
+            "--family",
+            "hills",
             "--live",
             "--localhost-only",
             "--rate",
@@ -445,7 +448,7 @@ fn the_simulator_is_the_robot_for_a_node_over_dds() {
     assert!(sim.status.success(), "{said}");
     let summary: serde_json::Value =
         serde_json::from_str(String::from_utf8_lossy(&sim.stdout).trim()).unwrap();
-    assert_eq!(summary["reached"], true, "{summary}");
+    assert_eq!(summary["outcome"], "reached", "{summary}");
     assert!(
         stopped.success(),
         "the node did not stop cleanly on SIGTERM"
@@ -453,6 +456,13 @@ fn the_simulator_is_the_robot_for_a_node_over_dds() {
     // The recording holds what came back over DDS.
     let plans: Vec<GaitPlan> = read_all(&out, "/hexnav/gait_plan");
     assert!(plans.iter().any(|p| !p.commands.is_empty()));
+    // And the robot's joints, which went out over DDS too.
+    let joints: Vec<hexnav::msgs::sensor_msgs::JointState> = read_all(&out, "/joint_states");
+    assert!(
+        joints.iter().any(|j| j.name.len() == 18),
+        "{}",
+        joints.len()
+    );
     let _ = std::fs::remove_dir_all(dir);
 }
 

@@ -21,21 +21,26 @@ use super::{emit, CliError};
 /// working directory: beside a checkout run from its root; else `--map`).
 const REAL_MAP_PCD: &str = "../shared/data/hdl_localization_map2.pcd";
 
-/// Run a world in closed loop: lidar, odometry, the Navigator and the hexapod.
+/// Run a world in closed loop: lidar, odometry, the Navigator and a hexapod.
 ///
-/// The simulated robot walks the Navigator's triangle-gait commands cycle by
-/// cycle; its true capability is the core's hexapod environment (a cycle
-/// across a step higher than the gait can climb stalls). Everything is
-/// recorded to a rosbag2 bag: /points, /odom, /tf, /tf_static, /goal_pose,
-/// hexnav's /hexnav/* outputs and the true pose on /sim/ground_truth (replay
-/// it with `hexnav replay`, open it in Foxglove). Also writes a PNG of the
-/// true trajectory over the terrain with the last plan.
+/// Two tiers. `--family F` is the physics world: continuous terrain laid
+/// out by --seed, its grid lined up with nothing the planner uses, walked
+/// by a rapier hexapod under a triangle-gait controller, so what the robot
+/// can climb comes from its legs meeting the ground; the lidar is cast from
+/// the moving body and odometry drifts. `--world W` is the fast tier:
+/// 0.2 m blocks on the planner's grid, the core's climb rule as the robot's
+/// capability, a tripod cycle a tick.
 ///
-/// Worlds: stairs, uneven, u_turn, narrow, left_turn, random (seeded),
-/// real_map (the lidar map in ../shared/data, or --map FILE.pcd).
+/// Everything is recorded to a rosbag2 bag: /points, /odom, /tf, /tf_static,
+/// /goal_pose, hexnav's /hexnav/* outputs, the true pose on
+/// /sim/ground_truth and (physics) /joint_states and /sim/foot_contacts,
+/// so RViz and Foxglove draw the robot from ros/hexnav_description. Replay
+/// it with `hexnav replay`. Also writes a PNG of the true trajectory over
+/// the terrain with the last plan. With `--live` the physics world is the
+/// robot for a `hexnav run` over DDS instead.
 ///
 /// Exit status: 0 goal reached, 1 error, 2 bad command line, 3 bad map file,
-/// 4 not reached (time limit, or no path: the robot was stopped).
+/// 4 not reached (time limit, no path, fell, or reached the wrong place).
 #[derive(Debug, Args)]
 #[command(group(clap::ArgGroup::new("which").required(true).args(["world", "family"])))]
 pub struct SimArgs {
@@ -99,8 +104,9 @@ pub struct SimArgs {
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
-    /// Be the robot for a `hexnav run` over DDS instead of running a
-    /// Navigator inside: publish the lidar, odometry, TF, the goal, /clock and
+    /// With --family: be the robot for a `hexnav run` over DDS instead of
+    /// running a Navigator inside: publish the lidar, odometry, TF (the
+    /// legs' too), /joint_states, /sim/foot_contacts, the goal, /clock and
     /// /sim/ground_truth in real time and walk the gait plans it publishes
     /// (ROS_DOMAIN_ID and ROS_LOCALHOST_ONLY as the node reads them).
     #[arg(long)]
@@ -166,6 +172,13 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     if args.family.is_some() {
         return super::sim_physical::run(&args, quiet);
     }
+    if args.live {
+        return Err(CliError::Usage(
+            "--live is the physics world's (--family F): the block world runs its Navigator in-process"
+                .into(),
+        )
+        .into());
+    }
     let wall = Instant::now();
     let world = world(&args)?;
     let params = load_params(args.params.as_deref(), &args.overrides)?;
@@ -194,11 +207,7 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
             }
         }
     };
-    let summary = if args.live {
-        live(&args, &mut sim, &topics, sink)?
-    } else {
-        sim.run(sink)
-    };
+    let summary = sim.run(sink);
     bar.finish_and_clear();
     finish_bag(writer, failed, &out)?;
     let png = args
@@ -220,8 +229,7 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     outcome(&summary)
 }
 
-/// The simulator for `world`, with the bundled (or configured) module
-/// unless the Navigator runs outside (`--live`).
+/// The simulator for `world`, with the bundled (or configured) module.
 fn build(args: &SimArgs, world: World, params: hexnav::nav::params::Params) -> anyhow::Result<Sim> {
     if (params.grid.resolution_m - world.terrain.resolution()).abs() > 1e-9 {
         return Err(CliError::Usage(format!(
@@ -231,13 +239,8 @@ fn build(args: &SimArgs, world: World, params: hexnav::nav::params::Params) -> a
         .into());
     }
     let sim_params = sim_params(args);
-    let built = if args.live {
-        Sim::new_external(world, sim_params, params, args.seed)
-    } else {
-        let model = load_hexapod_model(&params)?.1;
-        Sim::new(world, sim_params, params, model, args.seed)
-    };
-    match built {
+    let model = load_hexapod_model(&params)?.1;
+    match Sim::new(world, sim_params, params, model, args.seed) {
         Ok(sim) => Ok(sim),
         // The weights error itself, so that its kind decides the exit code.
         Err(SimError::Capability(e)) => Err(e.into()),
@@ -343,63 +346,6 @@ fn write_picture(sim: &Sim, summary: &SimSummary, png: &Path) -> anyhow::Result<
         .with_context(|| format!("writing {}", png.display()))
 }
 
-/// Without the `node` feature there is no DDS to be a robot on.
-#[cfg(not(feature = "node"))]
-fn live(
-    _args: &SimArgs,
-    _sim: &mut Sim,
-    _topics: &hexnav::nav::params::Topics,
-    _sink: impl FnMut(&Sim, Vec<hexnav::sim::closed_loop::Stamped>),
-) -> anyhow::Result<SimSummary> {
-    Err(CliError::Usage("--live needs a hexnav built with the `node` feature".into()).into())
-}
-
-/// Runs the simulator as a robot over DDS until it ends or Ctrl-C.
-#[cfg(feature = "node")]
-fn live(
-    args: &SimArgs,
-    sim: &mut Sim,
-    topics: &hexnav::nav::params::Topics,
-    sink: impl FnMut(&Sim, Vec<hexnav::sim::closed_loop::Stamped>),
-) -> anyhow::Result<SimSummary> {
-    if !(args.rate.is_finite() && args.rate > 0.0) {
-        return Err(CliError::Usage(format!("--rate must be > 0, not {}", args.rate)).into());
-    }
-    if !(args.wait.is_finite() && args.wait >= 0.0) {
-        return Err(CliError::Usage(format!("--wait must be >= 0, not {}", args.wait)).into());
-    }
-    let domain = hexnav::ros::dds::Domain::from_env(args.localhost_only)
-        .map_err(|e| CliError::Usage(e.to_string()))?;
-    let runtime = hexnav::ros::dds::runtime()?;
-    let summary = runtime.block_on(async {
-        let mut node =
-            hexnav::ros::dds::node(domain, "/", "hexnav_sim", ros2_client::NodeOptions::new())?;
-        let spinning = hexnav::ros::dds::Spinning::start(&mut node)?;
-        tracing::info!(
-            "simulated robot on domain {}: waiting for a node on {}",
-            domain.id,
-            topics.points
-        );
-        let result = hexnav::live_sim::run(
-            sim,
-            &mut node,
-            topics,
-            args.rate,
-            std::time::Duration::from_secs_f64(args.wait),
-            sink,
-            async {
-                let _ = tokio::signal::ctrl_c().await;
-            },
-        )
-        .await;
-        spinning.stop(&node).await;
-        drop(node);
-        result
-    })?;
-    runtime.shutdown_timeout(std::time::Duration::from_secs(2));
-    Ok(summary)
-}
-
 fn print_summary(s: &SimSummary, wall_s: f64, out: &std::path::Path) -> anyhow::Result<()> {
     let outcome = match s.outcome {
         Some(Outcome::Reached) => "reached".to_string(),
@@ -430,14 +376,10 @@ fn print_summary(s: &SimSummary, wall_s: f64, out: &std::path::Path) -> anyhow::
         "walked     {:.2} m in {} tripod cycles (best path: {best}), {} stalled ({} slipped)",
         s.robot.distance_m, s.robot.cycles, s.robot.stalls, s.robot.slips
     ))?;
-    if s.clouds > 0 {
-        emit(&format!(
-            "planning   {} plans, {} path updates, {} clouds",
-            s.replans, s.follows, s.clouds
-        ))?;
-    } else {
-        emit("planning   by the node over DDS (see its own summary)")?;
-    }
+    emit(&format!(
+        "planning   {} plans, {} path updates, {} clouds",
+        s.replans, s.follows, s.clouds
+    ))?;
     emit(&format!("recorded   {}", out.display()))?;
     Ok(())
 }

@@ -19,12 +19,10 @@ use super::{emit, CliError};
 
 /// Runs one physics world.
 pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
-    if args.live || args.goal.is_some() || args.map.is_some() {
-        return Err(CliError::Usage(
-            "--family runs the physics world in-process: --live, --goal and --map are for --world"
-                .into(),
-        )
-        .into());
+    if args.goal.is_some() || args.map.is_some() {
+        return Err(
+            CliError::Usage("--goal and --map are the block world's (--world)".into()).into(),
+        );
     }
     let wall = Instant::now();
     let family = args.family.clone().unwrap_or_default();
@@ -37,11 +35,17 @@ pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
     }
     let mut nav = load_params(args.params.as_deref(), &args.overrides)?;
     let topics = nav.topics.in_root_namespace();
-    let model = load_hexapod_model(&nav)?.1;
     let params = physical_params(args);
     describe_robot(&mut nav, &params);
+    let base_height_m = nav.planner.base_height_m;
     let limit = scene.time_limit_s;
-    let mut sim = match PhysicalSim::new(scene.clone(), params, nav, model, args.seed) {
+    let built = if args.live {
+        PhysicalSim::new_external(scene.clone(), params, nav, args.seed)
+    } else {
+        let model = load_hexapod_model(&nav)?.1;
+        PhysicalSim::new(scene.clone(), params, nav, model, args.seed)
+    };
+    let mut sim = match built {
         Ok(sim) => sim,
         // The weights error itself, so that its kind decides the exit code.
         Err(hexnav::sim::SimError::Capability(e)) => return Err(e.into()),
@@ -62,7 +66,11 @@ pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
             }
         }
     };
-    let mut summary = sim.run(sink);
+    let mut summary = if args.live {
+        live(args, &mut sim, &topics, base_height_m, sink)?
+    } else {
+        sim.run(sink)
+    };
     bar.finish_and_clear();
     super::sim::finish_bag(writer, failed, &out)?;
     summary.wall_s = wall.elapsed().as_secs_f64();
@@ -84,6 +92,68 @@ pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
         print_summary(&summary, &out)?;
     }
     exit(&summary)
+}
+
+/// Without the `node` feature there is no DDS to be a robot on.
+#[cfg(not(feature = "node"))]
+fn live(
+    _args: &SimArgs,
+    _sim: &mut PhysicalSim,
+    _topics: &hexnav::nav::params::Topics,
+    _base_height_m: f64,
+    _sink: impl FnMut(&PhysicalSim, Vec<Stamped>),
+) -> anyhow::Result<PhysicalSummary> {
+    Err(CliError::Usage("--live needs a hexnav built with the `node` feature".into()).into())
+}
+
+/// Runs the simulator as a robot over DDS until it ends or Ctrl-C. The
+/// node must know how high this robot's base stands (`base_height_m`).
+#[cfg(feature = "node")]
+fn live(
+    args: &SimArgs,
+    sim: &mut PhysicalSim,
+    topics: &hexnav::nav::params::Topics,
+    base_height_m: f64,
+    sink: impl FnMut(&PhysicalSim, Vec<Stamped>),
+) -> anyhow::Result<PhysicalSummary> {
+    if !(args.rate.is_finite() && args.rate > 0.0) {
+        return Err(CliError::Usage(format!("--rate must be > 0, not {}", args.rate)).into());
+    }
+    if !(args.wait.is_finite() && args.wait >= 0.0) {
+        return Err(CliError::Usage(format!("--wait must be >= 0, not {}", args.wait)).into());
+    }
+    let domain = hexnav::ros::dds::Domain::from_env(args.localhost_only)
+        .map_err(|e| CliError::Usage(e.to_string()))?;
+    let runtime = hexnav::ros::dds::runtime()?;
+    let summary = runtime.block_on(async {
+        let mut node =
+            hexnav::ros::dds::node(domain, "/", "hexnav_sim", ros2_client::NodeOptions::new())?;
+        let spinning = hexnav::ros::dds::Spinning::start(&mut node)?;
+        tracing::info!(
+            "simulated robot on domain {}: waiting for a node on {} \
+             (this robot's base stands {base_height_m:.2} m high: \
+             `hexnav run -p planner.base_height_m:={base_height_m:.2}`)",
+            domain.id,
+            topics.points
+        );
+        let result = hexnav::live_sim::run(
+            sim,
+            &mut node,
+            topics,
+            args.rate,
+            std::time::Duration::from_secs_f64(args.wait),
+            sink,
+            async {
+                let _ = tokio::signal::ctrl_c().await;
+            },
+        )
+        .await;
+        spinning.stop(&node).await;
+        drop(node);
+        result
+    })?;
+    runtime.shutdown_timeout(std::time::Duration::from_secs(2));
+    Ok(summary)
 }
 
 /// The physics world's parameters from the command line.
@@ -137,10 +207,17 @@ fn print_summary(s: &PhysicalSummary, out: &std::path::Path) -> anyhow::Result<(
         s.contacts.body_collisions,
         s.contacts.max_tilt_rad.to_degrees()
     ))?;
-    emit(&format!(
-        "planning   {} plans, {} stalls, {} clouds; {}",
-        s.replans, s.stalls, s.clouds, s.final_reason
-    ))?;
+    if s.clouds > 0 {
+        emit(&format!(
+            "planning   {} plans, {} stalls, {} clouds; {}",
+            s.replans, s.stalls, s.clouds, s.final_reason
+        ))?;
+    } else {
+        emit(&format!(
+            "planning   by the node over DDS (see its own summary); {}",
+            s.final_reason
+        ))?;
+    }
     emit(&format!("recorded   {}", out.display()))?;
     Ok(())
 }

@@ -23,8 +23,8 @@ use super::world::World;
 use hexnav_core::capability::CapabilityModel;
 use hexnav_msgs::builtin_interfaces::Time;
 use hexnav_msgs::geometry_msgs::{PoseStamped, TransformStamped};
-use hexnav_msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
-use hexnav_msgs::nav_msgs::{Odometry, Path};
+use hexnav_msgs::hexnav_msgs::NavigatorStatus;
+use hexnav_msgs::nav_msgs::Odometry;
 use hexnav_msgs::sensor_msgs::PointCloud2;
 use hexnav_msgs::std_msgs::Header;
 use hexnav_msgs::tf2_msgs::TFMessage;
@@ -52,8 +52,8 @@ pub struct Sim {
     world: World,
     params: SimParams,
     seed: u64,
-    /// The Navigator in the loop; `None` when it is outside (over DDS).
-    nav: Option<Navigator>,
+    /// The Navigator in the loop.
+    nav: Navigator,
     robot: Hexapod,
     lidar: Lidar,
     caster: Raycaster,
@@ -85,28 +85,14 @@ impl Sim {
         model: CapabilityModel,
         seed: u64,
     ) -> Result<Self, SimError> {
-        Self::build(world, params, nav_params, Some(model), seed)
-    }
-
-    /// A run whose Navigator is outside the simulator (`hexnav sim --live`:
-    /// a `hexnav run` over DDS). [`step`](Self::step) returns the sensor
-    /// messages; the caller hands back what the node publishes with
-    /// [`set_plan`](Self::set_plan) and [`set_status`](Self::set_status).
-    /// `nav_params` give the frames and the lidar mounting.
-    pub fn new_external(
-        world: World,
-        params: SimParams,
-        nav_params: Params,
-        seed: u64,
-    ) -> Result<Self, SimError> {
-        Self::build(world, params, nav_params, None, seed)
+        Self::build(world, params, nav_params, model, seed)
     }
 
     fn build(
         world: World,
         params: SimParams,
         nav_params: Params,
-        model: Option<CapabilityModel>,
+        model: CapabilityModel,
         seed: u64,
     ) -> Result<Self, SimError> {
         world.validate()?;
@@ -139,10 +125,7 @@ impl Sim {
             nav_params.frames.base.clone(),
             LIDAR_FRAME.to_string(),
         );
-        let nav = match model {
-            Some(model) => Some(Navigator::new(nav_params, model)?),
-            None => None,
-        };
+        let nav = Navigator::new(nav_params, model)?;
         let start = Pose2 {
             x: world.start.0,
             y: world.start.1,
@@ -184,39 +167,9 @@ impl Sim {
         &self.world
     }
 
-    /// The Navigator in the loop (`None` for an external one).
-    pub fn navigator(&self) -> Option<&Navigator> {
-        self.nav.as_ref()
-    }
-
-    /// A gait plan from an external Navigator: the robot walks it from now.
-    pub fn set_plan(&mut self, plan: &GaitPlan) {
-        self.robot.set_plan(plan);
-    }
-
-    /// A path from an external Navigator (for the picture).
-    pub fn set_path(&mut self, path: &Path) {
-        self.last_path = path
-            .poses
-            .iter()
-            .map(|p| (p.pose.position.x, p.pose.position.y))
-            .collect();
-    }
-
-    /// A status from an external Navigator: "reached" and "no path" end the
-    /// run as the Navigator's own would.
-    pub fn set_status(&mut self, status: &NavigatorStatus) {
-        self.last_status = Some(status.clone());
-    }
-
-    fn nav_state(&self) -> u8 {
-        match &self.nav {
-            Some(n) => n.state(),
-            None => self
-                .last_status
-                .as_ref()
-                .map_or(NavigatorStatus::IDLE, |s| s.state),
-        }
+    /// The Navigator in the loop.
+    pub fn navigator(&self) -> &Navigator {
+        &self.nav
     }
 
     /// How the run ended, once it has.
@@ -248,7 +201,7 @@ impl Sim {
     pub fn summary(&self) -> SimSummary {
         let t = self.time_s();
         let p = self.robot.pose_at(t);
-        let counters = self.nav.as_ref().map(|n| n.counters()).unwrap_or_default();
+        let counters = self.nav.counters();
         SimSummary {
             world: self.world.name.clone(),
             seed: self.seed,
@@ -266,7 +219,7 @@ impl Sim {
                 .as_ref()
                 .map(|s| s.reason.clone())
                 .unwrap_or_default(),
-            final_state: hexnav_msgs::hexnav_msgs::NavigatorStatus::state_name(self.nav_state())
+            final_state: hexnav_msgs::hexnav_msgs::NavigatorStatus::state_name(self.nav.state())
                 .into(),
             optimal_cycles: self.world.optimal_cycles(),
         }
@@ -276,10 +229,7 @@ impl Sim {
     /// returns the outputs stamped `now`.
     fn feed(&mut self, now: u64, input: Input<'_>) -> Vec<Stamped> {
         let mut out = Vec::new();
-        let Some(nav) = self.nav.as_mut() else {
-            return out;
-        };
-        for o in nav.handle(now, input) {
+        for o in self.nav.handle(now, input) {
             match &o {
                 Output::GaitPlan(plan) => self.robot.set_plan(plan),
                 Output::Path(path) => {
@@ -420,7 +370,7 @@ impl Sim {
     }
 
     fn judge(&mut self, t_s: f64) {
-        let state = self.nav_state();
+        let state = self.nav.state();
         if state == NavigatorStatus::REACHED {
             self.outcome = Some(Outcome::Reached);
         } else if state == NavigatorStatus::NO_PATH {

@@ -108,6 +108,34 @@ impl PhysicalSim {
         model: CapabilityModel,
         seed: u64,
     ) -> Result<Self, SimError> {
+        Self::build(scene, params, nav_params, Some(model), seed)
+    }
+
+    /// A run whose Navigator is outside the simulator (`hexnav sim --live`:
+    /// a `hexnav run` over DDS). [`step`](Self::step) returns the sensor
+    /// messages, the lidar cast on this thread; the caller hands back what
+    /// the node publishes with [`deliver`](Self::deliver), when it arrives
+    /// (the network and the node's compute are the latency). `nav_params`
+    /// give the frames and the goal tolerance.
+    pub fn new_external(
+        scene: Scene,
+        params: PhysicalParams,
+        nav_params: Params,
+        seed: u64,
+    ) -> Result<Self, SimError> {
+        nav_params
+            .validate()
+            .map_err(|e| SimError::Param(e.to_string()))?;
+        Self::build(scene, params, nav_params, None, seed)
+    }
+
+    fn build(
+        scene: Scene,
+        params: PhysicalParams,
+        nav_params: Params,
+        model: Option<CapabilityModel>,
+        seed: u64,
+    ) -> Result<Self, SimError> {
         params.validate()?;
         let lidar = params.lidar.validate()?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -126,7 +154,10 @@ impl PhysicalSim {
             nav_params.frames.base.clone(),
         );
         let goal_tolerance_m = nav_params.planner.goal_tolerance_m;
-        let nav = Navigator::new(nav_params, model)?;
+        let nav = match model {
+            Some(model) => Some(Navigator::new(nav_params, model)?),
+            None => None,
+        };
         let base_from_lidar = Isometry3::translation(lx, ly, lz);
         let sweeps = planner::SweepCaster {
             lidar,
@@ -135,10 +166,12 @@ impl PhysicalSim {
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x11da_5eed),
             threads: params.lidar_threads,
         };
-        let (planner, lidar) = if params.planning_thread && !params.measured_latency {
-            (planner::Planner::new(nav, Some(sweeps)), None)
-        } else {
-            (planner::Planner::new(nav, None), Some(sweeps))
+        let (planner, lidar) = match nav {
+            None => (planner::Planner::External, Some(sweeps)),
+            Some(nav) if params.planning_thread && !params.measured_latency => {
+                (planner::Planner::new(nav, Some(sweeps)), None)
+            }
+            Some(nav) => (planner::Planner::new(nav, None), Some(sweeps)),
         };
         let t0_s = robot.state().time_s;
         let start = robot.state().position;
@@ -370,27 +403,34 @@ impl PhysicalSim {
                 break;
             };
             for o in p.outputs {
-                match &o {
-                    Output::GaitPlan(plan) => self.robot.set_plan(&plan.commands),
-                    Output::Path(path) => {
-                        self.last_path = path
-                            .poses
-                            .iter()
-                            .map(|q| {
-                                let w = self.world_from_odom
-                                    * Point3::new(q.pose.position.x, q.pose.position.y, 0.0);
-                                [w.x, w.y]
-                            })
-                            .collect();
-                    }
-                    Output::Status(s) => self.last_status = Some(s.clone()),
-                    _ => {}
-                }
+                self.deliver(&o);
                 out.push(Stamped {
                     log_time_ns: now + 5_000,
                     message: SimMessage::Nav(o),
                 });
             }
+        }
+    }
+
+    /// Something the Navigator published reaches the robot: a gait plan is
+    /// walked from now, a path is kept for the picture, and a status of
+    /// "reached" or "no path" ends the run as [`step`](Self::step) says.
+    pub fn deliver(&mut self, output: &Output) {
+        match output {
+            Output::GaitPlan(plan) => self.robot.set_plan(&plan.commands),
+            Output::Path(path) => {
+                self.last_path = path
+                    .poses
+                    .iter()
+                    .map(|q| {
+                        let w = self.world_from_odom
+                            * Point3::new(q.pose.position.x, q.pose.position.y, 0.0);
+                        [w.x, w.y]
+                    })
+                    .collect();
+            }
+            Output::Status(s) => self.last_status = Some(s.clone()),
+            _ => {}
         }
     }
 

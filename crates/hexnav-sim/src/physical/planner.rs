@@ -138,6 +138,9 @@ pub enum Job {
 
 /// Where the Navigator runs.
 pub enum Planner {
+    /// Outside the simulator (a node over DDS): inputs are not handed to
+    /// it here, and nothing falls due.
+    External,
     /// On the loop's thread.
     Inline(Box<Navigator>),
     /// On its own thread.
@@ -198,6 +201,7 @@ impl Planner {
         own: impl FnOnce() -> Owned,
     ) -> Option<Answer> {
         match self {
+            Planner::External => None,
             Planner::Inline(nav) => Some(answer(nav, step, t, input)),
             Planner::Thread { tx, in_flight, .. } => {
                 if let Some(tx) = tx {
