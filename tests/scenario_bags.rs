@@ -1,7 +1,8 @@
 //! Replays of the simulator's scenario bags (`bags/sim_*`, made by
-//! `scripts/make-bags.sh`): every bag found there goes through
-//! `hexnav replay` with the default parameters and the goal it recorded on
-//! /goal_pose, and the replayed /hexnav/gait_plan, /hexnav/path and
+//! `scripts/make-bags.sh` in the physics world): every bag found there goes
+//! through `hexnav replay` with the default parameters (but the physics
+//! robot's base height) and the goal it recorded on /goal_pose, and the
+//! replayed /hexnav/gait_plan, /hexnav/path and
 //! /hexnav/height_map are held to what a plan must be: it ends at the
 //! goal's cell (or, with the goal outside the window, at the window cell
 //! nearest to it), and no step climbs more than the gait chosen for it can,
@@ -19,15 +20,22 @@ use hexnav::core::env::CLIMB_TOLERANCE_M;
 use hexnav::msgs::geometry_msgs::PoseStamped;
 use hexnav::msgs::grid_map_msgs::GridMap;
 use hexnav::msgs::hexnav_msgs::GaitPlan;
+use hexnav::msgs::nav_msgs::Odometry;
 use hexnav::msgs::nav_msgs::Path as PathMsg;
 use hexnav::msgs::{decode, RosMessage};
-use hexnav::sim::world::World;
+use hexnav::physics::ground::Ground;
+use hexnav::physics::scenes::{Family, Scene};
+use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion};
 
 mod common;
 use common::text;
 
-/// Worlds that must have a bag (random and real_map are optional).
+/// Worlds that must have a bag (hills and hdl_map are optional).
 const REQUIRED_WORLDS: [&str; 5] = ["stairs", "uneven", "u_turn", "narrow", "left_turn"];
+
+/// The physics robot's base over the ground under its feet [m] (what
+/// `hexnav sim --family` tells its Navigator; a replay must be told too).
+const BASE_HEIGHT: &str = "planner.base_height_m:=0.36";
 
 /// The whole bags/ folder stays below this [bytes].
 const BAGS_BUDGET_BYTES: u64 = 20 << 20;
@@ -200,7 +208,21 @@ struct Replayed {
     /// Structural problems found while reading (each a message).
     problems: Vec<String>,
     /// The simulated world, to label failures with the true ground.
-    truth: Option<World>,
+    truth: Option<Truth>,
+}
+
+/// The true ground of a bag's world and where its odom frame lies in it.
+struct Truth {
+    ground: Ground,
+    world_from_odom: Isometry3<f64>,
+}
+
+impl Truth {
+    /// The true ground under odom `(x, y)`.
+    fn ground_at(&self, (x, y): (f64, f64)) -> Option<f64> {
+        let w = self.world_from_odom * Point3::new(x, y, 0.0);
+        self.ground.height_at(w.x, w.y)
+    }
 }
 
 impl Replayed {
@@ -221,9 +243,8 @@ impl Replayed {
                 .map_or("unknown".to_string(), |h| format!("{h:.2} m"))
         };
         let truth = self.truth.as_ref().map_or(String::new(), |w| {
-            let g = |(x, y): (f64, f64)| {
-                w.terrain
-                    .ground_at(x, y)
+            let g = |p: (f64, f64)| {
+                w.ground_at(p)
                     .map_or("none".to_string(), |h| format!("{h:.2}"))
             };
             format!(" (true ground {} -> {} m)", g(a), g(b))
@@ -241,14 +262,31 @@ impl Replayed {
 }
 
 /// The world a bag was recorded in (seed 0, as scripts/make-bags.sh records
-/// them); None for real_map without its lidar map beside the repository.
-fn world_of(name: &str) -> Option<World> {
-    let pcd = if name == "real_map" {
-        Some(std::fs::read(root().join("../shared/data/hdl_localization_map2.pcd")).ok()?)
+/// them), with its odom frame from the bag's first odometry and true pose
+/// (the same instant; odometry has not drifted yet); None for hdl_map
+/// without its lidar map beside the repository.
+fn truth_of(name: &str, bag: &Path) -> Option<Truth> {
+    let scene: Scene = if name == "hdl_map" {
+        let dir = root().join("../shared/data");
+        hexnav::sim::real_terrain::hdl_map(dir.join("hdl_localization_map2.pcd"), 0).ok()?
     } else {
-        None
+        Scene::generate(name.parse::<Family>().ok()?, 0).ok()?
     };
-    World::named(name, 0, pcd.as_deref()).ok()
+    let pose = |o: &Odometry| {
+        let (p, q) = (&o.pose.pose.position, &o.pose.pose.orientation);
+        Isometry3::from_parts(
+            Translation3::new(p.x, p.y, p.z),
+            UnitQuaternion::from_quaternion(Quaternion::new(q.w, q.x, q.y, q.z)),
+        )
+    };
+    let odom: Vec<(u64, Odometry)> = read_all(bag, "/odom");
+    let truth: Vec<(u64, Odometry)> = read_all(bag, "/sim/ground_truth");
+    let (o, t) = (odom.first()?, truth.first()?);
+    assert_eq!(o.1.header.stamp, t.1.header.stamp, "{name}: first stamps");
+    Some(Truth {
+        ground: scene.ground,
+        world_from_odom: pose(&t.1) * pose(&o.1).inverse(),
+    })
 }
 
 fn stamp_ns(h: &hexnav::msgs::std_msgs::Header) -> u64 {
@@ -265,6 +303,8 @@ fn replay(world: &str, bag: &Path, out: &Path) -> Replayed {
             "--out",
             out.to_str().unwrap(),
             "--json",
+            "-p",
+            BASE_HEIGHT,
         ])
         .output()
         .expect("run hexnav replay");
@@ -417,7 +457,7 @@ fn replay(world: &str, bag: &Path, out: &Path) -> Replayed {
         plans,
         maps,
         problems,
-        truth: world_of(world),
+        truth: truth_of(world, bag),
     }
 }
 
@@ -639,8 +679,8 @@ fn no_planned_step_exceeds_its_gaits_climb_limit() {
 
 /// On the stairs the moves across a riser (more than the long gait's 0.10 m
 /// on the map the plan was made on) take a high-step gait whose limit
-/// covers it, and on the flat (both cells and the cells around them known
-/// and within 2 cm: away from risers, walls and unknown cells) the long gait
+/// covers it, and on the flat (both cells and at least three cells around
+/// each known, all within 2 cm: away from risers and walls) the long gait
 /// is the most common.
 #[test]
 fn stairs_take_risers_on_a_high_step_and_the_flat_on_the_long_gait() {
@@ -667,13 +707,14 @@ fn stairs_take_risers_on_a_high_step_and_the_flat_on_the_long_gait() {
                 }
                 continue;
             }
-            // Flat: every known cell around is level with it (and most are
-            // known; the blind ring beside the robot is not).
+            // Flat: every known cell around is level with it, and at least
+            // three are known (the sparse lidar and the blind ring beside
+            // the robot leave the rest unknown).
             let level = |c: (usize, usize)| {
                 let around: Vec<f32> = (-1..=1)
                     .flat_map(|dr| (-1..=1).filter_map(move |dc| m.at_offset(c, dr, dc)))
                     .collect();
-                around.len() >= 6 && around.iter().all(|h| (h - h0).abs() < 0.02)
+                around.len() >= 3 && around.iter().all(|h| (h - h0).abs() < 0.02)
             };
             if dh < 0.02 && level(mv.from) && level(mv.to) {
                 flat[g] += 1;

@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 5
   storage_identifier: mcap
   duration:
-    nanoseconds: 8000004000
+    nanoseconds: 8000008000
   starting_time:
     nanoseconds_since_epoch: 1700000000000000000
-  message_count: 1325
+  message_count: 1833
   topics_with_message_count:
   - topic_metadata:
       name: /points
@@ -48,7 +48,7 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 401
+    message_count: 385
   - topic_metadata:
       name: /tf
       type: tf2_msgs/msg/TFMessage
@@ -69,7 +69,7 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 401
+    message_count: 577
   - topic_metadata:
       name: /tf_static
       type: tf2_msgs/msg/TFMessage
@@ -132,7 +132,7 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 401
+    message_count: 385
   - topic_metadata:
       name: /hexnav/path
       type: nav_msgs/msg/Path
@@ -153,7 +153,7 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 24
+    message_count: 20
   - topic_metadata:
       name: /hexnav/gait_plan
       type: hexnav_msgs/msg/GaitPlan
@@ -174,28 +174,7 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 24
-  - topic_metadata:
-      name: /hexnav/height_map
-      type: grid_map_msgs/msg/GridMap
-      serialization_format: cdr
-      offered_qos_profiles: |-
-        - history: 1
-          depth: 1
-          reliability: 1
-          durability: 1
-          deadline:
-            sec: 9223372036
-            nsec: 854775807
-          lifespan:
-            sec: 9223372036
-            nsec: 854775807
-          liveliness: 1
-          liveliness_lease_duration:
-            sec: 9223372036
-            nsec: 854775807
-          avoid_ros_namespace_conventions: false
-    message_count: 8
+    message_count: 20
   - topic_metadata:
       name: /hexnav/status
       type: hexnav_msgs/msg/NavigatorStatus
@@ -216,7 +195,49 @@ rosbag2_bagfile_information:
             sec: 9223372036
             nsec: 854775807
           avoid_ros_namespace_conventions: false
-    message_count: 24
+    message_count: 20
+  - topic_metadata:
+      name: /joint_states
+      type: sensor_msgs/msg/JointState
+      serialization_format: cdr
+      offered_qos_profiles: |-
+        - history: 1
+          depth: 10
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 9223372036
+            nsec: 854775807
+          lifespan:
+            sec: 9223372036
+            nsec: 854775807
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 9223372036
+            nsec: 854775807
+          avoid_ros_namespace_conventions: false
+    message_count: 192
+  - topic_metadata:
+      name: /sim/foot_contacts
+      type: std_msgs/msg/Float32MultiArray
+      serialization_format: cdr
+      offered_qos_profiles: |-
+        - history: 1
+          depth: 10
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 9223372036
+            nsec: 854775807
+          lifespan:
+            sec: 9223372036
+            nsec: 854775807
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 9223372036
+            nsec: 854775807
+          avoid_ros_namespace_conventions: false
+    message_count: 192
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -226,5 +247,5 @@ rosbag2_bagfile_information:
     starting_time:
       nanoseconds_since_epoch: 1700000000000000000
     duration:
-      nanoseconds: 8000004000
-    message_count: 1325
+      nanoseconds: 8000008000
+    message_count: 1833

@@ -7,10 +7,11 @@ use anyhow::Context;
 use clap::Args;
 
 use hexnav::bag::{BagWriter, WriteOptions};
+use hexnav::nav::params::Topics;
 use hexnav::render::{render_run, RunPicture};
 use hexnav::sim::closed_loop::{Outcome, Sim, SimParams, SimSummary};
 use hexnav::sim::lidar::RaycastMethod;
-use hexnav::sim::record::Recorder;
+use hexnav::sim::record::{RecordOptions, Recorder};
 use hexnav::sim::world::{World, WORLD_NAMES};
 use hexnav::sim::SimError;
 
@@ -101,6 +102,11 @@ pub struct SimArgs {
     /// Leave the clouds out of the bag (smaller; replay then has nothing to map).
     #[arg(long)]
     pub no_clouds: bool,
+    /// Leave these topics out of the bag, as `ros2 bag record
+    /// --exclude-topics` does (e.g. `/hexnav/height_map`: replay makes the
+    /// Navigator's outputs again from the inputs).
+    #[arg(long, num_args = 1.., value_name = "TOPIC")]
+    pub exclude_topics: Vec<String>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -188,19 +194,15 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     let mut sim = build(&args, world, params)?;
 
     let (out, mut writer) = output_bag(&args, &name)?;
-    let recorder = Recorder::new(&mut writer, &topics)?;
+    let recorder = Recorder::new(&mut writer, &topics, &record_options(&args, &topics, false))?;
     let bar = super::progress_bar((limit * 10.0) as u64, quiet, "sim");
     let mut failed = None;
-    let no_clouds = args.no_clouds;
     let sink = |sim: &Sim, messages: Vec<hexnav::sim::closed_loop::Stamped>| {
         bar.set_position((sim.time_s() * 10.0) as u64);
         if failed.is_some() {
             return;
         }
         for m in &messages {
-            if no_clouds && matches!(m.message, hexnav::sim::closed_loop::SimMessage::Cloud(_)) {
-                continue;
-            }
             if let Err(e) = recorder.write(&mut writer, m) {
                 failed = Some(e);
                 return;
@@ -259,6 +261,16 @@ fn sim_params(args: &SimArgs) -> SimParams {
     };
     lidar_args(args, &mut sim_params.lidar);
     sim_params
+}
+
+/// What the run's bag records: `--exclude-topics`, `--no-clouds`, and the
+/// robot's joints and feet when it has them.
+pub fn record_options(args: &SimArgs, topics: &Topics, joints: bool) -> RecordOptions {
+    let mut exclude = args.exclude_topics.clone();
+    if args.no_clouds {
+        exclude.push(topics.points.clone());
+    }
+    RecordOptions { joints, exclude }
 }
 
 /// The run's bag: `--out`, or `sim_<name>_<seed>` (a previous run's is

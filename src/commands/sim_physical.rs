@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 
-use hexnav::sim::closed_loop::{SimMessage, Stamped};
+use hexnav::sim::closed_loop::Stamped;
 use hexnav::sim::physical::{
     describe_robot, PhysicalOutcome, PhysicalParams, PhysicalSim, PhysicalSummary,
 };
@@ -52,13 +52,14 @@ pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
         Err(e) => return Err(CliError::Usage(e.to_string()).into()),
     };
     let (out, mut writer) = super::sim::output_bag(args, &family)?;
-    let recorder = Recorder::with_joints(&mut writer, &topics)?;
+    let options = super::sim::record_options(args, &topics, true);
+    let recorder = Recorder::new(&mut writer, &topics, &options)?;
     let bar = super::progress_bar((limit * 10.0) as u64, quiet, "sim");
     let mut failed = None;
     let sink = |sim: &PhysicalSim, messages: Vec<Stamped>| {
         bar.set_position((sim.time_s() * 10.0) as u64);
         for m in &messages {
-            if failed.is_some() || args.no_clouds && matches!(m.message, SimMessage::Cloud(_)) {
+            if failed.is_some() {
                 continue;
             }
             if let Err(e) = recorder.write(&mut writer, m) {

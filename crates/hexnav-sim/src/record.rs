@@ -15,19 +15,20 @@ use hexnav_msgs::{encode, RosMessage};
 use hexnav_nav::navigator::Output;
 use hexnav_nav::params::Topics;
 
-/// The topics of a run in one bag.
+/// The topics of a run in one bag; `None` for a topic left out.
 pub struct Recorder {
-    points: TopicId,
-    odom: TopicId,
-    tf: TopicId,
-    tf_static: TopicId,
-    goal: TopicId,
-    truth: TopicId,
-    path: TopicId,
-    gait: TopicId,
-    map: TopicId,
-    status: TopicId,
-    joints: Option<(TopicId, TopicId)>,
+    points: Option<TopicId>,
+    odom: Option<TopicId>,
+    tf: Option<TopicId>,
+    tf_static: Option<TopicId>,
+    goal: Option<TopicId>,
+    truth: Option<TopicId>,
+    path: Option<TopicId>,
+    gait: Option<TopicId>,
+    map: Option<TopicId>,
+    status: Option<TopicId>,
+    joints: Option<TopicId>,
+    feet: Option<TopicId>,
 }
 
 /// The joint states' topic.
@@ -36,55 +37,62 @@ pub const JOINT_STATES_TOPIC: &str = "/joint_states";
 /// The feet's contacts' topic.
 pub const FOOT_CONTACTS_TOPIC: &str = "/sim/foot_contacts";
 
-impl Recorder {
-    /// Registers the run's topics (names from `topics`) on `writer`, with
+/// What a [`Recorder`] records.
+#[derive(Debug, Clone, Default)]
+pub struct RecordOptions {
     /// `/joint_states` and `/sim/foot_contacts` too (the physics world's
     /// robot has joints and feet).
-    pub fn with_joints(writer: &mut BagWriter, topics: &Topics) -> Result<Self, BagError> {
-        let mut r = Self::new(writer, topics)?;
-        let qos = OfferedQos::reliable(10);
-        let joints = writer.add_topic(
-            JOINT_STATES_TOPIC,
-            JointState::TYPE_NAME,
-            &JointState::schema_text(),
-            &qos,
-        )?;
-        let feet = writer.add_topic(
-            FOOT_CONTACTS_TOPIC,
-            Float32MultiArray::TYPE_NAME,
-            &Float32MultiArray::schema_text(),
-            &qos,
-        )?;
-        r.joints = Some((joints, feet));
+    pub joints: bool,
+    /// Topics left out of the bag (not registered, as `ros2 bag record
+    /// --exclude-topics` leaves them).
+    pub exclude: Vec<String>,
+}
+
+impl Recorder {
+    /// Registers the run's topics (names from `topics`) on `writer`, but
+    /// those `options` leave out.
+    pub fn new(
+        writer: &mut BagWriter,
+        topics: &Topics,
+        options: &RecordOptions,
+    ) -> Result<Self, BagError> {
+        fn add<M: RosMessage>(
+            w: &mut BagWriter,
+            exclude: &[String],
+            name: &str,
+            qos: OfferedQos,
+        ) -> Result<Option<TopicId>, BagError> {
+            if exclude.iter().any(|e| e == name) {
+                return Ok(None);
+            }
+            w.add_topic(name, M::TYPE_NAME, &M::schema_text(), &qos)
+                .map(Some)
+        }
+        let (w, x) = (writer, &options.exclude[..]);
+        let reliable = OfferedQos::reliable;
+        let mut r = Self {
+            points: add::<PointCloud2>(w, x, &topics.points, OfferedQos::sensor_data())?,
+            odom: add::<Odometry>(w, x, &topics.odom, reliable(10))?,
+            tf: add::<TFMessage>(w, x, &topics.tf, reliable(100))?,
+            tf_static: add::<TFMessage>(w, x, &topics.tf_static, OfferedQos::latched())?,
+            goal: add::<PoseStamped>(w, x, &topics.goal, reliable(1))?,
+            truth: add::<Odometry>(w, x, GROUND_TRUTH_TOPIC, reliable(10))?,
+            path: add::<Path>(w, x, &topics.path, reliable(10))?,
+            gait: add::<GaitPlan>(w, x, &topics.gait_plan, OfferedQos::latched())?,
+            map: add::<GridMap>(w, x, &topics.height_map, OfferedQos::latched())?,
+            status: add::<NavigatorStatus>(w, x, &topics.status, reliable(10))?,
+            joints: None,
+            feet: None,
+        };
+        if options.joints {
+            r.joints = add::<JointState>(w, x, JOINT_STATES_TOPIC, reliable(10))?;
+            r.feet = add::<Float32MultiArray>(w, x, FOOT_CONTACTS_TOPIC, reliable(10))?;
+        }
         Ok(r)
     }
 
-    /// Registers the run's topics (names from `topics`) on `writer`.
-    pub fn new(writer: &mut BagWriter, topics: &Topics) -> Result<Self, BagError> {
-        fn add<M: RosMessage>(
-            w: &mut BagWriter,
-            name: &str,
-            qos: OfferedQos,
-        ) -> Result<TopicId, BagError> {
-            w.add_topic(name, M::TYPE_NAME, &M::schema_text(), &qos)
-        }
-        let w = writer;
-        Ok(Self {
-            points: add::<PointCloud2>(w, &topics.points, OfferedQos::sensor_data())?,
-            odom: add::<Odometry>(w, &topics.odom, OfferedQos::reliable(10))?,
-            tf: add::<TFMessage>(w, &topics.tf, OfferedQos::reliable(100))?,
-            tf_static: add::<TFMessage>(w, &topics.tf_static, OfferedQos::latched())?,
-            goal: add::<PoseStamped>(w, &topics.goal, OfferedQos::reliable(1))?,
-            truth: add::<Odometry>(w, GROUND_TRUTH_TOPIC, OfferedQos::reliable(10))?,
-            path: add::<Path>(w, &topics.path, OfferedQos::reliable(10))?,
-            gait: add::<GaitPlan>(w, &topics.gait_plan, OfferedQos::latched())?,
-            map: add::<GridMap>(w, &topics.height_map, OfferedQos::latched())?,
-            status: add::<NavigatorStatus>(w, &topics.status, OfferedQos::reliable(10))?,
-            joints: None,
-        })
-    }
-
-    /// Writes one message (skipped-input reports are not messages: none).
+    /// Writes one message (skipped-input reports are not messages, and
+    /// topics left out are not written: none).
     pub fn write(&self, writer: &mut BagWriter, m: &Stamped) -> Result<(), BagError> {
         let t = m.log_time_ns;
         let (topic, data) = match &m.message {
@@ -98,16 +106,13 @@ impl Recorder {
             SimMessage::Nav(Output::GaitPlan(p)) => (self.gait, encode(p)),
             SimMessage::Nav(Output::HeightMap(p)) => (self.map, encode(p)),
             SimMessage::Nav(Output::Status(p)) => (self.status, encode(p)),
-            SimMessage::JointState(j) => match self.joints {
-                Some((topic, _)) => (topic, encode(j.as_ref())),
-                None => return Ok(()),
-            },
-            SimMessage::FootContacts(c) => match self.joints {
-                Some((_, topic)) => (topic, encode(c)),
-                None => return Ok(()),
-            },
+            SimMessage::JointState(j) => (self.joints, encode(j.as_ref())),
+            SimMessage::FootContacts(c) => (self.feet, encode(c)),
             SimMessage::Nav(Output::Skipped { .. }) => return Ok(()),
         };
-        writer.write(topic, t, t, &data)
+        match topic {
+            Some(topic) => writer.write(topic, t, t, &data),
+            None => Ok(()),
+        }
     }
 }
