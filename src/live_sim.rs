@@ -9,7 +9,6 @@ use std::time::{Duration, Instant};
 use ros2_client::{Node, Publisher, Subscription};
 
 use crate::msgs::builtin_interfaces::Time;
-
 use crate::msgs::geometry_msgs::PoseStamped;
 use crate::msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
 use crate::msgs::nav_msgs::{Odometry, Path};
@@ -20,12 +19,9 @@ use crate::msgs::tf2_msgs::TFMessage;
 use crate::nav::navigator::Output;
 use crate::nav::params::Topics;
 use crate::ros::dds;
-use crate::sim::closed_loop::{SimMessage, Stamped};
+use crate::sim::closed_loop::{SimMessage, Stamped, GROUND_TRUTH_TOPIC};
 use crate::sim::physical::{PhysicalSim, PhysicalSummary};
 use crate::sim::record::{FOOT_CONTACTS_TOPIC, JOINT_STATES_TOPIC};
-
-/// The true pose topic (`nav_msgs/Odometry` in the world frame).
-pub const GROUND_TRUTH_TOPIC: &str = "/sim/ground_truth";
 
 struct Wire {
     points: Publisher<PointCloud2>,
@@ -137,17 +133,21 @@ pub async fn run(
     tokio::time::sleep(Duration::from_millis(500)).await;
     let started = Instant::now();
     let start_sim_s = sim.time_s();
-    let mut log_time = 0;
     while sim.outcome().is_none() {
         let due = Duration::from_secs_f64((sim.time_s() - start_sim_s) / rate);
-        if let Some(wait) = due.checked_sub(started.elapsed()) {
-            tokio::select! {
+        match due.checked_sub(started.elapsed()) {
+            Some(wait) => tokio::select! {
                 _ = tokio::time::sleep(wait) => {}
                 _ = &mut shutdown => break,
-            }
+            },
+            // Behind real time: no sleep, but a stop is still heard.
+            None => tokio::select! {
+                biased;
+                _ = &mut shutdown => break,
+                _ = std::future::ready(()) => {}
+            },
         }
         let mut messages = sim.step();
-        log_time = messages.last().map_or(log_time, |m| m.log_time_ns);
         if let Some(first) = messages.first() {
             let _ = wire.clock.publish(Clock {
                 clock: Time::from_nanos(first.log_time_ns),
@@ -156,7 +156,7 @@ pub async fn run(
         for m in &messages {
             wire.publish(m);
         }
-        wire.take(sim, log_time, &mut messages);
+        wire.take(sim, sim.log_time_ns(), &mut messages);
         sink(sim, messages);
     }
     Ok(sim.summary())

@@ -183,14 +183,20 @@ fn replay_outputs_match_the_golden_ones() {
     for bag in &bags {
         let name = bag.file_name().unwrap().to_string_lossy().into_owned();
         let out = dir.join(&name);
-        let o = hexnav(&[
-            "replay",
-            bag.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--deterministic",
-            "--json",
-        ]);
+        let mut args = vec![
+            "replay".to_string(),
+            bag.to_string_lossy().into_owned(),
+            "--out".into(),
+            out.to_string_lossy().into_owned(),
+            "--deterministic".into(),
+            "--json".into(),
+        ];
+        // The scenario bags' robot is the physics world's.
+        if name.starts_with("sim_") {
+            args.extend(["-p".into(), common::physics_base_height()]);
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = hexnav(&args);
         assert_eq!(o.status.code(), Some(0), "replay {name}: {}", text(&o));
         let summary = String::from_utf8_lossy(&o.stdout);
         writeln!(got, "replay {name} summary {}", stable_json(summary.trim())).unwrap();

@@ -402,18 +402,20 @@ fn the_simulator_is_the_robot_for_a_node_over_dds() {
     let domain = 74;
     // The node on the simulator's clock; the simulator twice as fast as
     // real time, so the test is short.
+    // The node outlives the run (it is stopped with SIGTERM below).
+    let base_height = common::physics_base_height();
     let node = spawn(
         domain,
         &[
             "run",
             "--localhost-only",
             "--duration",
-            "60",
+            "600",
             "--ros-args",
             "-p",
             "use_sim_time:=true",
             "-p",
-            "planner.base_height_m:=0.36",
+            &base_height,
         ],
     );
     let dir = scratch("sim-live");
@@ -456,7 +458,7 @@ fn the_simulator_is_the_robot_for_a_node_over_dds() {
     // The recording holds what came back over DDS.
     let plans: Vec<GaitPlan> = read_all(&out, "/hexnav/gait_plan");
     assert!(plans.iter().any(|p| !p.commands.is_empty()));
-    // And the robot's joints, which went out over DDS too.
+    // And the robot's joints, as it published them.
     let joints: Vec<hexnav::msgs::sensor_msgs::JointState> = read_all(&out, "/joint_states");
     assert!(
         joints.iter().any(|j| j.name.len() == 18),

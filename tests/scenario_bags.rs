@@ -33,10 +33,6 @@ use common::text;
 /// Worlds that must have a bag (hills and hdl_map are optional).
 const REQUIRED_WORLDS: [&str; 5] = ["stairs", "uneven", "u_turn", "narrow", "left_turn"];
 
-/// The physics robot's base over the ground under its feet [m] (what
-/// `hexnav sim --family` tells its Navigator; a replay must be told too).
-const BASE_HEIGHT: &str = "planner.base_height_m:=0.36";
-
 /// The whole bags/ folder stays below this [bytes].
 const BAGS_BUDGET_BYTES: u64 = 20 << 20;
 
@@ -304,7 +300,7 @@ fn replay(world: &str, bag: &Path, out: &Path) -> Replayed {
             out.to_str().unwrap(),
             "--json",
             "-p",
-            BASE_HEIGHT,
+            &common::physics_base_height(),
         ])
         .output()
         .expect("run hexnav replay");
@@ -679,9 +675,9 @@ fn no_planned_step_exceeds_its_gaits_climb_limit() {
 
 /// On the stairs the moves across a riser (more than the long gait's 0.10 m
 /// on the map the plan was made on) take a high-step gait whose limit
-/// covers it, and on the flat (both cells and at least three cells around
-/// each known, all within 2 cm: away from risers and walls) the long gait
-/// is the most common.
+/// covers it, and on the flat (both cells known, and at least three cells
+/// of the 3 x 3 around each, all within 2 cm: away from risers and walls)
+/// the long gait is the most common.
 #[test]
 fn stairs_take_risers_on_a_high_step_and_the_flat_on_the_long_gait() {
     let r = replayed().get("stairs").expect("bags/sim_stairs");
@@ -707,9 +703,10 @@ fn stairs_take_risers_on_a_high_step_and_the_flat_on_the_long_gait() {
                 }
                 continue;
             }
-            // Flat: every known cell around is level with it, and at least
-            // three are known (the sparse lidar and the blind ring beside
-            // the robot leave the rest unknown).
+            // Flat: every known cell of the 3 x 3 around it (itself
+            // included) is level with it, and at least three are known (the
+            // sparse lidar and the blind ring beside the robot leave the
+            // rest unknown).
             let level = |c: (usize, usize)| {
                 let around: Vec<f32> = (-1..=1)
                     .flat_map(|dr| (-1..=1).filter_map(move |dc| m.at_offset(c, dr, dc)))

@@ -271,6 +271,52 @@ fn bad_worlds_goals_and_maps_are_clear_errors() {
     ]);
     assert_eq!(o.status.code(), Some(3), "{}", text(&o));
     assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
+
+    // Live is the physics world's: the block world says so, and writes nothing.
+    let live_out = scratch("live_block");
+    let o = hexnav(&[
+        "sim",
+        "--world",
+        "narrow",
+        "--live",
+        "--out",
+        live_out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--family"));
+    assert!(!live_out.exists());
+}
+
+/// `--exclude-topics` leaves topics out of the bag altogether (not even
+/// registered, as `ros2 bag record --exclude-topics` does), `--no-clouds`
+/// the clouds; the rest is recorded as without them.
+#[test]
+fn excluded_topics_are_not_in_the_bag() {
+    let out = scratch("exclude");
+    let o = hexnav(&[
+        "sim",
+        "--world",
+        "stairs",
+        "--time-limit",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+        "--png",
+        "none",
+        "--no-clouds",
+        "--exclude-topics",
+        "/hexnav/height_map",
+        "/sim/ground_truth",
+    ]);
+    assert!(matches!(o.status.code(), Some(0 | 4)), "{}", text(&o));
+    let reader = BagReader::open(&out).unwrap();
+    for gone in ["/points", "/hexnav/height_map", "/sim/ground_truth"] {
+        assert!(reader.topic(gone).is_none(), "{gone} is in the bag");
+    }
+    for kept in ["/odom", "/tf", "/goal_pose", "/hexnav/gait_plan"] {
+        let n = reader.topic(kept).and_then(|t| t.message_count);
+        assert!(n.is_some_and(|n| n > 0), "{kept}: {n:?}");
+    }
 }
 
 /// The real outdoor map becomes a world with a reachable start and goal.

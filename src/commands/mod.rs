@@ -6,6 +6,8 @@ mod demo_bag;
 #[cfg(feature = "train")]
 mod eval;
 pub mod exit;
+#[cfg(feature = "sim")]
+mod explore;
 #[cfg(feature = "train")]
 mod imitation;
 #[cfg(feature = "train")]
@@ -82,6 +84,9 @@ enum Command {
     /// Run navigation suites in the physics world: success, SPL, falls, per family and split.
     #[cfg(feature = "sim")]
     BenchNav(bench_nav::BenchNavArgs),
+    /// Walk the physics robot near its limits and record it, for `train --from-bags`.
+    #[cfg(feature = "sim")]
+    Explore(explore::ExploreArgs),
     /// Run as a ROS 2 node over DDS (beside a robot stack; --ros-args as ros2 run).
     #[cfg(feature = "node")]
     Run(run::RunArgs),
@@ -141,6 +146,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sim(args) => sim::run(args, cli.quiet),
         #[cfg(feature = "sim")]
         Command::BenchNav(args) => bench_nav::run(args, cli.quiet),
+        #[cfg(feature = "sim")]
+        Command::Explore(args) => explore::run(args, cli.quiet),
         #[cfg(feature = "node")]
         Command::Run(args) => run::run(args),
         #[cfg(feature = "node")]

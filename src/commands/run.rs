@@ -124,20 +124,6 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let duration = args.duration;
     let summary = runtime.block_on(async move {
         let shutdown = async move {
-            let term = async {
-                #[cfg(unix)]
-                {
-                    match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-                    {
-                        Ok(mut s) => {
-                            s.recv().await;
-                        }
-                        Err(_) => std::future::pending::<()>().await,
-                    }
-                }
-                #[cfg(not(unix))]
-                std::future::pending::<()>().await
-            };
             let timer = async {
                 match duration {
                     Some(d) => tokio::time::sleep(Duration::from_secs_f64(d.max(0.0))).await,
@@ -145,8 +131,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
                 }
             };
             tokio::select! {
-                _ = tokio::signal::ctrl_c() => tracing::info!("interrupted: shutting down"),
-                _ = term => tracing::info!("terminated: shutting down"),
+                why = stop_signal() => tracing::info!("{why}: shutting down"),
                 _ = timer => tracing::info!("--duration reached: shutting down"),
             }
         };
@@ -171,4 +156,26 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// Completes on Ctrl-C ("interrupted") or SIGTERM ("terminated"), as a
+/// launch system stops a node.
+pub(super) async fn stop_signal() -> &'static str {
+    let term = async {
+        #[cfg(unix)]
+        {
+            match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+                Ok(mut s) => {
+                    s.recv().await;
+                }
+                Err(_) => std::future::pending::<()>().await,
+            }
+        }
+        #[cfg(not(unix))]
+        std::future::pending::<()>().await
+    };
+    tokio::select! {
+        _ = tokio::signal::ctrl_c() => "interrupted",
+        _ = term => "terminated",
+    }
 }

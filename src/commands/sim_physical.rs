@@ -24,6 +24,9 @@ pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
             CliError::Usage("--goal and --map are the block world's (--world)".into()).into(),
         );
     }
+    if args.live {
+        check_live_args(args)?;
+    }
     let wall = Instant::now();
     let family = args.family.clone().unwrap_or_default();
     let mut scene = super::bench_nav::scene(&family, args.seed, args.real_terrain.as_deref())?;
@@ -39,18 +42,7 @@ pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
     describe_robot(&mut nav, &params);
     let base_height_m = nav.planner.base_height_m;
     let limit = scene.time_limit_s;
-    let built = if args.live {
-        PhysicalSim::new_external(scene.clone(), params, nav, args.seed)
-    } else {
-        let model = load_hexapod_model(&nav)?.1;
-        PhysicalSim::new(scene.clone(), params, nav, model, args.seed)
-    };
-    let mut sim = match built {
-        Ok(sim) => sim,
-        // The weights error itself, so that its kind decides the exit code.
-        Err(hexnav::sim::SimError::Capability(e)) => return Err(e.into()),
-        Err(e) => return Err(CliError::Usage(e.to_string()).into()),
-    };
+    let mut sim = build(args, scene.clone(), params, nav)?;
     let (out, mut writer) = super::sim::output_bag(args, &family)?;
     let options = super::sim::record_options(args, &topics, true);
     let recorder = Recorder::new(&mut writer, &topics, &options)?;
@@ -88,9 +80,11 @@ pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
     if args.json {
         let mut v = serde_json::to_value(&summary)?;
         v["out"] = serde_json::json!(out.display().to_string());
+        // Live, the node planned: its counts are in its own summary.
+        v["live"] = serde_json::json!(args.live);
         emit(&serde_json::to_string(&v)?)?;
     } else {
-        print_summary(&summary, &out)?;
+        print_summary(&summary, &out, args.live)?;
     }
     exit(&summary)
 }
@@ -117,12 +111,6 @@ fn live(
     base_height_m: f64,
     sink: impl FnMut(&PhysicalSim, Vec<Stamped>),
 ) -> anyhow::Result<PhysicalSummary> {
-    if !(args.rate.is_finite() && args.rate > 0.0) {
-        return Err(CliError::Usage(format!("--rate must be > 0, not {}", args.rate)).into());
-    }
-    if !(args.wait.is_finite() && args.wait >= 0.0) {
-        return Err(CliError::Usage(format!("--wait must be >= 0, not {}", args.wait)).into());
-    }
     let domain = hexnav::ros::dds::Domain::from_env(args.localhost_only)
         .map_err(|e| CliError::Usage(e.to_string()))?;
     let runtime = hexnav::ros::dds::runtime()?;
@@ -131,11 +119,13 @@ fn live(
             hexnav::ros::dds::node(domain, "/", "hexnav_sim", ros2_client::NodeOptions::new())?;
         let spinning = hexnav::ros::dds::Spinning::start(&mut node)?;
         tracing::info!(
-            "simulated robot on domain {}: waiting for a node on {} \
-             (this robot's base stands {base_height_m:.2} m high: \
-             `hexnav run -p planner.base_height_m:={base_height_m:.2}`)",
+            "simulated robot on domain {}: waiting for a node on {}",
             domain.id,
             topics.points
+        );
+        tracing::warn!(
+            "this robot's base stands {base_height_m:.2} m over the ground: run the node \
+             with `--ros-args -p planner.base_height_m:={base_height_m:.2}`"
         );
         let result = hexnav::live_sim::run(
             sim,
@@ -145,7 +135,8 @@ fn live(
             std::time::Duration::from_secs_f64(args.wait),
             sink,
             async {
-                let _ = tokio::signal::ctrl_c().await;
+                let why = super::run::stop_signal().await;
+                tracing::info!("{why}: the simulated robot stops");
             },
         )
         .await;
@@ -155,6 +146,42 @@ fn live(
     })?;
     runtime.shutdown_timeout(std::time::Duration::from_secs(2));
     Ok(summary)
+}
+
+/// The run: with the bundled (or configured) module inside, or for a node
+/// over DDS (`--live`).
+fn build(
+    args: &SimArgs,
+    scene: hexnav::physics::scenes::Scene,
+    params: PhysicalParams,
+    nav: hexnav::nav::params::Params,
+) -> anyhow::Result<PhysicalSim> {
+    let built = if args.live {
+        PhysicalSim::new_external(scene, params, nav, args.seed)
+    } else {
+        let model = load_hexapod_model(&nav)?.1;
+        PhysicalSim::new(scene, params, nav, model, args.seed)
+    };
+    match built {
+        Ok(sim) => Ok(sim),
+        // The weights error itself, so that its kind decides the exit code.
+        Err(hexnav::sim::SimError::Capability(e)) => Err(e.into()),
+        Err(e) => Err(CliError::Usage(e.to_string()).into()),
+    }
+}
+
+/// `--rate` and `--wait`, checked before anything is written.
+fn check_live_args(args: &SimArgs) -> anyhow::Result<()> {
+    if !(args.rate.is_finite() && args.rate > 0.0) {
+        return Err(CliError::Usage(format!("--rate must be > 0, not {}", args.rate)).into());
+    }
+    if !(args.wait.is_finite() && args.wait >= 0.0) {
+        return Err(CliError::Usage(format!("--wait must be >= 0, not {}", args.wait)).into());
+    }
+    #[cfg(feature = "node")]
+    hexnav::ros::dds::Domain::from_env(args.localhost_only)
+        .map_err(|e| CliError::Usage(e.to_string()))?;
+    Ok(())
 }
 
 /// The physics world's parameters from the command line.
@@ -181,7 +208,7 @@ fn exit(summary: &PhysicalSummary) -> anyhow::Result<()> {
     }
 }
 
-fn print_summary(s: &PhysicalSummary, out: &std::path::Path) -> anyhow::Result<()> {
+fn print_summary(s: &PhysicalSummary, out: &std::path::Path, live: bool) -> anyhow::Result<()> {
     let outcome = s.outcome.map_or("running", PhysicalOutcome::name);
     emit(&format!(
         "world      {} (seed {}), physics",
@@ -208,7 +235,7 @@ fn print_summary(s: &PhysicalSummary, out: &std::path::Path) -> anyhow::Result<(
         s.contacts.body_collisions,
         s.contacts.max_tilt_rad.to_degrees()
     ))?;
-    if s.clouds > 0 {
+    if !live {
         emit(&format!(
             "planning   {} plans, {} stalls, {} clouds; {}",
             s.replans, s.stalls, s.clouds, s.final_reason

@@ -21,3 +21,13 @@ pub fn text(o: &Output) -> String {
         String::from_utf8_lossy(&o.stderr)
     )
 }
+
+/// `planner.base_height_m:=H` for the physics world's robot (what
+/// `hexnav sim --family` tells its own Navigator): a replay of its bags, or
+/// a node driving it, must be told too.
+pub fn physics_base_height() -> String {
+    let mut nav = hexnav::nav::params::Params::default();
+    let physical = hexnav::sim::physical::PhysicalParams::default();
+    hexnav::sim::physical::describe_robot(&mut nav, &physical);
+    format!("planner.base_height_m:={}", nav.planner.base_height_m)
+}

@@ -9,8 +9,8 @@
 //!   profiles, typed topics.
 //! - [`node`]: `hexnav run` — subscriptions, the Navigator on its own
 //!   thread, publishers, one `tokio::select!` loop.
-//! - [`peer`]: the other side of the wire for `hexnav play`, the stand-in
-//!   robot (`hexnav sim --live`) and the tests.
+//! - [`peer`]: the other side of the wire for `hexnav play` and the
+//!   tests (the stand-in robot, `hexnav sim --live`, uses [`dds`] alone).
 //!
 //! Our wire types are plain serde structs in `.msg` order: ros2-client
 //! sends them as they are.

@@ -6,6 +6,7 @@
 
 pub mod closed_loop;
 mod error;
+pub mod explore;
 pub mod hexapod;
 pub mod lidar;
 pub mod physical;

@@ -68,25 +68,25 @@ impl Recorder {
             w.add_topic(name, M::TYPE_NAME, &M::schema_text(), &qos)
                 .map(Some)
         }
-        let (w, x) = (writer, &options.exclude[..]);
+        let (w, ex) = (writer, &options.exclude[..]);
         let reliable = OfferedQos::reliable;
         let mut r = Self {
-            points: add::<PointCloud2>(w, x, &topics.points, OfferedQos::sensor_data())?,
-            odom: add::<Odometry>(w, x, &topics.odom, reliable(10))?,
-            tf: add::<TFMessage>(w, x, &topics.tf, reliable(100))?,
-            tf_static: add::<TFMessage>(w, x, &topics.tf_static, OfferedQos::latched())?,
-            goal: add::<PoseStamped>(w, x, &topics.goal, reliable(1))?,
-            truth: add::<Odometry>(w, x, GROUND_TRUTH_TOPIC, reliable(10))?,
-            path: add::<Path>(w, x, &topics.path, reliable(10))?,
-            gait: add::<GaitPlan>(w, x, &topics.gait_plan, OfferedQos::latched())?,
-            map: add::<GridMap>(w, x, &topics.height_map, OfferedQos::latched())?,
-            status: add::<NavigatorStatus>(w, x, &topics.status, reliable(10))?,
+            points: add::<PointCloud2>(w, ex, &topics.points, OfferedQos::sensor_data())?,
+            odom: add::<Odometry>(w, ex, &topics.odom, reliable(10))?,
+            tf: add::<TFMessage>(w, ex, &topics.tf, reliable(100))?,
+            tf_static: add::<TFMessage>(w, ex, &topics.tf_static, OfferedQos::latched())?,
+            goal: add::<PoseStamped>(w, ex, &topics.goal, reliable(1))?,
+            truth: add::<Odometry>(w, ex, GROUND_TRUTH_TOPIC, reliable(10))?,
+            path: add::<Path>(w, ex, &topics.path, reliable(10))?,
+            gait: add::<GaitPlan>(w, ex, &topics.gait_plan, OfferedQos::latched())?,
+            map: add::<GridMap>(w, ex, &topics.height_map, OfferedQos::latched())?,
+            status: add::<NavigatorStatus>(w, ex, &topics.status, reliable(10))?,
             joints: None,
             feet: None,
         };
         if options.joints {
-            r.joints = add::<JointState>(w, x, JOINT_STATES_TOPIC, reliable(10))?;
-            r.feet = add::<Float32MultiArray>(w, x, FOOT_CONTACTS_TOPIC, reliable(10))?;
+            r.joints = add::<JointState>(w, ex, JOINT_STATES_TOPIC, reliable(10))?;
+            r.feet = add::<Float32MultiArray>(w, ex, FOOT_CONTACTS_TOPIC, reliable(10))?;
         }
         Ok(r)
     }

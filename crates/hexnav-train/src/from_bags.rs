@@ -74,7 +74,15 @@ pub struct FromBagsStats {
     pub bad_messages: usize,
     /// Height maps that could not be used (size, layout).
     pub bad_maps: usize,
+    /// Steps that ended with the robot fallen (odometry's attitude tilted
+    /// past [`FALL_TILT_RAD`]): not kept as samples (the module has no
+    /// fallen state yet); the rest of that recording is not cut.
+    pub fell: usize,
 }
+
+/// A robot tilted this far (roll and pitch together, from its odometry's
+/// attitude) has fallen [rad]; the physics world ends a run there too.
+pub const FALL_TILT_RAD: f64 = std::f64::consts::FRAC_PI_4;
 
 impl FromBagsStats {
     /// All transitions kept.
@@ -91,6 +99,7 @@ impl FromBagsStats {
         self.off_map += o.off_map;
         self.bad_messages += o.bad_messages;
         self.bad_maps += o.bad_maps;
+        self.fell += o.fell;
     }
 }
 
@@ -200,7 +209,23 @@ struct Cutter<'a> {
     /// The cell odometry last put the base in, without the entry margin.
     raw: Option<(i64, i64)>,
     step: Option<Step>,
+    /// The robot fell: nothing after it is cut.
+    fallen: bool,
+    /// The last sample kept: when its step ended, and how.
+    last_kept: Option<(u64, Kept)>,
 }
+
+/// How a kept step ended.
+#[derive(Debug, Clone, Copy)]
+enum Kept {
+    Moved,
+    Stayed,
+    Other,
+}
+
+/// A fall this soon after a step ended is that step's [ns]: a body
+/// falling off a riser crosses a cell before it has tilted far.
+const FALL_WINDOW_NS: u64 = 1_000_000_000;
 
 impl<'a> Cutter<'a> {
     fn new(
@@ -220,6 +245,8 @@ impl<'a> Cutter<'a> {
             robot: None,
             raw: None,
             step: None,
+            fallen: false,
+            last_kept: None,
         }
     }
 
@@ -279,6 +306,17 @@ impl<'a> Cutter<'a> {
             self.stats.bad_messages += 1;
             return;
         }
+        if self.fallen {
+            return;
+        }
+        let q = &o.pose.pose.orientation;
+        let norm = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w;
+        // The body's up axis against the world's: cos(tilt).
+        let up = 1.0 - 2.0 * (q.x * q.x + q.y * q.y) / norm.max(1e-12);
+        if norm > 0.0 && up < FALL_TILT_RAD.cos() {
+            self.on_fell(now);
+            return;
+        }
         let cell = ((x / res).floor() as i64, (y / res).floor() as i64);
         self.raw = Some(cell);
         let entered = match self.robot {
@@ -289,6 +327,26 @@ impl<'a> Cutter<'a> {
             self.on_entered(cell, now);
         } else if let Some(s) = self.step.take() {
             self.check_stall(s, now);
+        }
+    }
+
+    /// The robot fell: the step under way, or one that ended within
+    /// [`FALL_WINDOW_NS`], ended in the fall (its sample is taken back).
+    fn on_fell(&mut self, now: u64) {
+        self.fallen = true;
+        if self.step.take().is_some() {
+            self.stats.fell += 1;
+            return;
+        }
+        if let Some((at, kept)) = self.last_kept.take() {
+            if now.saturating_sub(at) <= FALL_WINDOW_NS && self.out.pop().is_some() {
+                match kept {
+                    Kept::Moved => self.stats.moved -= 1,
+                    Kept::Stayed => self.stats.stayed -= 1,
+                    Kept::Other => self.stats.other -= 1,
+                }
+                self.stats.fell += 1;
+            }
         }
     }
 
@@ -306,7 +364,7 @@ impl<'a> Cutter<'a> {
                 self.step = Some(s);
                 return;
             }
-            self.finish(s, cell);
+            self.finish(s, cell, now);
         }
         self.restart(now);
     }
@@ -320,7 +378,7 @@ impl<'a> Cutter<'a> {
             + self.options.stall_margin_cycles * cycle_s;
         if now.saturating_sub(s.start_ns) as f64 / 1e9 > limit_s {
             let cell = self.robot.unwrap_or(s.cell);
-            self.finish(s, cell);
+            self.finish(s, cell, now);
             self.restart(now);
         } else {
             self.step = Some(s);
@@ -334,7 +392,7 @@ impl<'a> Cutter<'a> {
 
     /// Step `step` ended in global cell `to`: counts it, and keeps it as a
     /// sample unless it jumped or left the map.
-    fn finish(&mut self, step: Step, to: (i64, i64)) {
+    fn finish(&mut self, step: Step, to: (i64, i64), now: u64) {
         let (dc, dr) = (to.0 - step.cell.0, to.1 - step.cell.1);
         if dc.abs() > 1 || dr.abs() > 1 {
             self.stats.jumped += 1;
@@ -350,13 +408,17 @@ impl<'a> Cutter<'a> {
             return;
         }
         let act = &self.dynamics.actions.actions[step.action];
-        if to == step.cell {
+        let kept = if to == step.cell {
             self.stats.stayed += 1;
+            Kept::Stayed
         } else if (dc, dr) == (act.dcol as i64, act.drow as i64) {
             self.stats.moved += 1;
+            Kept::Moved
         } else {
             self.stats.other += 1;
-        }
+            Kept::Other
+        };
+        self.last_kept = Some((now, kept));
         let encoding = self.encoding;
         let mut input = vec![0.0; encoding.input_len()];
         encoding.encode(&frame.heights, from, &mut input);

@@ -40,29 +40,9 @@ pub(super) mod grid;
 /// (a small picture per run) and failures/*.png (each failed run, large).
 #[derive(Debug, Args)]
 pub struct BenchNavArgs {
-    /// Families, comma-separated [default: every generated family].
-    #[arg(long, value_delimiter = ',')]
-    pub families: Vec<String>,
-    /// The seed range to draw from.
-    #[arg(long, default_value = "train")]
-    pub split: String,
-    /// Seeds per family (the first of the split's range).
-    #[arg(long, default_value_t = 5)]
-    pub count: u64,
-    /// Skip this many seeds of the split first.
-    #[arg(long, default_value_t = 0)]
-    pub skip: u64,
-    /// The folder holding the real-terrain files (hdl_localization_map2.pcd,
-    /// grid_map_terrain.png, grid_map_heightmap_generated.png): adds the
-    /// real-terrain worlds.
-    #[arg(long)]
-    pub real_terrain: Option<PathBuf>,
-    /// Runs at once [default: the machine's cores].
-    #[arg(long)]
-    pub jobs: Option<usize>,
-    /// Run only shard K of N (`K/N`, K from 1).
-    #[arg(long, value_parser = parse_shard)]
-    pub shard: Option<(usize, usize)>,
+    /// The worlds.
+    #[command(flatten)]
+    pub worlds: WorldArgs,
     /// Join these suites' output folders (their runs.json) instead of running.
     #[arg(long, num_args = 1..)]
     pub merge: Vec<PathBuf>,
@@ -87,6 +67,34 @@ pub struct BenchNavArgs {
     pub overrides: Vec<String>,
 }
 
+/// Which worlds: families x seeds of a split, maybe one shard of them.
+#[derive(Debug, Args)]
+pub struct WorldArgs {
+    /// Families, comma-separated [default: every generated family].
+    #[arg(long, value_delimiter = ',')]
+    pub families: Vec<String>,
+    /// The seed range to draw from.
+    #[arg(long, default_value = "train")]
+    pub split: String,
+    /// Seeds per family (the first of the split's range).
+    #[arg(long, default_value_t = 5)]
+    pub count: u64,
+    /// Skip this many seeds of the split first.
+    #[arg(long, default_value_t = 0)]
+    pub skip: u64,
+    /// The folder holding the real-terrain files (hdl_localization_map2.pcd,
+    /// grid_map_terrain.png, grid_map_heightmap_generated.png): adds the
+    /// real-terrain worlds.
+    #[arg(long)]
+    pub real_terrain: Option<PathBuf>,
+    /// Runs at once [default: the machine's cores].
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Run only shard K of N (`K/N`, K from 1).
+    #[arg(long, value_parser = parse_shard)]
+    pub shard: Option<(usize, usize)>,
+}
+
 fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     let (k, n) = s.split_once('/').ok_or("expected K/N, e.g. 2/8")?;
     let (k, n): (usize, usize) = (
@@ -105,9 +113,11 @@ fn parse_shard(s: &str) -> Result<(usize, usize), String> {
 
 /// One world to run.
 #[derive(Debug, Clone)]
-struct Job {
-    family: String,
-    seed: u64,
+pub(super) struct Job {
+    /// Its family (or real-terrain world).
+    pub family: String,
+    /// Its seed.
+    pub seed: u64,
 }
 
 /// Runs the command.
@@ -115,15 +125,8 @@ pub fn run(args: BenchNavArgs, quiet: bool) -> anyhow::Result<()> {
     if !args.merge.is_empty() {
         return merge(&args);
     }
-    let jobs = plan_jobs(&args)?;
-    // Each real-terrain file once before the runs: a bad one is the
-    // command's error (exit 3), not every run's.
-    for (family, _) in REAL_WORLDS
-        .iter()
-        .filter(|(f, _)| jobs.iter().any(|j| j.family == *f))
-    {
-        scene(family, 0, args.real_terrain.as_deref())?;
-    }
+    let jobs = plan_jobs(&args.worlds)?;
+    check_real_files(&jobs, args.worlds.real_terrain.as_deref())?;
     if let Some(t) = args.time_limit {
         if !(t.is_finite() && t > 0.0) {
             return Err(CliError::Usage(format!("--time-limit {t}: must be > 0")).into());
@@ -131,10 +134,7 @@ pub fn run(args: BenchNavArgs, quiet: bool) -> anyhow::Result<()> {
     }
     let nav_params = load_params(args.params.as_deref(), &args.overrides)?;
     let model = load_hexapod_model(&nav_params)?.1;
-    let threads = args
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .clamp(1, 256);
+    let threads = args.worlds.threads();
     let params = PhysicalParams {
         planning_latency_s: args.latency,
         measured_latency: args.measured_latency,
@@ -156,7 +156,7 @@ pub fn run(args: BenchNavArgs, quiet: bool) -> anyhow::Result<()> {
         }
     }
     records.sort_by_key(|r| (r.summary.family.clone(), r.summary.seed));
-    write_outputs(&args.out, &records, args.real_terrain.as_deref())?;
+    write_outputs(&args.out, &records, args.worlds.real_terrain.as_deref())?;
     if !quiet {
         print!("{}", markdown(&records));
     }
@@ -185,7 +185,7 @@ fn merge(args: &BenchNavArgs) -> anyhow::Result<()> {
     // SPL again with this build's reference, on the scenes rebuilt from
     // their seeds.
     let nav = load_params(args.params.as_deref(), &args.overrides)?;
-    let real = args.real_terrain.as_deref();
+    let real = args.worlds.real_terrain.as_deref();
     for r in &mut records {
         match scene(&r.summary.family, r.summary.seed, real) {
             Ok(sc) => r.rescore(reference_path(&sc, &nav)),
@@ -210,7 +210,7 @@ fn reference_path(scene: &Scene, nav: &hexnav::nav::params::Params) -> Option<f6
 }
 
 /// Runs `jobs` on `threads` threads with a progress bar: each run's
-/// record and scene, or why it could not run.
+/// record, or why it could not run.
 fn run_jobs(
     jobs: &[Job],
     threads: usize,
@@ -220,16 +220,30 @@ fn run_jobs(
     model: &hexnav::core::capability::CapabilityModel,
     quiet: bool,
 ) -> Vec<(Job, anyhow::Result<RunRecord>)> {
-    let bar = super::progress_bar(jobs.len() as u64, quiet, "worlds");
+    let real = args.worlds.real_terrain.as_deref();
+    in_parallel(jobs, threads, quiet, "worlds", |job| {
+        run_job(job, real, params, nav_params, model, args.time_limit)
+    })
+}
+
+/// `run` of every job, `threads` at a time, with a progress bar labelled
+/// `what`; the results in the order they finished.
+pub(super) fn in_parallel<T: Send>(
+    jobs: &[Job],
+    threads: usize,
+    quiet: bool,
+    what: &'static str,
+    run: impl Fn(&Job) -> T + Sync,
+) -> Vec<(Job, T)> {
+    let bar = super::progress_bar(jobs.len() as u64, quiet, what);
     let next = AtomicUsize::new(0);
     let done = Mutex::new(Vec::with_capacity(jobs.len()));
-    let real = args.real_terrain.as_deref();
     std::thread::scope(|scope| {
         for _ in 0..threads.min(jobs.len().max(1)) {
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(job) = jobs.get(i) else { break };
-                let result = run_job(job, real, params, nav_params, model, args.time_limit);
+                let result = run(job);
                 bar.inc(1);
                 if let Ok(mut d) = done.lock() {
                     d.push((job.clone(), result));
@@ -239,6 +253,27 @@ fn run_jobs(
     });
     bar.finish_and_clear();
     done.into_inner().unwrap_or_default()
+}
+
+/// Each real-terrain file `jobs` use, read once before the runs: a bad one
+/// is the command's error (exit 3), not every run's.
+pub(super) fn check_real_files(jobs: &[Job], real: Option<&Path>) -> anyhow::Result<()> {
+    for (family, _) in REAL_WORLDS
+        .iter()
+        .filter(|(f, _)| jobs.iter().any(|j| j.family == *f))
+    {
+        scene(family, 0, real)?;
+    }
+    Ok(())
+}
+
+impl WorldArgs {
+    /// Runs at once: `--jobs`, or the machine's cores.
+    pub(super) fn threads(&self) -> usize {
+        self.jobs
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+            .clamp(1, 256)
+    }
 }
 
 /// The real-terrain worlds: family name, file in `--real-terrain`.
@@ -252,7 +287,7 @@ const REAL_WORLDS: [(&str, &str); 3] = [
 ];
 
 /// The runs asked for, in order, this shard's only.
-fn plan_jobs(args: &BenchNavArgs) -> anyhow::Result<Vec<Job>> {
+pub(super) fn plan_jobs(args: &WorldArgs) -> anyhow::Result<Vec<Job>> {
     let split: Split = args.split.parse().map_err(CliError::Usage)?;
     let mut families: Vec<String> = if args.families.is_empty() {
         Family::ALL.iter().map(|f| f.name().to_string()).collect()

@@ -128,6 +128,23 @@ impl Navigator {
         out.push(Output::Status(status));
     }
 
+    /// The map the Navigator would plan on now, as `/hexnav/height_map`
+    /// carries it (no value layer), for a robot something else drives: an
+    /// exploration walk records what the robot perceived at each of its
+    /// steps. `None` before a cloud and odometry, or with no ground under
+    /// the robot yet.
+    pub fn perceived_map(&self, now_ns: u64) -> Option<GridMap> {
+        let (_, robot) = self.odom.latest()?;
+        let t = robot.translation.vector;
+        let here = Goal {
+            x: t.x,
+            y: t.y,
+            z: t.z,
+        };
+        let pm = self.planning_map(here, &robot)?.ok()?;
+        Some(self.grid_map(now_ns, &pm.map, &pm.unknown, None))
+    }
+
     /// The window as a grid_map message: layers `elevation` (the planning
     /// map's height, NaN where `unknown`), `count` (points) and `value` (V, NaN where no way to
     /// the goal), in grid_map's storage order (column-major, index (0, 0) at

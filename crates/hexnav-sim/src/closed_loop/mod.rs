@@ -85,16 +85,6 @@ impl Sim {
         model: CapabilityModel,
         seed: u64,
     ) -> Result<Self, SimError> {
-        Self::build(world, params, nav_params, model, seed)
-    }
-
-    fn build(
-        world: World,
-        params: SimParams,
-        nav_params: Params,
-        model: CapabilityModel,
-        seed: u64,
-    ) -> Result<Self, SimError> {
         world.validate()?;
         params.hexapod.validate().map_err(SimError::Param)?;
         if !(params.odom_rate_hz.is_finite() && params.odom_rate_hz >= 1.0) {
@@ -165,11 +155,6 @@ impl Sim {
     /// The world.
     pub fn world(&self) -> &World {
         &self.world
-    }
-
-    /// The Navigator in the loop.
-    pub fn navigator(&self) -> &Navigator {
-        &self.nav
     }
 
     /// How the run ended, once it has.

@@ -27,6 +27,7 @@
 //! robot tips past 45 degrees or its body rests on the ground, `no_path`
 //! after `no_path_timeout_s` of "no path", `time_limit` at the scene's limit.
 
+mod emit;
 mod planner;
 mod sensors;
 mod types;
@@ -34,13 +35,11 @@ mod types;
 use std::collections::VecDeque;
 use std::time::Instant;
 
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::closed_loop::{
-    SimMessage, Stamped, GROUND_TRUTH_TOPIC, LIDAR_FRAME, START_NS, WORLD_FRAME,
-};
+use crate::closed_loop::{SimMessage, Stamped, LIDAR_FRAME, START_NS};
 use crate::SimError;
 use hexnav_core::capability::CapabilityModel;
 use hexnav_msgs::builtin_interfaces::Time;
@@ -56,9 +55,6 @@ use hexnav_physics::scenes::{Family, Scene};
 
 pub use sensors::{joint_name, link_name};
 pub use types::{PhysicalOutcome, PhysicalParams, PhysicalSummary, PHYSICS_HZ};
-
-/// The ground-truth topic (the block world's).
-pub const TRUTH_TOPIC: &str = GROUND_TRUTH_TOPIC;
 
 /// Outputs waiting for their moment.
 struct Pending {
@@ -96,6 +92,8 @@ pub struct PhysicalSim {
     planning: (f64, f64, usize),
     /// Wall clock in the physics and in the lidar [s].
     timing: (f64, f64),
+    /// The scene's goal goes to the Navigator at the start.
+    publish_goal: bool,
 }
 
 impl PhysicalSim {
@@ -201,8 +199,31 @@ impl PhysicalSim {
             walked_m: 0.0,
             planning: (0.0, 0.0, 0),
             timing: (0.0, 0.0),
+            publish_goal: true,
             params,
         })
+    }
+
+    /// The same run without a goal for the Navigator: it maps but plans
+    /// nothing, and the caller drives the robot with
+    /// [`deliver`](Self::deliver) (an exploration walk, see
+    /// [`crate::explore`]). Call it before the first step.
+    pub fn without_goal(mut self) -> Self {
+        self.publish_goal = false;
+        self
+    }
+
+    /// The Navigator, when it runs on the loop's thread.
+    pub fn navigator(&self) -> Option<&Navigator> {
+        match &self.planner {
+            planner::Planner::Inline(nav) => Some(nav),
+            _ => None,
+        }
+    }
+
+    /// The log time of the step just taken [ns].
+    pub fn log_time_ns(&self) -> u64 {
+        self.now_ns()
     }
 
     /// The scene.
@@ -268,7 +289,8 @@ impl PhysicalSim {
             self.params.joint_rate_hz,
             self.params.lidar.rate_hz,
         );
-        if self.step % PhysicalParams::steps_per(rates.0) == 0 {
+        let odom_due = self.step % PhysicalParams::steps_per(rates.0) == 0;
+        if odom_due {
             self.odometry(&mut out, &truth);
         }
         if self.step % PhysicalParams::steps_per(rates.1) == 0 {
@@ -278,6 +300,10 @@ impl PhysicalSim {
             self.scan(&mut out);
         }
         self.judge();
+        if self.outcome == Some(PhysicalOutcome::Fell) && !odom_due {
+            // The robot's own last word: its attitude as it fell.
+            self.odometry(&mut out, &truth);
+        }
         out
     }
 
@@ -312,6 +338,9 @@ impl PhysicalSim {
         let (odom, base) = self.frames.clone();
         let tf = sensors::tf_message(stamp, &[(&base, LIDAR_FRAME, self.base_from_lidar)]);
         self.publish(out, now, SimMessage::TfStatic(tf));
+        if !self.publish_goal {
+            return;
+        }
         let [gx, gy] = self.scene.goal;
         let gz = self.scene.ground.height_at(gx, gy).unwrap_or(0.0);
         let goal_odom = self.world_from_odom.inverse() * Point3::new(gx, gy, gz);
@@ -431,92 +460,6 @@ impl PhysicalSim {
             }
             Output::Status(s) => self.last_status = Some(s.clone()),
             _ => {}
-        }
-    }
-
-    fn odometry(&mut self, out: &mut Vec<Stamped>, truth: &Isometry3<f64>) {
-        let now = self.now_ns();
-        let stamp = Time::from_nanos(now);
-        let (odom_frame, base) = self.frames.clone();
-        let s = self.robot.state().clone();
-        if let Some(&[x, y]) = self.trajectory.last() {
-            self.walked_m += (s.position[0] - x).hypot(s.position[1] - y);
-        }
-        self.trajectory.push([s.position[0], s.position[1]]);
-        let odom_truth = self.world_from_odom.inverse() * truth;
-        let odom_pose = self
-            .drift
-            .odom_from_base(&odom_truth, &self.params, &mut self.rng);
-        let odom_rot = self.world_from_odom.rotation.inverse() * truth.rotation;
-        let v_odom = self.world_from_odom.rotation.inverse() * Vector3::from(s.linear_velocity);
-        let odom = sensors::odometry(
-            stamp,
-            &odom_frame,
-            &base,
-            &odom_pose,
-            v_odom.into(),
-            &odom_rot,
-        );
-        self.publish(out, now, SimMessage::Odometry(Box::new(odom)));
-        let tf = sensors::tf_message(stamp, &[(&odom_frame, &base, odom_pose)]);
-        self.publish(out, now + 1_000, SimMessage::Tf(tf));
-        let truth_msg = sensors::odometry(
-            stamp,
-            WORLD_FRAME,
-            &base,
-            truth,
-            s.linear_velocity,
-            &truth.rotation,
-        );
-        out.push(Stamped {
-            log_time_ns: now + 4_000,
-            message: SimMessage::GroundTruth(Box::new(truth_msg)),
-        });
-    }
-
-    fn joints(&mut self, out: &mut Vec<Stamped>) {
-        let now = self.now_ns();
-        let stamp = Time::from_nanos(now);
-        let s = self.robot.state();
-        let dt = 1.0 / self.params.joint_rate_hz;
-        let js = sensors::joint_state(stamp, s, self.previous_joints.as_ref(), dt);
-        self.previous_joints = Some(s.joints);
-        let base = self.frames.1.clone();
-        let links = sensors::leg_transforms(self.robot.spec(), s, &base);
-        let refs: Vec<(&str, &str, Isometry3<f64>)> = links
-            .iter()
-            .map(|(p, c, t)| (p.as_str(), c.as_str(), *t))
-            .collect();
-        out.push(Stamped {
-            log_time_ns: now + 6_000,
-            message: SimMessage::JointState(Box::new(js)),
-        });
-        out.push(Stamped {
-            log_time_ns: now + 7_000,
-            message: SimMessage::Tf(sensors::tf_message(stamp, &refs)),
-        });
-        out.push(Stamped {
-            log_time_ns: now + 8_000,
-            message: SimMessage::FootContacts(sensors::foot_contacts(s)),
-        });
-    }
-
-    /// The revolution that just ended, each azimuth cast from the pose the
-    /// lidar had then.
-    fn scan(&mut self, out: &mut Vec<Stamped>) {
-        let steps = self.sweep.len().max(1);
-        let start_step = self.step + 1 - steps as u64;
-        let start_ns = START_NS + (start_step as f64 * 1e9 / PHYSICS_HZ).round() as u64;
-        let sweep = std::mem::take(&mut self.sweep);
-        let t = self.now_ns() + 3_000;
-        match self.lidar.as_mut() {
-            Some(lidar) => {
-                let started = Instant::now();
-                let cloud = lidar.cloud(&sweep, start_ns);
-                self.timing.1 += started.elapsed().as_secs_f64();
-                self.publish(out, t, SimMessage::Cloud(cloud));
-            }
-            None => self.planner.submit_sweep(self.step, t, sweep, start_ns),
         }
     }
 
