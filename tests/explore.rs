@@ -101,6 +101,47 @@ fn a_walk_is_one_cell_steps_that_train_cuts_into_transitions() {
         kept * 2 >= steps,
         "{kept} transitions of {steps} steps: {t}"
     );
+
+    // Scored on whole walks of other worlds (here the same walk): every
+    // transition, by how it ended, for the model, the bundled weights and
+    // the exact rule.
+    let o = hexnav(&[
+        "train",
+        "--env",
+        "hexapod",
+        "--from-bags",
+        bag.to_str().unwrap(),
+        "--heldout-bags",
+        bag.to_str().unwrap(),
+        "--cycle-s",
+        "1.1",
+        "--steps",
+        "5",
+        "--maps",
+        "5",
+        "--out",
+        weights.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let r = &report["recorded"];
+    assert_eq!(r["heldout"].as_u64(), Some(kept as u64), "{r}");
+    for who in [
+        "heldout_score",
+        "compare_heldout_score",
+        "rule_heldout_score",
+    ] {
+        let s = &r[who];
+        let n = |k: &str| s[k]["n"].as_u64().unwrap();
+        assert_eq!(n("all"), kept as u64, "{who}: {s}");
+        assert_eq!(
+            n("moved") + n("stayed") + n("other"),
+            n("all"),
+            "{who}: {s}"
+        );
+        let acc = s["all"]["accuracy"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&acc), "{who}: {s}");
+    }
     let _ = std::fs::remove_dir_all(dir);
 }
 

@@ -66,6 +66,10 @@ pub struct TrainArgs {
     /// /hexnav/gait_plan and /hexnav/height_map) to learn from (hexapod only).
     #[arg(long = "from-bags", num_args = 1.., value_name = "BAG")]
     from_bags: Vec<PathBuf>,
+    /// Recorded walks of other worlds to score on (walks of held-out
+    /// worlds), instead of a tenth of `--from-bags` held out.
+    #[arg(long = "heldout-bags", num_args = 1.., value_name = "BAG")]
+    heldout_bags: Vec<PathBuf>,
     /// Share of each batch drawn from the recorded transitions.
     #[arg(long, default_value_t = 0.5)]
     recorded_share: f64,
@@ -228,37 +232,47 @@ fn supervised_options(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<Supervi
     Ok(options)
 }
 
-/// The transitions of `--from-bags` split into training and held-out ones
-/// (a fixed tenth, spread over the walks), with the bags' counts; none
-/// without bags.
+/// The transitions of `--from-bags` for training and those to score on:
+/// all of `--heldout-bags`, or else a fixed tenth of `--from-bags` (spread
+/// over the walks); with the bags' counts; none without bags.
 fn recorded_walks(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<RecordedWalks> {
-    Ok(if args.from_bags.is_empty() {
-        (Vec::new(), Vec::new(), None)
-    } else {
-        let (dynamics, encoding, _) = supervised::setup(env);
-        let opts = FromBagsOptions {
-            cycle_s: args.cycle_s,
-            ..FromBagsOptions::default()
-        };
-        let (samples, stats) = from_bags::collect(&args.from_bags, &encoding, &dynamics, &opts)
-            .map_err(|source| CliError::Recording {
-                what: "the recorded walks".into(),
-                source,
-            })?;
-        if samples.is_empty() {
-            anyhow::bail!(
-                "the recordings hold no usable steps (need /odom, /hexnav/gait_plan and /hexnav/height_map; {stats:?})"
-            );
+    if args.from_bags.is_empty() {
+        if !args.heldout_bags.is_empty() {
+            return Err(CliError::Usage("--heldout-bags needs --from-bags".into()).into());
         }
-        // A fixed tenth, spread over the walks, is held out.
-        let (heldout, train): (Vec<_>, Vec<_>) = samples
-            .into_iter()
-            .enumerate()
-            .partition(|(i, _)| i % 10 == 9);
-        tracing::info!(?stats, "recorded transitions");
-        let strip = |v: Vec<(usize, _)>| v.into_iter().map(|(_, s)| s).collect::<Vec<_>>();
-        (strip(train), strip(heldout), Some(stats))
-    })
+        return Ok((Vec::new(), Vec::new(), None));
+    }
+    let (dynamics, encoding, _) = supervised::setup(env);
+    let opts = FromBagsOptions {
+        cycle_s: args.cycle_s,
+        ..FromBagsOptions::default()
+    };
+    let cut = |bags: &[PathBuf], what: &str| {
+        from_bags::collect(bags, &encoding, &dynamics, &opts).map_err(|source| {
+            CliError::Recording {
+                what: what.into(),
+                source,
+            }
+        })
+    };
+    let (samples, stats) = cut(&args.from_bags, "the recorded walks")?;
+    if samples.is_empty() {
+        anyhow::bail!(
+            "the recordings hold no usable steps (need /odom, /hexnav/gait_plan and /hexnav/height_map; {stats:?})"
+        );
+    }
+    tracing::info!(?stats, "recorded transitions");
+    if !args.heldout_bags.is_empty() {
+        let (heldout, _) = cut(&args.heldout_bags, "the held-out walks")?;
+        return Ok((samples, heldout, Some(stats)));
+    }
+    // A fixed tenth, spread over the walks, is held out.
+    let (heldout, train): (Vec<_>, Vec<_>) = samples
+        .into_iter()
+        .enumerate()
+        .partition(|(i, _)| i % 10 == 9);
+    let strip = |v: Vec<(usize, _)>| v.into_iter().map(|(_, s)| s).collect::<Vec<_>>();
+    Ok((strip(train), strip(heldout), Some(stats)))
 }
 
 /// The recorded walks' training and held-out transitions, and the bags'
@@ -284,21 +298,32 @@ fn recorded_report(
         .unwrap_or_else(|| super::replay::weights_path(&hexnav::nav::params::Params::default()));
     let actions = hexnav::core::actions::ActionSet::hexapod(HEXAPOD_RESOLUTION_M);
     let resolution = Some(HEXAPOD_RESOLUTION_M);
+    let env = TrainEnv::Hexapod {
+        resolution_m: HEXAPOD_RESOLUTION_M,
+        slip: args.slip,
+    };
+    let (dynamics, encoding, _) = supervised::setup(env);
+    let score = |p: &[usize]| supervised::RecordedScore::of(heldout, p, &encoding, &dynamics);
     let baseline = match super::load_model(&compare, "hexapod", &actions, resolution) {
-        Ok(m) => Some(supervised::recorded_accuracy(&m, heldout)),
+        Ok(m) => Some(score(&supervised::predicted_outcomes(&m, heldout))),
         Err(e) => {
             tracing::warn!("--compare {}: {e:#}", compare.display());
             None
         }
     };
+    let mine = score(&supervised::predicted_outcomes(model, heldout));
     serde_json::json!({
         "bags": args.from_bags.len(),
+        "heldout_bags": args.heldout_bags.len(),
         "transitions": stats,
         "train": n_recorded,
         "heldout": heldout.len(),
-        "heldout_accuracy": supervised::recorded_accuracy(model, heldout),
+        "heldout_accuracy": mine.all.accuracy,
+        "heldout_score": mine,
         "compare": compare.display().to_string(),
-        "compare_heldout_accuracy": baseline,
+        "compare_heldout_accuracy": baseline.map(|b| b.all.accuracy),
+        "compare_heldout_score": baseline,
+        "rule_heldout_score": score(&supervised::rule_outcomes(heldout, &encoding, &dynamics)),
     })
 }
 

@@ -430,6 +430,10 @@ impl<'a> Cutter<'a> {
                 .dynamics
                 .margin(&frame.heights, from, step.action)
                 .unwrap_or(f32::INFINITY),
+            climb_m: self
+                .dynamics
+                .climb(&frame.heights, from, step.action)
+                .unwrap_or(f32::NAN),
         });
     }
 }

@@ -86,6 +86,15 @@ impl Dynamics {
         }
     }
 
+    /// The move's height change on `map` (destination minus start) [m];
+    /// `None` when the destination is outside or either cell has no ground.
+    pub fn climb(&self, map: &HeightMap, from: Cell, a: usize) -> Option<f32> {
+        let act = &self.actions.actions[a];
+        let to = from.offset(act.drow, act.dcol, map.rows(), map.cols())?;
+        let dh = map[to] - map[from];
+        dh.is_finite().then_some(dh)
+    }
+
     /// How far the move's height difference is from the action's climb limit,
     /// relative to the limit (0 = exactly at the limit; used by the curriculum).
     /// `None` when the destination is outside or has no ground.

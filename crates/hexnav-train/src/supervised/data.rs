@@ -115,6 +115,7 @@ pub(super) fn collect(
                     action: a,
                     label,
                     margin: dynamics.margin(&map, cur, a).unwrap_or(f32::INFINITY),
+                    climb_m: dynamics.climb(&map, cur, a).unwrap_or(f32::NAN),
                 });
                 cur = next;
             }

@@ -183,6 +183,9 @@ pub struct Sample {
     pub label: usize,
     /// Distance of the move's height difference from its climb limit, relative.
     pub margin: f32,
+    /// The move's height change on the map [m] (NaN where unknown): what
+    /// the exact rule `|dh| <= limit` decides on.
+    pub climb_m: f32,
 }
 
 /// Trains the capability module for `options.env`, calling `progress` as it goes.

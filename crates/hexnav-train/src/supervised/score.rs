@@ -8,6 +8,99 @@ pub fn recorded_accuracy(model: &CapabilityModel, samples: &[Sample]) -> f64 {
     if samples.is_empty() {
         return f64::NAN;
     }
+    let predicted = predicted_outcomes(model, samples);
+    let correct = samples
+        .iter()
+        .zip(&predicted)
+        .filter(|(s, &p)| p == s.label)
+        .count();
+    correct as f64 / samples.len() as f64
+}
+
+/// Accuracy on one kind of recorded transition.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct KindScore {
+    /// Transitions of the kind.
+    pub n: usize,
+    /// Share of them whose outcome was ranked first (NaN when none).
+    pub accuracy: f64,
+}
+
+/// How predictions do on recorded transitions, by how the robot's step
+/// ended: where it went, where it stayed, elsewhere; and near the gait's
+/// limit (the move's height change within a quarter of the limit from it).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct RecordedScore {
+    /// All transitions.
+    pub all: KindScore,
+    /// The robot entered the cell the action aims at.
+    pub moved: KindScore,
+    /// It stayed in its cell.
+    pub stayed: KindScore,
+    /// It went to another neighbour (slipped).
+    pub other: KindScore,
+    /// Near the limit, whatever the outcome.
+    pub near_limit: KindScore,
+}
+
+/// The share of a move's climb limit within which it counts as near it.
+pub const NEAR_LIMIT: f32 = 0.25;
+
+impl RecordedScore {
+    /// Scores `predicted` (each sample's predicted patch index) against
+    /// `samples`' outcomes.
+    pub fn of(
+        samples: &[Sample],
+        predicted: &[usize],
+        encoding: &PatchEncoding,
+        dynamics: &Dynamics,
+    ) -> Self {
+        let r = encoding.radius() as i64;
+        let size = encoding.size as i64;
+        let index = |dr: i64, dc: i64| ((r + dr) * size + (r + dc)) as usize;
+        let mut tally = [(0usize, 0usize); 5];
+        for (s, &p) in samples.iter().zip(predicted) {
+            let act = &dynamics.actions.actions[s.action];
+            let kind = if s.label == index(0, 0) {
+                2
+            } else if s.label == index(act.drow as i64, act.dcol as i64) {
+                1
+            } else {
+                3
+            };
+            let right = usize::from(p == s.label);
+            for k in [0, kind] {
+                tally[k].0 += 1;
+                tally[k].1 += right;
+            }
+            if s.margin <= NEAR_LIMIT {
+                tally[4].0 += 1;
+                tally[4].1 += right;
+            }
+        }
+        let score = |(n, right): (usize, usize)| KindScore {
+            n,
+            accuracy: if n == 0 {
+                f64::NAN
+            } else {
+                right as f64 / n as f64
+            },
+        };
+        Self {
+            all: score(tally[0]),
+            moved: score(tally[1]),
+            stayed: score(tally[2]),
+            other: score(tally[3]),
+            near_limit: score(tally[4]),
+        }
+    }
+}
+
+/// Each sample's outcome as `model` ranks it first (the patch index).
+pub fn predicted_outcomes(model: &CapabilityModel, samples: &[Sample]) -> Vec<usize> {
+    if samples.is_empty() {
+        return Vec::new();
+    }
     let in_len = samples[0].input.len();
     let f2 = in_len / 2;
     let a_count = model.num_actions();
@@ -16,15 +109,41 @@ pub fn recorded_accuracy(model: &CapabilityModel, samples: &[Sample]) -> f64 {
         batch.extend_from_slice(&s.input);
     }
     let probs = model.probabilities(&batch, samples.len());
-    let correct = samples
+    samples
         .iter()
         .enumerate()
-        .filter(|(n, s)| {
+        .map(|(n, s)| {
             let row = &probs[(n * a_count + s.action) * f2..(n * a_count + s.action + 1) * f2];
-            most_likely(row.iter().copied().enumerate()) == Some(s.label)
+            most_likely(row.iter().copied().enumerate()).unwrap_or(usize::MAX)
         })
-        .count();
-    correct as f64 / samples.len() as f64
+        .collect()
+}
+
+/// Each sample's outcome as the exact rule decides it on the map: the
+/// aimed-at cell if the move's height change is within its gait's climb
+/// limit, else staying. An unknown height reads as level, as the
+/// Navigator reads it (`planner.allow_unknown`).
+pub fn rule_outcomes(
+    samples: &[Sample],
+    encoding: &PatchEncoding,
+    dynamics: &Dynamics,
+) -> Vec<usize> {
+    let r = encoding.radius() as i64;
+    let size = encoding.size as i64;
+    samples
+        .iter()
+        .map(|s| {
+            let act = &dynamics.actions.actions[s.action];
+            let climbs = s.climb_m.is_nan()
+                || s.climb_m.abs() <= act.max_climb_m + hexnav_core::env::CLIMB_TOLERANCE_M;
+            let (dr, dc) = if climbs {
+                (act.drow as i64, act.dcol as i64)
+            } else {
+                (0, 0)
+            };
+            ((r + dr) * size + (r + dc)) as usize
+        })
+        .collect()
 }
 
 /// Indices of up to 300,000 random training samples whose observed next state
