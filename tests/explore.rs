@@ -101,6 +101,14 @@ fn a_walk_is_one_cell_steps_that_train_cuts_into_transitions() {
         kept * 2 >= steps,
         "{kept} transitions of {steps} steps: {t}"
     );
+    // Every transition in the table by gait and height change, once.
+    let rows = report["recorded"]["by_climb"].as_array().unwrap();
+    let tabled: u64 = rows.iter().map(|r| r["n"].as_u64().unwrap()).sum();
+    assert_eq!(tabled, kept as u64, "{rows:?}");
+    for r in rows {
+        let shares = ["moved", "stayed", "other"].map(|k| r[k].as_f64().unwrap());
+        assert!((shares.iter().sum::<f64>() - 1.0).abs() < 1e-9, "{r}");
+    }
 
     // Scored on whole walks of other worlds (here the same walk): every
     // transition, by how it ended, for the model, the bundled weights and

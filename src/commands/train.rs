@@ -132,7 +132,9 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
     std::fs::write(&out, bytes).with_context(|| format!("writing {}", out.display()))?;
     let recorded_report = match bag_stats {
         None => serde_json::Value::Null,
-        Some(stats) => recorded_report(&args, stats, &model, &heldout, n_recorded),
+        Some((stats, table)) => {
+            recorded_report(&args, (stats, table), &model, &heldout, n_recorded)
+        }
     };
     let summary = serde_json::json!({
         "recorded": recorded_report,
@@ -262,9 +264,10 @@ fn recorded_walks(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<RecordedWal
         );
     }
     tracing::info!(?stats, "recorded transitions");
+    let table = supervised::climb_table(&samples, &encoding, &dynamics);
     if !args.heldout_bags.is_empty() {
         let (heldout, _) = cut(&args.heldout_bags, "the held-out walks")?;
-        return Ok((samples, heldout, Some(stats)));
+        return Ok((samples, heldout, Some((stats, table))));
     }
     // A fixed tenth, spread over the walks, is held out.
     let (heldout, train): (Vec<_>, Vec<_>) = samples
@@ -272,7 +275,7 @@ fn recorded_walks(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<RecordedWal
         .enumerate()
         .partition(|(i, _)| i % 10 == 9);
     let strip = |v: Vec<(usize, _)>| v.into_iter().map(|(_, s)| s).collect::<Vec<_>>();
-    Ok((strip(train), strip(heldout), Some(stats)))
+    Ok((strip(train), strip(heldout), Some((stats, table))))
 }
 
 /// The recorded walks' training and held-out transitions, and the bags'
@@ -280,14 +283,14 @@ fn recorded_walks(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<RecordedWal
 type RecordedWalks = (
     Vec<supervised::Sample>,
     Vec<supervised::Sample>,
-    Option<from_bags::FromBagsStats>,
+    Option<(from_bags::FromBagsStats, Vec<supervised::ClimbRow>)>,
 );
 
 /// How the model and the `--compare` weights do on the held-out recorded
 /// transitions.
 fn recorded_report(
     args: &TrainArgs,
-    stats: from_bags::FromBagsStats,
+    (stats, table): (from_bags::FromBagsStats, Vec<supervised::ClimbRow>),
     model: &hexnav::core::capability::CapabilityModel,
     heldout: &[supervised::Sample],
     n_recorded: usize,
@@ -316,6 +319,7 @@ fn recorded_report(
         "bags": args.from_bags.len(),
         "heldout_bags": args.heldout_bags.len(),
         "transitions": stats,
+        "by_climb": table,
         "train": n_recorded,
         "heldout": heldout.len(),
         "heldout_accuracy": mine.all.accuracy,

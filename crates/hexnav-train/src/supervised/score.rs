@@ -96,6 +96,86 @@ impl RecordedScore {
     }
 }
 
+/// What the robot did on one gait over one band of height change.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct ClimbRow {
+    /// The gait (0 = the highest step).
+    pub gait: usize,
+    /// The band of `|dh|` on the perceived map, from and to [m]; NaN, NaN
+    /// for an unknown height.
+    pub band_m: [f64; 2],
+    /// Transitions in it.
+    pub n: usize,
+    /// Shares that moved to the aimed-at cell, stayed, went elsewhere.
+    pub moved: f64,
+    /// Stayed.
+    pub stayed: f64,
+    /// Went elsewhere.
+    pub other: f64,
+}
+
+/// The bands of [`climb_table`] [m].
+pub const CLIMB_BANDS_M: [f64; 8] = [0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, f64::INFINITY];
+
+/// The robot's walks as a table: for each gait and band of height change
+/// on the map it perceived, how often it moved, stayed or went elsewhere:
+/// its capability as its walks show it, to set beside the rule's limits.
+pub fn climb_table(
+    samples: &[Sample],
+    encoding: &PatchEncoding,
+    dynamics: &Dynamics,
+) -> Vec<ClimbRow> {
+    let r = encoding.radius() as i64;
+    let size = encoding.size as i64;
+    let index = |dr: i64, dc: i64| ((r + dr) * size + (r + dc)) as usize;
+    let gaits = dynamics.actions.len().div_ceil(8);
+    let bands = CLIMB_BANDS_M.len(); // the last slot: unknown
+    let mut tally = vec![[0usize; 3]; gaits * bands];
+    for s in samples {
+        let act = &dynamics.actions.actions[s.action];
+        let band = if s.climb_m.is_nan() {
+            bands - 1
+        } else {
+            let dh = f64::from(s.climb_m.abs());
+            CLIMB_BANDS_M
+                .windows(2)
+                .position(|w| dh >= w[0] && dh < w[1])
+                .unwrap_or(bands - 2)
+        };
+        let kind = if s.label == index(act.drow as i64, act.dcol as i64) {
+            0
+        } else if s.label == index(0, 0) {
+            1
+        } else {
+            2
+        };
+        tally[(s.action / 8) * bands + band][kind] += 1;
+    }
+    let mut out = Vec::new();
+    for (i, t) in tally.iter().enumerate() {
+        let n: usize = t.iter().sum();
+        if n == 0 {
+            continue;
+        }
+        let band = i % bands;
+        let band_m = if band == bands - 1 {
+            [f64::NAN, f64::NAN]
+        } else {
+            [CLIMB_BANDS_M[band], CLIMB_BANDS_M[band + 1]]
+        };
+        let share = |k: usize| t[k] as f64 / n as f64;
+        out.push(ClimbRow {
+            gait: i / bands,
+            band_m,
+            n,
+            moved: share(0),
+            stayed: share(1),
+            other: share(2),
+        });
+    }
+    out
+}
+
 /// Each sample's outcome as `model` ranks it first (the patch index).
 pub fn predicted_outcomes(model: &CapabilityModel, samples: &[Sample]) -> Vec<usize> {
     if samples.is_empty() {
