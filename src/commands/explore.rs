@@ -144,7 +144,8 @@ fn walk(
     let mut sim = PhysicalSim::new(scene, params.clone(), nav.clone(), model.clone(), job.seed)
         .map_err(|e| CliError::Usage(e.to_string()))?
         .without_goal();
-    let mut explorer = Explorer::new(&sim, nav, explore.clone(), job.seed);
+    let mut explorer = Explorer::new(&sim, nav, explore.clone(), job.seed)
+        .map_err(|e| CliError::Usage(e.to_string()))?;
     let name = format!("{}_{}", job.family, job.seed);
     let out = args.out.join(&name);
     if out.exists() {

@@ -132,8 +132,8 @@ pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
     std::fs::write(&out, bytes).with_context(|| format!("writing {}", out.display()))?;
     let recorded_report = match bag_stats {
         None => serde_json::Value::Null,
-        Some((stats, table)) => {
-            recorded_report(&args, (stats, table), &model, &heldout, n_recorded)
+        Some((stats, table, held)) => {
+            recorded_report(&args, (stats, table, held), &model, &heldout, n_recorded)
         }
     };
     let summary = serde_json::json!({
@@ -266,8 +266,14 @@ fn recorded_walks(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<RecordedWal
     tracing::info!(?stats, "recorded transitions");
     let table = supervised::climb_table(&samples, &encoding, &dynamics);
     if !args.heldout_bags.is_empty() {
-        let (heldout, _) = cut(&args.heldout_bags, "the held-out walks")?;
-        return Ok((samples, heldout, Some((stats, table))));
+        let (heldout, heldout_stats) = cut(&args.heldout_bags, "the held-out walks")?;
+        if heldout.is_empty() {
+            tracing::warn!(
+                ?heldout_stats,
+                "--heldout-bags hold no usable steps: nothing scored"
+            );
+        }
+        return Ok((samples, heldout, Some((stats, table, Some(heldout_stats)))));
     }
     // A fixed tenth, spread over the walks, is held out.
     let (heldout, train): (Vec<_>, Vec<_>) = samples
@@ -275,7 +281,7 @@ fn recorded_walks(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<RecordedWal
         .enumerate()
         .partition(|(i, _)| i % 10 == 9);
     let strip = |v: Vec<(usize, _)>| v.into_iter().map(|(_, s)| s).collect::<Vec<_>>();
-    Ok((strip(train), strip(heldout), Some((stats, table))))
+    Ok((strip(train), strip(heldout), Some((stats, table, None))))
 }
 
 /// The recorded walks' training and held-out transitions, and the bags'
@@ -283,14 +289,22 @@ fn recorded_walks(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<RecordedWal
 type RecordedWalks = (
     Vec<supervised::Sample>,
     Vec<supervised::Sample>,
-    Option<(from_bags::FromBagsStats, Vec<supervised::ClimbRow>)>,
+    Option<RecordedCounts>,
+);
+
+/// The recorded walks' counts, their table by climb, and the held-out
+/// walks' counts (with `--heldout-bags`).
+type RecordedCounts = (
+    from_bags::FromBagsStats,
+    Vec<supervised::ClimbRow>,
+    Option<from_bags::FromBagsStats>,
 );
 
 /// How the model and the `--compare` weights do on the held-out recorded
 /// transitions.
 fn recorded_report(
     args: &TrainArgs,
-    (stats, table): (from_bags::FromBagsStats, Vec<supervised::ClimbRow>),
+    (stats, table, held): RecordedCounts,
     model: &hexnav::core::capability::CapabilityModel,
     heldout: &[supervised::Sample],
     n_recorded: usize,
@@ -318,6 +332,7 @@ fn recorded_report(
     serde_json::json!({
         "bags": args.from_bags.len(),
         "heldout_bags": args.heldout_bags.len(),
+        "heldout_transitions": held,
         "transitions": stats,
         "by_climb": table,
         "train": n_recorded,

@@ -17,8 +17,9 @@
 //!   the scene's goal (so that a walk reaches the scene's features: its
 //!   stairs, kerbs and slopes lie between start and goal), any gait;
 //! - with probability `near_limit`, one of the actions whose height change
-//!   on the perceived map lies within `near_limit_m` of its gait's foot
-//!   lift, if there is one (edges and risers, where capability is decided);
+//!   on the perceived map lies within `near_limit` x its gait's foot lift
+//!   of that lift (from half to one and a half lifts), if there is one:
+//!   edges and risers, where capability is decided;
 //! - otherwise any of the 24 actions.
 //!
 //! A step ends when the controller has walked it and odometry puts the
@@ -35,6 +36,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::closed_loop::{SimMessage, Stamped};
 use crate::physical::PhysicalSim;
+use crate::SimError;
 use hexnav_msgs::builtin_interfaces::Time;
 use hexnav_msgs::geometry_msgs::Pose;
 use hexnav_msgs::grid_map_msgs::GridMap;
@@ -55,8 +57,8 @@ pub struct ExploreParams {
     /// Share of the other steps that pick an action near its gait's limit.
     pub near_limit: f64,
     /// How near a move's height change must be to its gait's foot lift to
-    /// count as near the limit [m].
-    pub near_limit_m: f64,
+    /// count as near the limit, as a share of the lift.
+    pub near_limit_share: f64,
     /// A step that has not put the robot in another cell after this long
     /// is given up [s]; longer than a stall takes to be recorded
     /// (`train --from-bags --cycle-s`: the action's cycles plus two).
@@ -70,7 +72,7 @@ impl Default for ExploreParams {
         Self {
             toward_goal: 0.4,
             near_limit: 0.8,
-            near_limit_m: 0.1,
+            near_limit_share: 0.5,
             step_timeout_s: 6.0,
             enter_margin_m: 0.03,
         }
@@ -109,17 +111,29 @@ pub struct Explorer {
     /// When the step under way started, and from which cell.
     step_started_s: Option<f64>,
     step_cell: Option<(i64, i64)>,
+    step_direction: usize,
     /// No map yet: the next look [s].
     retry_at_s: f64,
     stats: ExploreStats,
 }
 
 impl Explorer {
-    /// An explorer for `sim`, whose Navigator runs with `nav`.
-    pub fn new(sim: &PhysicalSim, nav: &Params, params: ExploreParams, seed: u64) -> Self {
+    /// An explorer for `sim`, whose Navigator runs with `nav` on the loop's
+    /// thread (its map is read at each step).
+    pub fn new(
+        sim: &PhysicalSim,
+        nav: &Params,
+        params: ExploreParams,
+        seed: u64,
+    ) -> Result<Self, SimError> {
+        if sim.navigator().is_none() {
+            return Err(SimError::Param(
+                "an exploration walk reads the Navigator's map: run it on the loop's thread (planning_thread off)".into(),
+            ));
+        }
         let [gx, gy] = sim.scene().goal;
         let g = sim.world_from_odom().inverse() * nalgebra::Point3::new(gx, gy, 0.0);
-        Self {
+        Ok(Self {
             params,
             gaits: nav.gaits.clone(),
             resolution_m: nav.grid.resolution_m,
@@ -130,9 +144,10 @@ impl Explorer {
             goal: [g.x, g.y],
             step_started_s: None,
             step_cell: None,
+            step_direction: 0,
             retry_at_s: 0.0,
             stats: ExploreStats::default(),
-        }
+        })
     }
 
     /// What the walk has done so far.
@@ -159,7 +174,12 @@ impl Explorer {
         let Some(cell) = self.robot_cell else {
             return out;
         };
-        let entered = self.step_cell.is_none_or(|c| c != cell);
+        // A diagonal step that ends in a side cell it passes has not
+        // walked: it is timed out (and cut as a step elsewhere).
+        let entered = match (self.step_cell, self.step_direction) {
+            (None, _) => true,
+            (Some(c), d) => c != cell && !is_side_cell(c, cell, d),
+        };
         let walked = sim.robot().idle() && entered;
         if sim.outcome().is_some() || !(walked || timed_out) || now_s < self.retry_at_s {
             return out;
@@ -178,6 +198,7 @@ impl Explorer {
         sim.deliver(&Output::GaitPlan(plan.clone()));
         self.step_started_s = Some(now_s);
         self.step_cell = Some(cell);
+        self.step_direction = plan.commands.first().map_or(0, |c| c.direction as usize);
         self.stats.steps += 1;
         for o in [Output::HeightMap(map), Output::GaitPlan(plan)] {
             out.push(Stamped {
@@ -236,7 +257,8 @@ impl Explorer {
                     let lift = self.gaits.step_height_m[g];
                     match (h0, height(target(d))) {
                         (Some(a), Some(b)) => {
-                            ((b - a).abs() as f64 - lift).abs() <= self.params.near_limit_m
+                            ((b - a).abs() as f64 - lift).abs()
+                                <= self.params.near_limit_share * lift
                         }
                         _ => false,
                     }
@@ -297,6 +319,15 @@ const OFFSETS: [(f64, f64); 8] = [
     (1.0, -1.0),
 ];
 
+/// True if `cell` is a side cell a diagonal step in direction `d` from
+/// `from` passes (one of its two components only).
+fn is_side_cell(from: (i64, i64), cell: (i64, i64), d: usize) -> bool {
+    let (dx, dy) = OFFSETS[d % 8];
+    let (dx, dy) = (dx as i64, dy as i64);
+    let (cx, cy) = (cell.0 - from.0, cell.1 - from.1);
+    dx != 0 && dy != 0 && ((cx, cy) == (dx, 0) || (cx, cy) == (0, dy))
+}
+
 fn pose_of(o: &Odometry) -> Isometry3<f64> {
     let (p, q) = (&o.pose.pose.position, &o.pose.pose.orientation);
     Isometry3::from_parts(
@@ -322,4 +353,48 @@ pub fn elevation_at(map: &GridMap, x: f64, y: f64) -> Option<f32> {
     let (i, j) = (n - 1 - col, n - 1 - row);
     let h = *data.get((j * n + i) as usize)?;
     h.is_finite().then_some(h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hexnav_msgs::std_msgs::Float32MultiArray;
+
+    #[test]
+    fn a_diagonals_side_cells_are_its_two_components() {
+        // Direction 1 is north-east: (+1, +1).
+        assert!(is_side_cell((0, 0), (1, 0), 1));
+        assert!(is_side_cell((0, 0), (0, 1), 1));
+        assert!(!is_side_cell((0, 0), (1, 1), 1));
+        assert!(!is_side_cell((0, 0), (1, 0), 0), "east has no side cells");
+    }
+
+    #[test]
+    fn the_elevation_is_read_in_grid_maps_storage_order() {
+        // A 4 x 4 window over odom 0..0.8 m: cell (row, col) holds 10 row + col.
+        let n = 4;
+        let mut map = GridMap::default();
+        map.info.resolution = 0.2;
+        map.info.length_x = 0.8;
+        map.info.length_y = 0.8;
+        map.info.pose.position.x = 0.4;
+        map.info.pose.position.y = 0.4;
+        map.layers = vec!["elevation".into()];
+        let mut data = Vec::new();
+        // grid_map index (i, j): i along -x, j along -y, column-major.
+        for j in 0..n {
+            for i in 0..n {
+                let (row, col) = (n - 1 - j, n - 1 - i);
+                data.push((10 * row + col) as f32);
+            }
+        }
+        map.data = vec![Float32MultiArray {
+            data,
+            ..Default::default()
+        }];
+        assert_eq!(elevation_at(&map, 0.1, 0.1), Some(0.0));
+        assert_eq!(elevation_at(&map, 0.7, 0.1), Some(3.0));
+        assert_eq!(elevation_at(&map, 0.1, 0.5), Some(20.0));
+        assert_eq!(elevation_at(&map, 0.9, 0.1), None);
+    }
 }

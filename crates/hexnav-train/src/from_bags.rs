@@ -8,8 +8,16 @@
 //! A step starts when the robot enters a cell (or a new plan changes its
 //! action) and ends when it enters another cell: that cell is the outcome.
 //! If it is still in its cell after the action's cycles plus a margin, the
-//! outcome is "stayed" and the next step starts. A plan with another action
-//! for the robot's cell starts the step again with that action.
+//! outcome is "stayed", and the next step starts with the next plan (or
+//! cell entered). A plan with another action for the robot's cell starts
+//! the step again with that action.
+//!
+//! A fall (odometry's attitude tilted past [`FALL_TILT_RAD`]) ends the
+//! cutting of a recording: the step that ended within [`FALL_WINDOW_NS`]
+//! before it (a body falling off a riser crosses a cell before it has
+//! tilted far), or else the step under way, counts as `fell` and is not
+//! kept. A fall with the body resting upright on the ground shows no tilt
+//! and is not seen.
 
 use std::path::Path;
 use std::rc::Rc;
@@ -334,10 +342,7 @@ impl<'a> Cutter<'a> {
     /// [`FALL_WINDOW_NS`], ended in the fall (its sample is taken back).
     fn on_fell(&mut self, now: u64) {
         self.fallen = true;
-        if self.step.take().is_some() {
-            self.stats.fell += 1;
-            return;
-        }
+        let under_way = self.step.take().is_some();
         if let Some((at, kept)) = self.last_kept.take() {
             if now.saturating_sub(at) <= FALL_WINDOW_NS && self.out.pop().is_some() {
                 match kept {
@@ -346,7 +351,11 @@ impl<'a> Cutter<'a> {
                     Kept::Other => self.stats.other -= 1,
                 }
                 self.stats.fell += 1;
+                return;
             }
+        }
+        if under_way {
+            self.stats.fell += 1;
         }
     }
 
@@ -379,7 +388,8 @@ impl<'a> Cutter<'a> {
         if now.saturating_sub(s.start_ns) as f64 / 1e9 > limit_s {
             let cell = self.robot.unwrap_or(s.cell);
             self.finish(s, cell, now);
-            self.restart(now);
+            // The next step waits for a new plan or a cell entered: the
+            // same command still walking is the same stall, not another.
         } else {
             self.step = Some(s);
         }
@@ -396,15 +406,18 @@ impl<'a> Cutter<'a> {
         let (dc, dr) = (to.0 - step.cell.0, to.1 - step.cell.1);
         if dc.abs() > 1 || dr.abs() > 1 {
             self.stats.jumped += 1;
+            self.last_kept = None;
             return;
         }
         let frame = &step.map;
         let (Some(from), Some(dest)) = (frame.local(step.cell), frame.local(to)) else {
             self.stats.off_map += 1;
+            self.last_kept = None;
             return;
         };
         if !frame.heights[from].is_finite() {
             self.stats.off_map += 1;
+            self.last_kept = None;
             return;
         }
         let act = &self.dynamics.actions.actions[step.action];
@@ -492,4 +505,99 @@ pub fn collect(
         stats.add(&s);
     }
     Ok((samples, stats))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::supervised::{setup, TrainEnv};
+    use hexnav_msgs::encode;
+    use hexnav_msgs::geometry_msgs::Pose;
+    use hexnav_msgs::std_msgs::Float32MultiArray;
+    use hexnav_nav::params::GaitTable;
+
+    const S: u64 = 1_000_000_000;
+
+    /// A cutter fed by hand: a flat 10 x 10 map over 0..2 m, a one-cell
+    /// east plan on the long gait from cell (2, 2), then odometry.
+    struct Feed {
+        samples: Vec<Sample>,
+        stats: FromBagsStats,
+    }
+
+    fn odom(x: f64, tilt_deg: f64) -> Vec<u8> {
+        let mut o = Odometry::default();
+        o.pose.pose.position.x = x;
+        o.pose.pose.position.y = 0.5;
+        let half = tilt_deg.to_radians() / 2.0;
+        o.pose.pose.orientation.x = half.sin();
+        o.pose.pose.orientation.w = half.cos();
+        encode(&o)
+    }
+
+    fn feed(odometry: &[(u64, f64, f64)]) -> Feed {
+        let (dynamics, encoding, _) = setup(TrainEnv::Hexapod {
+            resolution_m: 0.2,
+            slip: 0.0,
+        });
+        let options = FromBagsOptions::default();
+        let mut samples = Vec::new();
+        let mut cutter = Cutter::new(&encoding, &dynamics, &options, &mut samples);
+        let mut map = GridMap::default();
+        map.info.resolution = 0.2;
+        map.info.length_x = 2.0;
+        map.info.length_y = 2.0;
+        map.info.pose.position.x = 1.0;
+        map.info.pose.position.y = 1.0;
+        map.layers = vec!["elevation".into()];
+        map.data = vec![Float32MultiArray {
+            data: vec![0.0; 100],
+            ..Default::default()
+        }];
+        cutter.on_height_map(&encode(&map));
+        cutter.on_odom(&odom(0.5, 0.0), 0);
+        let pose = |x: f64| {
+            let mut p = Pose::default();
+            p.position.x = x;
+            p.position.y = 0.5;
+            p
+        };
+        let plan = GaitPlan {
+            commands: gait::commands(&[16], &GaitTable::default(), 0.2, 0.0),
+            poses: vec![pose(0.5), pose(0.7)],
+            ..Default::default()
+        };
+        cutter.on_gait_plan(&encode(&plan), S / 100);
+        for &(t, x, tilt) in odometry {
+            cutter.on_odom(&odom(x, tilt), t);
+        }
+        let stats = cutter.stats;
+        Feed { samples, stats }
+    }
+
+    #[test]
+    fn a_step_is_kept_as_moved() {
+        let f = feed(&[(S / 2, 0.75, 0.0), (2 * S, 0.75, 0.0)]);
+        assert_eq!((f.stats.moved, f.stats.fell, f.samples.len()), (1, 0, 1));
+    }
+
+    #[test]
+    fn a_fall_just_after_a_step_takes_the_step_back() {
+        // The body crosses into the next cell as it tips.
+        let f = feed(&[(S / 2, 0.75, 20.0), (S, 0.8, 50.0), (2 * S, 0.8, 80.0)]);
+        assert_eq!((f.stats.moved, f.stats.fell, f.samples.len()), (0, 1, 0));
+    }
+
+    #[test]
+    fn a_fall_long_after_a_step_leaves_it_kept() {
+        let f = feed(&[(S / 2, 0.75, 0.0), (3 * S, 0.75, 60.0)]);
+        assert_eq!((f.stats.moved, f.stats.fell, f.samples.len()), (1, 0, 1));
+    }
+
+    #[test]
+    fn a_stall_is_one_stayed_however_long_the_robot_stands() {
+        let odometry: Vec<(u64, f64, f64)> = (1..=40).map(|k| (k * S / 4, 0.5, 0.0)).collect();
+        let f = feed(&odometry);
+        assert_eq!((f.stats.stayed, f.samples.len()), (1, 1), "{:?}", f.stats);
+    }
 }

@@ -303,6 +303,7 @@ impl PhysicalSim {
         if self.outcome == Some(PhysicalOutcome::Fell) && !odom_due {
             // The robot's own last word: its attitude as it fell.
             self.odometry(&mut out, &truth);
+            out.sort_by_key(|m| m.log_time_ns);
         }
         out
     }

@@ -101,9 +101,10 @@ impl RecordedScore {
 pub struct ClimbRow {
     /// The gait (0 = the highest step).
     pub gait: usize,
-    /// The band of `|dh|` on the perceived map, from and to [m]; NaN, NaN
-    /// for an unknown height.
-    pub band_m: [f64; 2],
+    /// The band of `|dh|` on the perceived map, from and to [m] (the
+    /// last band has no upper end: `None`); `None`, `None` for an unknown
+    /// height.
+    pub band_m: [Option<f64>; 2],
     /// Transitions in it.
     pub n: usize,
     /// Shares that moved to the aimed-at cell, stayed, went elsewhere.
@@ -142,10 +143,10 @@ pub fn climb_table(
                 .position(|w| dh >= w[0] && dh < w[1])
                 .unwrap_or(bands - 2)
         };
-        let kind = if s.label == index(act.drow as i64, act.dcol as i64) {
-            0
-        } else if s.label == index(0, 0) {
+        let kind = if s.label == index(0, 0) {
             1
+        } else if s.label == index(act.drow as i64, act.dcol as i64) {
+            0
         } else {
             2
         };
@@ -159,9 +160,10 @@ pub fn climb_table(
         }
         let band = i % bands;
         let band_m = if band == bands - 1 {
-            [f64::NAN, f64::NAN]
+            [None, None]
         } else {
-            [CLIMB_BANDS_M[band], CLIMB_BANDS_M[band + 1]]
+            let to = CLIMB_BANDS_M[band + 1];
+            [Some(CLIMB_BANDS_M[band]), to.is_finite().then_some(to)]
         };
         let share = |k: usize| t[k] as f64 / n as f64;
         out.push(ClimbRow {
@@ -201,8 +203,9 @@ pub fn predicted_outcomes(model: &CapabilityModel, samples: &[Sample]) -> Vec<us
 
 /// Each sample's outcome as the exact rule decides it on the map: the
 /// aimed-at cell if the move's height change is within its gait's climb
-/// limit, else staying. An unknown height reads as level, as the
-/// Navigator reads it (`planner.allow_unknown`).
+/// limit, else staying. An unknown height is crossed by the highest step
+/// only, as the Navigator's unknown-cell layer lets it
+/// (`planner.allow_unknown`).
 pub fn rule_outcomes(
     samples: &[Sample],
     encoding: &PatchEncoding,
@@ -210,12 +213,21 @@ pub fn rule_outcomes(
 ) -> Vec<usize> {
     let r = encoding.radius() as i64;
     let size = encoding.size as i64;
+    let highest = dynamics
+        .actions
+        .actions
+        .iter()
+        .map(|a| a.max_climb_m)
+        .fold(f32::NEG_INFINITY, f32::max);
     samples
         .iter()
         .map(|s| {
             let act = &dynamics.actions.actions[s.action];
-            let climbs = s.climb_m.is_nan()
-                || s.climb_m.abs() <= act.max_climb_m + hexnav_core::env::CLIMB_TOLERANCE_M;
+            let climbs = if s.climb_m.is_nan() {
+                act.max_climb_m >= highest
+            } else {
+                s.climb_m.abs() <= act.max_climb_m + hexnav_core::env::CLIMB_TOLERANCE_M
+            };
             let (dr, dc) = if climbs {
                 (act.drow as i64, act.dcol as i64)
             } else {
@@ -326,5 +338,90 @@ pub(super) fn heldout(
         heldout_pairs: pairs,
         heldout_accuracy: acc,
         heldout_boundary_accuracy: boundary,
+    }
+}
+
+#[cfg(test)]
+mod recorded_tests {
+    use super::*;
+
+    /// A recorded step: action `a`, outcome at patch offset (dr, dc).
+    fn sample(encoding: &PatchEncoding, a: usize, (dr, dc): (i64, i64), climb_m: f32) -> Sample {
+        let r = encoding.radius() as i64;
+        Sample {
+            input: Vec::new(),
+            action: a,
+            label: ((r + dr) * encoding.size as i64 + (r + dc)) as usize,
+            margin: f32::INFINITY,
+            climb_m,
+        }
+    }
+
+    fn hexapod() -> (Dynamics, PatchEncoding) {
+        let (d, e, _) = setup(TrainEnv::Hexapod {
+            resolution_m: 0.2,
+            slip: 0.0,
+        });
+        (d, e)
+    }
+
+    #[test]
+    fn scores_split_by_outcome() {
+        let (d, e) = hexapod();
+        // Action 16: the long gait, east (one column on).
+        let s = [
+            sample(&e, 16, (0, 1), 0.0),
+            sample(&e, 16, (0, 0), 0.2),
+            sample(&e, 16, (1, 1), 0.0),
+        ];
+        let east = s[0].label;
+        let score = RecordedScore::of(&s, &[east, east, east], &e, &d);
+        assert_eq!(
+            (score.all.n, score.moved.n, score.stayed.n, score.other.n),
+            (3, 1, 1, 1)
+        );
+        assert_eq!(
+            (
+                score.moved.accuracy,
+                score.stayed.accuracy,
+                score.other.accuracy
+            ),
+            (1.0, 0.0, 0.0)
+        );
+        assert!((score.all.accuracy - 1.0 / 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_rule_climbs_within_the_limit_and_unknown_only_on_the_high_step() {
+        let (d, e) = hexapod();
+        let (east, stay) = (
+            sample(&e, 16, (0, 1), 0.0).label,
+            sample(&e, 16, (0, 0), 0.0).label,
+        );
+        let s = [
+            sample(&e, 16, (0, 1), 0.05),     // long gait, 0.1 m limit
+            sample(&e, 16, (0, 1), 0.15),     // over it
+            sample(&e, 16, (0, 1), f32::NAN), // unknown, long gait
+            sample(&e, 0, (0, 1), f32::NAN),  // unknown, high step
+        ];
+        assert_eq!(rule_outcomes(&s, &e, &d), vec![east, stay, stay, east]);
+    }
+
+    #[test]
+    fn the_climb_table_puts_each_step_in_one_band() {
+        let (d, e) = hexapod();
+        let s = [
+            sample(&e, 16, (0, 1), 0.07),
+            sample(&e, 16, (0, 0), -0.08),
+            sample(&e, 16, (0, 1), 0.4),
+            sample(&e, 16, (0, 1), f32::NAN),
+        ];
+        let t = climb_table(&s, &e, &d);
+        let row = |band: [Option<f64>; 2]| t.iter().find(|r| r.band_m == band).copied();
+        let mid = row([Some(0.05), Some(0.1)]).unwrap();
+        assert_eq!((mid.gait, mid.n, mid.moved, mid.stayed), (2, 2, 0.5, 0.5));
+        assert_eq!(row([Some(0.3), None]).unwrap().n, 1);
+        assert_eq!(row([None, None]).unwrap().n, 1);
+        assert_eq!(t.iter().map(|r| r.n).sum::<usize>(), 4);
     }
 }
