@@ -30,6 +30,32 @@ fn plans(bag: &Path) -> Vec<GaitPlan> {
     out
 }
 
+/// `hexnav train --env hexapod` on a walk (a few steps only), scored on
+/// `heldout` walks if given; its JSON report.
+fn train(bag: &Path, heldout: Option<&Path>, weights: &Path) -> serde_json::Value {
+    let mut args = vec![
+        "train",
+        "--env",
+        "hexapod",
+        "--from-bags",
+        bag.to_str().unwrap(),
+        "--cycle-s",
+        "1.1",
+        "--steps",
+        "5",
+        "--maps",
+        "5",
+        "--out",
+        weights.to_str().unwrap(),
+    ];
+    if let Some(h) = heldout {
+        args.extend(["--heldout-bags", h.to_str().unwrap()]);
+    }
+    let o = hexnav(&args);
+    assert!(o.status.success(), "{}", text(&o));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
 #[test]
 fn a_walk_is_one_cell_steps_that_train_cuts_into_transitions() {
     let dir = scratch("walk");
@@ -75,23 +101,7 @@ fn a_walk_is_one_cell_steps_that_train_cuts_into_transitions() {
     }
     // The walk as training data.
     let weights = dir.join("w.safetensors");
-    let o = hexnav(&[
-        "train",
-        "--env",
-        "hexapod",
-        "--from-bags",
-        bag.to_str().unwrap(),
-        "--cycle-s",
-        "1.1",
-        "--steps",
-        "5",
-        "--maps",
-        "5",
-        "--out",
-        weights.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
-    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let report = train(&bag, None, &weights);
     let t = &report["recorded"]["transitions"];
     let kept = ["moved", "stayed", "other"]
         .iter()
@@ -113,25 +123,7 @@ fn a_walk_is_one_cell_steps_that_train_cuts_into_transitions() {
     // Scored on whole walks of other worlds (here the same walk): every
     // transition, by how it ended, for the model, the bundled weights and
     // the exact rule.
-    let o = hexnav(&[
-        "train",
-        "--env",
-        "hexapod",
-        "--from-bags",
-        bag.to_str().unwrap(),
-        "--heldout-bags",
-        bag.to_str().unwrap(),
-        "--cycle-s",
-        "1.1",
-        "--steps",
-        "5",
-        "--maps",
-        "5",
-        "--out",
-        weights.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
-    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let report = train(&bag, Some(&bag), &weights);
     let r = &report["recorded"];
     assert_eq!(r["heldout"].as_u64(), Some(kept as u64), "{r}");
     for who in [

@@ -55,19 +55,9 @@ impl RecordedScore {
         encoding: &PatchEncoding,
         dynamics: &Dynamics,
     ) -> Self {
-        let r = encoding.radius() as i64;
-        let size = encoding.size as i64;
-        let index = |dr: i64, dc: i64| ((r + dr) * size + (r + dc)) as usize;
         let mut tally = [(0usize, 0usize); 5];
         for (s, &p) in samples.iter().zip(predicted) {
-            let act = &dynamics.actions.actions[s.action];
-            let kind = if s.label == index(0, 0) {
-                2
-            } else if s.label == index(act.drow as i64, act.dcol as i64) {
-                1
-            } else {
-                3
-            };
+            let kind = 1 + outcome_kind(s, encoding, dynamics);
             let right = usize::from(p == s.label);
             for k in [0, kind] {
                 tally[k].0 += 1;
@@ -126,14 +116,10 @@ pub fn climb_table(
     encoding: &PatchEncoding,
     dynamics: &Dynamics,
 ) -> Vec<ClimbRow> {
-    let r = encoding.radius() as i64;
-    let size = encoding.size as i64;
-    let index = |dr: i64, dc: i64| ((r + dr) * size + (r + dc)) as usize;
     let gaits = dynamics.actions.len().div_ceil(8);
     let bands = CLIMB_BANDS_M.len(); // the last slot: unknown
     let mut tally = vec![[0usize; 3]; gaits * bands];
     for s in samples {
-        let act = &dynamics.actions.actions[s.action];
         let band = if s.climb_m.is_nan() {
             bands - 1
         } else {
@@ -143,13 +129,7 @@ pub fn climb_table(
                 .position(|w| dh >= w[0] && dh < w[1])
                 .unwrap_or(bands - 2)
         };
-        let kind = if s.label == index(0, 0) {
-            1
-        } else if s.label == index(act.drow as i64, act.dcol as i64) {
-            0
-        } else {
-            2
-        };
+        let kind = outcome_kind(s, encoding, dynamics);
         tally[(s.action / 8) * bands + band][kind] += 1;
     }
     let mut out = Vec::new();
@@ -211,8 +191,6 @@ pub fn rule_outcomes(
     encoding: &PatchEncoding,
     dynamics: &Dynamics,
 ) -> Vec<usize> {
-    let r = encoding.radius() as i64;
-    let size = encoding.size as i64;
     let highest = dynamics
         .actions
         .actions
@@ -233,9 +211,28 @@ pub fn rule_outcomes(
             } else {
                 (0, 0)
             };
-            ((r + dr) * size + (r + dc)) as usize
+            offset_index(encoding, dr, dc)
         })
         .collect()
+}
+
+/// The patch index of the cell `(dr, dc)` from the patch's centre.
+fn offset_index(encoding: &PatchEncoding, dr: i64, dc: i64) -> usize {
+    let r = encoding.radius() as i64;
+    ((r + dr) * encoding.size as i64 + (r + dc)) as usize
+}
+
+/// How a recorded step ended: 0 it moved to the aimed-at cell, 1 it
+/// stayed, 2 it went elsewhere.
+fn outcome_kind(s: &Sample, encoding: &PatchEncoding, dynamics: &Dynamics) -> usize {
+    let act = &dynamics.actions.actions[s.action];
+    if s.label == offset_index(encoding, 0, 0) {
+        1
+    } else if s.label == offset_index(encoding, act.drow as i64, act.dcol as i64) {
+        0
+    } else {
+        2
+    }
 }
 
 /// Indices of up to 300,000 random training samples whose observed next state
