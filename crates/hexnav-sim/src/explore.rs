@@ -222,6 +222,27 @@ impl Explorer {
         self.odom = Some(pose);
     }
 
+    /// A random action, near a gait's limit with probability `near_limit`
+    /// when one is: `climbs` holds each direction's height change on the
+    /// perceived map.
+    fn random_action(&mut self, climbs: &[Option<f32>]) -> usize {
+        let gaits = self.gaits.step_length_m.len();
+        let near: Vec<usize> = (0..gaits * 8)
+            .filter(|&a| {
+                let lift = self.gaits.step_height_m[a / 8];
+                climbs[a % 8].is_some_and(|dh| {
+                    (f64::from(dh.abs()) - lift).abs() <= self.params.near_limit_share * lift
+                })
+            })
+            .collect();
+        if !near.is_empty() && self.rng.random_bool(self.params.near_limit) {
+            self.stats.near_limit += 1;
+            near[self.rng.random_range(0..near.len())]
+        } else {
+            self.rng.random_range(0..gaits * 8)
+        }
+    }
+
     /// The next step's one-cell plan from the robot's cell.
     fn choose(&mut self, map: &GridMap, odom: &Isometry3<f64>, now_ns: u64) -> GaitPlan {
         let res = self.resolution_m;
@@ -251,25 +272,8 @@ impl Explorer {
                 .unwrap_or(0);
             self.rng.random_range(0..gaits) * 8 + d
         } else {
-            let near: Vec<usize> = (0..gaits * 8)
-                .filter(|&a| {
-                    let (g, d) = (a / 8, a % 8);
-                    let lift = self.gaits.step_height_m[g];
-                    match (h0, height(target(d))) {
-                        (Some(a), Some(b)) => {
-                            ((b - a).abs() as f64 - lift).abs()
-                                <= self.params.near_limit_share * lift
-                        }
-                        _ => false,
-                    }
-                })
-                .collect();
-            if !near.is_empty() && self.rng.random_bool(self.params.near_limit) {
-                self.stats.near_limit += 1;
-                near[self.rng.random_range(0..near.len())]
-            } else {
-                self.rng.random_range(0..gaits * 8)
-            }
+            let climbs: Vec<Option<f32>> = (0..8).map(|d| Some(height(target(d))? - h0?)).collect();
+            self.random_action(&climbs)
         };
         let d = action % 8;
         let to = target(d);
