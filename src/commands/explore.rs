@@ -12,7 +12,9 @@ use hexnav::sim::explore::{ExploreParams, ExploreStats, Explorer};
 use hexnav::sim::physical::{describe_robot, PhysicalOutcome, PhysicalParams, PhysicalSim};
 use hexnav::sim::record::{RecordOptions, Recorder};
 
-use super::bench_nav::{check_real_files, in_parallel, plan_jobs, scene, Job, WorldArgs};
+use super::bench_nav::{
+    check_real_files, in_parallel, plan_jobs, scene, successes, Job, WorldArgs,
+};
 use super::replay::{load_hexapod_model, load_params};
 use super::{emit, CliError};
 
@@ -106,17 +108,7 @@ pub fn run(args: ExploreArgs, quiet: bool) -> anyhow::Result<()> {
     let done = in_parallel(&jobs, args.worlds.threads(), quiet, "walks", |job| {
         walk(job, &args, &params, &nav, &model, &explore)
     });
-    let mut walks = Vec::new();
-    let mut failed = 0;
-    for (job, result) in done {
-        match result {
-            Ok(w) => walks.push(w),
-            Err(e) => {
-                failed += 1;
-                eprintln!("{} seed {}: {e:#}", job.family, job.seed);
-            }
-        }
-    }
+    let (mut walks, failed) = successes(done);
     walks.sort_by(|a, b| (&a.family, a.seed).cmp(&(&b.family, b.seed)));
     let path = args.out.join("walks.json");
     std::fs::write(&path, serde_json::to_string_pretty(&walks)?)

@@ -144,17 +144,7 @@ pub fn run(args: BenchNavArgs, quiet: bool) -> anyhow::Result<()> {
         .validate()
         .map_err(|e| CliError::Usage(e.to_string()))?;
     let done = run_jobs(&jobs, threads, &args, &params, &nav_params, &model, quiet);
-    let mut records = Vec::new();
-    let mut failed = 0;
-    for (job, result) in done {
-        match result {
-            Ok(record) => records.push(record),
-            Err(e) => {
-                failed += 1;
-                eprintln!("{} seed {}: {e:#}", job.family, job.seed);
-            }
-        }
-    }
+    let (mut records, failed) = successes(done);
     records.sort_by_key(|r| (r.summary.family.clone(), r.summary.seed));
     write_outputs(&args.out, &records, args.worlds.real_terrain.as_deref())?;
     if !quiet {
@@ -253,6 +243,22 @@ pub(super) fn in_parallel<T: Send>(
     });
     bar.finish_and_clear();
     done.into_inner().unwrap_or_default()
+}
+
+/// The runs that ran, and how many could not (each said on stderr).
+pub(super) fn successes<T>(done: Vec<(Job, anyhow::Result<T>)>) -> (Vec<T>, usize) {
+    let mut ok = Vec::new();
+    let mut failed = 0;
+    for (job, result) in done {
+        match result {
+            Ok(r) => ok.push(r),
+            Err(e) => {
+                failed += 1;
+                eprintln!("{} seed {}: {e:#}", job.family, job.seed);
+            }
+        }
+    }
+    (ok, failed)
 }
 
 /// Each real-terrain file `jobs` use, read once before the runs: a bad one
