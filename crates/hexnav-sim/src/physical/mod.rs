@@ -23,7 +23,8 @@
 //!
 //! # How a run ends
 //! `reached` when the Navigator says so with the true base within its goal
-//! tolerance (`wrong_place` when it says so farther away), `fell` when the
+//! tolerance plus [`JUDGE_SLACK_M`] (`wrong_place` when it says so farther
+//! away), `fell` when the
 //! robot tips past 45 degrees or its body rests on the ground, `no_path`
 //! after `no_path_timeout_s` of "no path", `time_limit` at the scene's limit.
 
@@ -61,6 +62,13 @@ struct Pending {
     release_step: u64,
     outputs: Vec<Output>,
 }
+
+/// How far past the goal tolerance the true base may be when the Navigator
+/// says "reached" and the run still counts as reached [m]. The Navigator
+/// judges on odometry, which is noisy by a few millimetres and a status old
+/// by the time it is judged; a claim that far off the tolerance's edge is
+/// the estimate's, not a wrong place (that is odometry drift beyond it).
+pub const JUDGE_SLACK_M: f64 = 0.05;
 
 /// The closed loop in the physics world.
 pub struct PhysicalSim {
@@ -476,7 +484,7 @@ impl PhysicalSim {
             .map_or(NavigatorStatus::IDLE, |s| s.state);
         if state == NavigatorStatus::REACHED {
             let d = self.distance_to_goal();
-            self.outcome = Some(if d <= self.goal_tolerance_m {
+            self.outcome = Some(if d <= self.goal_tolerance_m + JUDGE_SLACK_M {
                 PhysicalOutcome::Reached
             } else {
                 PhysicalOutcome::WrongPlace

@@ -132,7 +132,7 @@ impl PhysicalParams {
 #[serde(rename_all = "snake_case")]
 pub enum PhysicalOutcome {
     /// The Navigator said "reached" with the true base within the goal
-    /// tolerance.
+    /// tolerance (and the judge's slack for odometry noise).
     Reached,
     /// The Navigator said "reached" with the true base farther away
     /// (odometry drift).
