@@ -34,6 +34,7 @@ hexnav:
       body_box_m: [-0.35, 0.35, -0.3, 0.3, -0.4, 0.3]  # robot body in base frame: x_min, x_max, y_min, y_max, z_min, z_max [m]
       height_band_m: [-3.0, 1.5]    # keep points with height relative to base in [low, high] [m]
     planner:
+      kind: cin                     # what plans: cin (capability module + value iteration) | rule (exact |dh| <= climb-limit kernels, no module) | costmap (Nav2-style: traversability filters + Dijkstra, as NavFn) [mode]
       weights: params/capability-hexapod.safetensors  # capability module weights (safetensors) [path]
       max_sweeps: 100000            # value-iteration sweep cap K [sweeps]
       epsilon: 0.001                # early stop at max |dV| below this [value units]
@@ -53,9 +54,19 @@ hexnav:
       drop_estimate_m: 0.8          # with allow_unknown: unknown cells this close to a stalled step and to ground reachable through seen cells are guessed at the lowest such ground, and a step down into one from a known cell beyond its gait's limit never succeeds (a ledge's unseen foot); 0 = off [m]
       enforce_climb_limits: true    # a move the map shows beyond its gait's climb limit never succeeds, whatever the module predicts (a safety net at the limits) [bool]
       inflation_m: 0.28             # cells with their centre this close to a wall (a cell higher than the highest step) cannot be entered [m]
+      reset_start_ground: true      # the robot's own cell stands at the ground under the base when the map puts it farther off than the highest step [bool]
+      unknown_reads_level: true     # with allow_unknown: the module reads a patch's unknown cells as level with its centre (else as filled) [bool]
       stall_timeout_s: 1.5          # a robot whose base has not moved 5 cm in this long has stalled: each first step it was commanded meanwhile (for a cycle or more) is marked failing there, with the weaker gaits, and replanned around; 0 = never [s]
       distrust_after_stalls: 1      # stalls on steps the map shows within the gait's limit into one cell before its lidar height is not trusted (planned as unknown until the robot stands in it: drift smears a ledge's top past its edge, in the ledge's shadow); 0 = never [stalls]
       forget_stalls_on_no_path: true   # when no path is left, forget the failed steps and distrusted and refused cells and plan again (as Nav2's recovery clears its costmap) [bool]
+    costmap:                        # planner.kind costmap: traversability as elevation_mapping's filters compute it
+      window_radius_m: 0.3          # the filters' window around a cell [m]
+      critical_slope_rad: 0.7       # a steeper cell cannot be entered [rad]
+      critical_step_m: 0.4          # a cell with a larger height difference to its window cannot be entered [m]
+      critical_roughness_m: 0.15    # a rougher cell (RMS off its fitted plane) cannot be entered [m]
+      weights: [0.2, 0.6, 0.2]      # weights of slope, step, roughness in 1 - traversability [1]
+      cost_scale: 2.0               # a move costs its cycles x (1 + cost_scale x (1 - traversability)) [1]
+      unknown_traversability: 0.5   # traversability of unknown cells planned over (allow_unknown) [1]
     timeouts:
       odom_s: 0.5                   # odometry older than this behind the newest input: stop [s]
       cloud_s: 1.0                  # no cloud for this long: stop [s]

@@ -111,6 +111,37 @@ fn a_suite_writes_its_table_and_pictures_and_shards_merge_to_it() {
         two.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", text(&o));
+    let compared = dir.path().join("compared");
+    let o = hexnav(&[
+        "bench-nav",
+        "-q",
+        "--out",
+        compared.to_str().unwrap(),
+        "--compare",
+        &format!("full={}", full.display()),
+        &format!("shard={}", one.display()),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let md = std::fs::read_to_string(compared.join("compare.md")).unwrap();
+    // Only the shard's worlds are shared, and there the runs are the same.
+    assert!(
+        md.starts_with(&format!("{} worlds every planner ran.", a.len())),
+        "{md}"
+    );
+    let row = |name: &str| {
+        let line = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| {name} |")))
+            .unwrap();
+        // Success, SPL, falls, stalls, time to goal (planning time is the
+        // machine's).
+        line.split(" | ")
+            .skip(1)
+            .take(5)
+            .collect::<Vec<_>>()
+            .join(" | ")
+    };
+    assert_eq!(row("full"), row("shard"), "{md}");
     let merged = runs(&merged);
     let keys = |v: &[serde_json::Value]| v.iter().map(key).collect::<Vec<_>>();
     assert_eq!(keys(&merged), keys(&all));
@@ -140,6 +171,10 @@ fn bad_suites_are_refused_with_a_reason() {
             "unknown split 'test'",
         ),
         (&["bench-nav", "--shard", "3/2"][..], "shard 3/2"),
+        (
+            &["bench-nav", "--compare", "nodir"][..],
+            "expected NAME=DIR",
+        ),
         (
             &["bench-nav", "--families", "hdl_map"][..],
             "needs --real-terrain",

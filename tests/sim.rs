@@ -56,6 +56,32 @@ fn stairs_are_climbed_with_only_feasible_steps() {
     assert_eq!(high_risers, 2, "up and down the 0.25 m riser");
 }
 
+/// The baselines of the planners' table plan through the same door: the
+/// rule's exact kernels (`planner.kind: rule`) climb the stairs, every
+/// cycle feasible, the risers on the high step; the Nav2-style costmap
+/// planner (`costmap`) crosses the uneven world's steps (its slope filter
+/// closes a staircase, as a classical costmap tuned for slopes does).
+#[test]
+fn the_baseline_planners_plan_through_the_same_door() {
+    for (kind, name) in [("rule", "stairs"), ("costmap", "uneven")] {
+        let mut params = Params::default();
+        params.planner.kind = kind.into();
+        let world = World::named(name, 0, None).unwrap();
+        let mut sim = Sim::new(world, SimParams::default(), params, model(), 0).unwrap();
+        let summary = sim.run(|_, _| {});
+        assert_eq!(
+            summary.outcome,
+            Some(Outcome::Reached),
+            "{kind}: {summary:?}"
+        );
+        let (moves, high_risers) = executed_cycles_are_feasible(&sim);
+        assert!(moves > 20, "{kind}");
+        if name == "stairs" {
+            assert_eq!(high_risers, 2, "{kind}: up and down the 0.25 m riser");
+        }
+    }
+}
+
 /// Checks every cycle the robot made against the true capability; returns
 /// the cycles made and how many crossed a 0.25 m riser (all on gait 0).
 fn executed_cycles_are_feasible(sim: &Sim) -> (usize, usize) {

@@ -59,6 +59,11 @@ pub struct TrainArgs {
     /// curriculum stage.
     #[arg(long)]
     near_share: Option<f64>,
+    /// Train on terrain with continuous heights instead of the benchmark's
+    /// quantised ones (terrain only): the learned boundary then sits at
+    /// the climb limit itself.
+    #[arg(long)]
+    continuous: bool,
     /// Output file (default: params/capability-<env>[-<mechanism>].safetensors).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -186,6 +191,7 @@ fn supervised_options(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<Supervi
         }
         options.hidden = h;
     }
+    options.continuous = args.continuous;
     if let Some(s) = args.near_share {
         if !(0.0..=1.0).contains(&s) {
             return Err(
@@ -214,6 +220,15 @@ fn supervised_options(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<Supervi
     if let Some(m) = args.maps {
         options.maps = m;
     }
+    check_recorded_flags(args, env)?;
+    Ok(options)
+}
+
+/// The flags of one environment or of recorded walks, checked.
+fn check_recorded_flags(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<()> {
+    if args.continuous && !matches!(env, TrainEnv::Terrain) {
+        return Err(super::CliError::Usage("--continuous is for --env terrain".into()).into());
+    }
     if !args.from_bags.is_empty() && !matches!(env, TrainEnv::Hexapod { .. }) {
         return Err(super::CliError::Usage("--from-bags needs --env hexapod".into()).into());
     }
@@ -231,7 +246,7 @@ fn supervised_options(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<Supervi
         ))
         .into());
     }
-    Ok(options)
+    Ok(())
 }
 
 /// The transitions of `--from-bags` for training and those to score on:

@@ -1,7 +1,10 @@
 //! Planning on one map: validate the request, run value iteration, roll out the
 //! path. Failures are named as Nav2's planners name them.
 
-use super::grid::Cell;
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use super::grid::{Cell, Grid};
 use super::kernels::Kernels;
 use super::path::{rollout, Path};
 use super::value_iteration::{value_iteration_until, ValueMap, ViOptions};
@@ -73,10 +76,133 @@ pub fn plan_until(
     Ok(Plan { value_map, path })
 }
 
+/// Plans from `start` to `goal` as a classical grid planner does (Nav2's
+/// NavFn: Dijkstra backward from the goal), over the moves `kernels` make
+/// surely (an action whose most likely outcome is a move, with probability
+/// 1/2 or more), each at `cost(cell, action)` (positive; infinite = never).
+/// The value map holds `goal_reward` minus the cost to go, and the policy
+/// the cheapest action, everywhere the goal can be reached from.
+pub fn plan_shortest(
+    kernels: &Kernels,
+    start: Cell,
+    goal: Cell,
+    goal_reward: f32,
+    cost: &dyn Fn(Cell, usize) -> f32,
+) -> Result<Plan, CoreError> {
+    check_request(kernels, start, goal)?;
+    let dist = backward_costs(kernels, goal, cost);
+    let (rows, cols) = (kernels.rows, kernels.cols);
+    let worst = dist
+        .iter()
+        .map(|d| d.0)
+        .filter(|d| d.is_finite())
+        .fold(0.0f64, f64::max);
+    let floor = goal_reward - (worst as f32 * 2.0 + 10.0);
+    let mut values = Grid::filled(rows, cols, floor);
+    let mut policy = Grid::filled(rows, cols, -1i8);
+    for (i, &(d, a)) in dist.iter().enumerate() {
+        if d.is_finite() {
+            let c = Cell::new(i / cols, i % cols);
+            values[c] = goal_reward - d as f32;
+            policy[c] = a;
+        }
+    }
+    let value_map = ValueMap {
+        values,
+        policy,
+        floor,
+        iterations: 1,
+        backups: dist.iter().filter(|d| d.0.is_finite()).count(),
+        converged: true,
+    };
+    if !value_map.reaches_goal(start) && start != goal {
+        return Err(CoreError::NoPath { start, goal });
+    }
+    let path = rollout(kernels, &value_map, start, goal)?;
+    Ok(Plan { value_map, path })
+}
+
+/// The sure move of action `a` from `c`: its most likely outcome when that
+/// is another state, with probability 1/2 or more.
+fn sure_move(kernels: &Kernels, c: Cell, a: usize) -> Option<Cell> {
+    let outcomes = kernels.outcomes(c, a);
+    let (to, p) = outcomes.into_iter().max_by(|x, y| x.1.total_cmp(&y.1))?;
+    (to != c && p >= 0.5 && kernels.is_state(to)).then_some(to)
+}
+
+/// Cost to go and the cheapest action (-1 at the goal and where there is
+/// none) of every cell, row-major.
+fn backward_costs(
+    kernels: &Kernels,
+    goal: Cell,
+    cost: &dyn Fn(Cell, usize) -> f32,
+) -> Vec<(f64, i8)> {
+    let (rows, cols) = (kernels.rows, kernels.cols);
+    // Reverse edges, grouped by their target: (from, action, cost).
+    let mut edges: Vec<(u32, u32, u8, f32)> = Vec::new();
+    for i in 0..rows * cols {
+        let c = Cell::new(i / cols, i % cols);
+        if !kernels.is_state(c) {
+            continue;
+        }
+        for a in 0..kernels.num_actions {
+            let w = cost(c, a);
+            if !(w.is_finite() && w > 0.0) {
+                continue;
+            }
+            if let Some(to) = sure_move(kernels, c, a) {
+                edges.push(((to.row * cols + to.col) as u32, i as u32, a as u8, w));
+            }
+        }
+    }
+    edges.sort_unstable_by_key(|e| e.0);
+    let mut start = vec![0usize; rows * cols + 1];
+    for e in &edges {
+        start[e.0 as usize + 1] += 1;
+    }
+    for i in 0..rows * cols {
+        start[i + 1] += start[i];
+    }
+    let mut dist = vec![(f64::INFINITY, -1i8); rows * cols];
+    let g = goal.row * cols + goal.col;
+    dist[g].0 = 0.0;
+    let mut heap = BinaryHeap::new();
+    heap.push(Item(0.0, g));
+    while let Some(Item(d, u)) = heap.pop() {
+        if d > dist[u].0 {
+            continue;
+        }
+        for &(_, from, a, w) in &edges[start[u]..start[u + 1]] {
+            let nd = d + w as f64;
+            let s = from as usize;
+            if nd < dist[s].0 {
+                dist[s] = (nd, a as i8);
+                heap.push(Item(nd, s));
+            }
+        }
+    }
+    dist
+}
+
+/// A heap entry, smallest cost first.
+#[derive(PartialEq)]
+struct Item(f64, usize);
+impl Eq for Item {}
+impl PartialOrd for Item {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Item {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::actions::Mechanism;
+    use crate::actions::{ActionSet, Mechanism};
     use crate::env::{maze, Dynamics};
 
     /// Plans on an ASCII maze (`#` wall, `S` start, `G` goal) with exact
@@ -158,6 +284,83 @@ mod tests {
         assert!(matches!(
             plan(&k, Cell::new(1, 1), Cell::new(9, 9), o, None).unwrap_err(),
             CoreError::GoalOutsideGrid { .. }
+        ));
+    }
+
+    /// On hexapod terrain with exact kernels, the classical planner's cost
+    /// to go is the ground truth's (Dijkstra over the true dynamics), and
+    /// its path walks the cheapest actions to the goal.
+    #[test]
+    fn the_shortest_path_planner_costs_what_the_ground_truth_does() {
+        use crate::env::hexapod::generate;
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let t = generate(24, &mut rng);
+        let dynamics = Dynamics::hexapod(0.2, 0.0);
+        let k = Kernels::from_dynamics(&t.heights, &dynamics);
+        let truth = crate::dijkstra::distances(&t.heights, &dynamics, t.goal);
+        let unit = |_: Cell, a: usize| dynamics.actions.actions[a].cost;
+        let start = (0..t.heights.len())
+            .map(|i| t.heights.cell(i))
+            .filter(|&c| truth[c].is_finite() && c != t.goal)
+            .max_by(|a, b| truth[*a].total_cmp(&truth[*b]))
+            .expect("a cell that reaches the goal");
+        let p = plan_shortest(&k, start, t.goal, 10.0, &unit).expect("a plan");
+        let mut checked = 0;
+        for i in 0..t.heights.len() {
+            let c = t.heights.cell(i);
+            assert_eq!(
+                p.value_map.reaches_goal(c) || c == t.goal,
+                truth[c].is_finite(),
+                "{c:?}"
+            );
+            if truth[c].is_finite() {
+                let got = 10.0 - p.value_map.values[c] as f64;
+                assert!(
+                    (got - truth[c]).abs() < 1e-3,
+                    "{c:?}: {got} vs {}",
+                    truth[c]
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 100);
+        let walked: f64 = p.path.actions.iter().map(|&a| unit(start, a) as f64).sum();
+        assert!(
+            (walked - truth[start]).abs() < 1e-3,
+            "{walked} vs {}",
+            truth[start]
+        );
+        assert_eq!(p.path.cells.last(), Some(&t.goal));
+    }
+
+    /// A cell made dear is walked around when a way round is cheaper, and
+    /// walked through when not.
+    #[test]
+    fn a_dear_cell_is_walked_around() {
+        let (mz, start) = maze::from_ascii("#####\n#...#\n#S.G#\n#####").unwrap();
+        let k = Kernels::from_dynamics(&mz.heights(), &Dynamics::maze(Mechanism::News));
+        let start = start.unwrap();
+        let dear = Cell::new(2, 2);
+        let cost = |price: f32| {
+            move |c: Cell, a: usize| {
+                let act = &ActionSet::news().actions[a];
+                let to = c.offset(act.drow, act.dcol, 4, 5);
+                if to == Some(dear) {
+                    price
+                } else {
+                    1.0
+                }
+            }
+        };
+        let through = plan_shortest(&k, start, mz.goal, 10.0, &cost(1.5)).unwrap();
+        assert!(through.path.cells.contains(&dear));
+        let round = plan_shortest(&k, start, mz.goal, 10.0, &cost(5.0)).unwrap();
+        assert!(!round.path.cells.contains(&dear));
+        assert_eq!(round.path.cells.len(), 5);
+        assert!(matches!(
+            plan_shortest(&k, start, mz.goal, 10.0, &|_, _| f32::INFINITY),
+            Err(CoreError::NoPath { .. })
         ));
     }
 }

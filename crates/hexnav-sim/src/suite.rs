@@ -269,6 +269,76 @@ pub fn markdown(records: &[RunRecord]) -> String {
     out
 }
 
+/// Planners side by side on the same worlds: `planners` names each
+/// planner's runs; only the (family, seed) worlds every planner ran are
+/// compared. A headline row per planner over all those worlds (success
+/// with its Wilson interval, SPL, falls, stalls, time to the goal,
+/// planning time), then success per family, a column per planner.
+pub fn compare_markdown(planners: &[(String, Vec<RunRecord>)]) -> String {
+    let key = |r: &RunRecord| (r.summary.family.clone(), r.summary.seed);
+    let mut common: Option<std::collections::BTreeSet<(String, u64)>> = None;
+    for (_, runs) in planners {
+        let worlds: std::collections::BTreeSet<_> = runs.iter().map(key).collect();
+        common = Some(match common {
+            None => worlds,
+            Some(c) => c.intersection(&worlds).cloned().collect(),
+        });
+    }
+    let common = common.unwrap_or_default();
+    let shared: Vec<(&String, Vec<&RunRecord>)> = planners
+        .iter()
+        .map(|(name, runs)| {
+            (
+                name,
+                runs.iter().filter(|r| common.contains(&key(r))).collect(),
+            )
+        })
+        .collect();
+    let ci = |r: &Row| {
+        format!(
+            "{:.0}% [{:.0}, {:.0}]",
+            100.0 * r.success,
+            100.0 * r.success_lo,
+            100.0 * r.success_hi
+        )
+    };
+    let mut out = format!(
+        "{} worlds every planner ran.\n\n| planner | success [95% CI] | SPL | falls | stalls | time to goal [s] | planning [ms] |\n|---|---:|---:|---:|---:|---:|---:|\n",
+        common.len()
+    );
+    for (name, runs) in &shared {
+        let r = Row::of(runs.iter().copied());
+        out += &format!(
+            "| {name} | {} | {:.2} | {} | {} | {:.1} | {:.1} |\n",
+            ci(&r),
+            r.spl,
+            r.falls,
+            r.stalls,
+            r.time_to_goal_s,
+            r.planning_ms
+        );
+    }
+    let mut families: Vec<&String> = common.iter().map(|(f, _)| f).collect();
+    families.dedup();
+    out += "\n| family | worlds |";
+    for (name, _) in &shared {
+        out += &format!(" {name} |");
+    }
+    out += "\n|---|---:|";
+    out += &"---:|".repeat(shared.len());
+    out += "\n";
+    for f in families {
+        let n = common.iter().filter(|(g, _)| g == f).count();
+        out += &format!("| {f} | {n} |");
+        for (_, runs) in &shared {
+            let r = Row::of(runs.iter().copied().filter(|r| &r.summary.family == f));
+            out += &format!(" {}/{} |", r.reached, r.runs);
+        }
+        out += "\n";
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -298,5 +368,50 @@ mod tests {
             assert_eq!(Split::of(a.range().start), Some(a));
         }
         assert_eq!(Split::of(u64::MAX), None);
+    }
+
+    /// A run of `family` seed `seed`, reached or fallen.
+    fn run(family: &str, seed: u64, reached: bool) -> RunRecord {
+        let summary = PhysicalSummary {
+            family: family.into(),
+            seed,
+            outcome: Some(if reached {
+                PhysicalOutcome::Reached
+            } else {
+                PhysicalOutcome::Fell
+            }),
+            ..PhysicalSummary::default()
+        };
+        RunRecord {
+            split: Split::HeldOut,
+            summary,
+            l_opt_m: Some(1.0),
+            spl: if reached { 1.0 } else { 0.0 },
+            trajectory: Vec::new(),
+            last_path: Vec::new(),
+        }
+    }
+
+    /// Only the worlds both planners ran are compared: a world one of
+    /// them lacks is left out of both.
+    #[test]
+    fn planners_are_compared_on_the_worlds_they_share() {
+        let a = vec![
+            run("hills", 1, true),
+            run("hills", 2, true),
+            run("walls", 1, false),
+        ];
+        let b = vec![
+            run("hills", 1, false),
+            run("walls", 1, true),
+            run("walls", 9, true),
+        ];
+        let md = compare_markdown(&[("a".into(), a), ("b".into(), b)]);
+        assert!(md.starts_with("2 worlds every planner ran."), "{md}");
+        assert!(md.contains("| a | 50% ["), "{md}");
+        assert!(md.contains("| b | 50% ["), "{md}");
+        assert!(md.contains("| hills | 1 | 1/1 | 0/1 |"), "{md}");
+        assert!(md.contains("| walls | 1 | 0/1 | 1/1 |"), "{md}");
+        assert!(md.contains("| 1 | 0 |"), "falls and stalls of a: {md}");
     }
 }

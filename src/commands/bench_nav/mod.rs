@@ -36,6 +36,10 @@ pub(super) mod grid;
 /// Suites shard by seed (`--shard 2/8` runs every eighth run from the
 /// second); `--merge DIR...` joins shards' `runs.json` into one table.
 ///
+/// `--compare NAME=DIR...` sets suites run with different planners (or
+/// parameters) side by side, on the worlds they all ran, into
+/// `--out/compare.md`.
+///
 /// Writes into --out: runs.json (every run), table.md, table.json, grid.png
 /// (a small picture per run) and failures/*.png (each failed run, large).
 #[derive(Debug, Args)]
@@ -46,6 +50,11 @@ pub struct BenchNavArgs {
     /// Join these suites' output folders (their runs.json) instead of running.
     #[arg(long, num_args = 1..)]
     pub merge: Vec<PathBuf>,
+    /// Set these suites side by side (`NAME=DIR`, each DIR a suite's output
+    /// folder) instead of running: success, SPL, falls, stalls and time on
+    /// the worlds every one ran.
+    #[arg(long, num_args = 1.., value_name = "NAME=DIR", conflicts_with = "merge")]
+    pub compare: Vec<String>,
     /// Output folder (created; files in it replaced).
     #[arg(long, default_value = "bench-nav")]
     pub out: PathBuf,
@@ -125,6 +134,9 @@ pub fn run(args: BenchNavArgs, quiet: bool) -> anyhow::Result<()> {
     if !args.merge.is_empty() {
         return merge(&args);
     }
+    if !args.compare.is_empty() {
+        return compare(&args, quiet);
+    }
     let jobs = plan_jobs(&args.worlds)?;
     check_real_files(&jobs, args.worlds.real_terrain.as_deref())?;
     if let Some(t) = args.time_limit {
@@ -159,15 +171,45 @@ pub fn run(args: BenchNavArgs, quiet: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The runs of the suite written into `dir`.
+fn read_runs(dir: &Path) -> anyhow::Result<Vec<RunRecord>> {
+    let path = dir.join("runs.json");
+    let text = super::read_text(&path)?;
+    serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a suite's runs.json", path.display()))
+}
+
+/// `--compare`: suites side by side, into compare.md.
+fn compare(args: &BenchNavArgs, quiet: bool) -> anyhow::Result<()> {
+    let mut planners = Vec::new();
+    for item in &args.compare {
+        let Some((name, dir)) = item
+            .split_once('=')
+            .filter(|(n, d)| !n.is_empty() && !d.is_empty())
+        else {
+            return Err(CliError::Usage(format!(
+                "--compare {item}: expected NAME=DIR, e.g. cin=bench-nav-cin"
+            ))
+            .into());
+        };
+        planners.push((name.to_string(), read_runs(Path::new(dir))?));
+    }
+    let md = hexnav::sim::suite::compare_markdown(&planners);
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let path = args.out.join("compare.md");
+    std::fs::write(&path, &md).with_context(|| format!("writing {}", path.display()))?;
+    if !quiet {
+        print!("{md}");
+    }
+    Ok(())
+}
+
 /// `--merge`: the shards' runs joined, their pictures drawn again.
 fn merge(args: &BenchNavArgs) -> anyhow::Result<()> {
     let mut records = Vec::new();
     for dir in &args.merge {
-        let path = dir.join("runs.json");
-        let text = super::read_text(&path)?;
-        let mut runs: Vec<RunRecord> = serde_json::from_str(&text)
-            .with_context(|| format!("{}: not a suite's runs.json", path.display()))?;
-        records.append(&mut runs);
+        records.append(&mut read_runs(dir)?);
     }
     let key = |r: &RunRecord| (r.summary.family.clone(), r.summary.seed);
     records.sort_by_key(key);

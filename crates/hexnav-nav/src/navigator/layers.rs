@@ -8,6 +8,7 @@
 //! |---|---|---|
 //! | [`StallMemory`] | always (empty while `planner.stall_timeout_s` is 0: no stalls) | a step that stalled here never succeeds |
 //! | [`Inflation`] | always (closes nothing at `planner.inflation_m` 0) | no step enters a cell beside a wall |
+//! | untraversable cells | `planner.kind` costmap | no step enters a cell past a traversability filter's critical value |
 //! | [`RefusedCells`] | always (filled only with `planner.refuse_unknown_after_stall`) | no step enters an unknown cell the high step stalled into |
 //! | [`LedgeGuesses`] | `planner.allow_unknown` (guesses only with `planner.drop_estimate_m` > 0) | no step from known ground down a guessed ledge |
 //! | [`UnknownCells`] | `planner.allow_unknown` | only the high step crosses unknown cells |
@@ -106,7 +107,7 @@ impl KernelLayer for StallMemory {
 
 /// Cells no step may enter, as a flat window mask; the goal is never
 /// closed.
-struct ClosedCells {
+pub(super) struct ClosedCells {
     flags: Vec<bool>,
     rows: usize,
     cols: usize,
@@ -126,6 +127,15 @@ impl ClosedCells {
     /// The verdict on a step into a closed cell.
     fn verdict(&self, step: Option<Step<'_>>) -> Verdict {
         step.filter(|s| self.at(s.to)).map(|_| None)
+    }
+}
+
+impl KernelLayer for ClosedCells {
+    fn selects(&self, c: Cell) -> bool {
+        self.near(c)
+    }
+    fn verdict(&self, _c: Cell, _a: usize, step: Option<Step<'_>>) -> Verdict {
+        ClosedCells::verdict(self, step)
     }
 }
 
@@ -322,6 +332,9 @@ pub(super) struct LayerInput<'a> {
     pub(super) origin: (i64, i64),
     /// The goal's cell.
     pub(super) goal: Cell,
+    /// Cells no step may enter (the costmap's untraversable cells; empty =
+    /// none).
+    pub(super) closed: &'a [bool],
 }
 
 /// The enabled layers, in their order.
@@ -350,6 +363,14 @@ impl<'a> KernelLayers<'a> {
         let res = nav.params.grid.resolution_m;
         let inflation = Inflation::new(map, input.unknown, input.goal, p.inflation_m, res, climb);
         layers.push(Box::new(inflation));
+        if !input.closed.is_empty() {
+            layers.push(Box::new(ClosedCells {
+                flags: input.closed.to_vec(),
+                rows,
+                cols,
+                goal: input.goal,
+            }));
+        }
         let mut refused = vec![false; map.len()];
         for &g in &nav.refused {
             if let Some(c) = window(g) {

@@ -36,6 +36,7 @@ use hexnav_msgs::sensor_msgs::PointCloud2;
 use hexnav_msgs::std_msgs::{Float32MultiArray, Header, MultiArrayDimension, MultiArrayLayout};
 use hexnav_msgs::tf2_msgs::TFMessage;
 
+mod costmap;
 mod follower;
 mod ingest;
 mod layers;

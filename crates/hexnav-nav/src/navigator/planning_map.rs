@@ -102,7 +102,8 @@ impl Navigator {
             return None;
         }
         let ground = self.ground_under(robot);
-        if (map[cell] - ground).abs() > self.actions.max_climb() + CLIMB_TOLERANCE_M {
+        let far_off = (map[cell] - ground).abs() > self.actions.max_climb() + CLIMB_TOLERANCE_M;
+        if self.params.planner.reset_start_ground && far_off {
             map[cell] = ground;
         }
         if any_known {

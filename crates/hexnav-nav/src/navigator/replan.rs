@@ -23,16 +23,13 @@ impl Navigator {
             }
             Some(Ok(pm)) => pm,
         };
-        let kernels = self.kernels(&pm);
-        let warm = self.plan.as_ref().and_then(|p| {
-            shifted_values(
-                &p.value_map.values,
-                p.goal_cell,
-                p.origin,
-                pm.goal_cell,
-                pm.origin,
-            )
-        });
+        let traversability = if self.params.planner.kind == "costmap" {
+            let res = self.params.grid.resolution_m;
+            costmap::traversability(&pm.map, &pm.unknown, res, &self.params.costmap)
+        } else {
+            Vec::new()
+        };
+        let kernels = self.kernels(&pm, &traversability);
         let cancel = self.cancel.clone();
         let stop = move || {
             cancel
@@ -43,14 +40,7 @@ impl Navigator {
             return self.cancelled();
         }
         self.counters.plans += 1;
-        match plan_until(
-            &kernels,
-            pm.start,
-            pm.goal_cell,
-            self.vi,
-            warm.as_ref(),
-            &stop,
-        ) {
+        match self.solve(&pm, &kernels, &traversability, &stop) {
             Err(CoreError::Cancelled) => {
                 self.counters.plans -= 1;
                 self.cancelled();
@@ -145,14 +135,42 @@ impl Navigator {
         }
     }
 
-    /// The module's kernels on the planning map, with the kernel layers
-    /// applied.
-    fn kernels(&mut self, pm: &PlanningMap) -> Kernels {
+    /// The planner's kernels on the planning map (the module's, or the
+    /// rule's for `planner.kind` rule and costmap), with the kernel layers
+    /// applied; cells the costmap's `traversability` scores lethal are
+    /// closed.
+    fn kernels(&mut self, pm: &PlanningMap, traversability: &[f32]) -> Kernels {
+        let p = &self.params.planner;
+        let (map, unknown) = (&pm.map, &pm.unknown);
+        let mut kernels = if p.kind == "cin" {
+            self.module_kernels(pm)
+        } else {
+            let dynamics = hexnav_core::env::Dynamics {
+                actions: self.actions.clone(),
+                slip: 0.0,
+            };
+            Kernels::from_dynamics(map, &dynamics)
+        };
+        let closed: Vec<bool> = traversability.iter().map(|&t| t < 0.0).collect();
+        let input = layers::LayerInput {
+            map,
+            unknown,
+            drops: &pm.drops,
+            origin: pm.origin,
+            goal: pm.goal_cell,
+            closed: &closed,
+        };
+        layers::KernelLayers::new(self, &input).apply(&mut kernels);
+        kernels
+    }
+
+    /// The capability module's kernels on the planning map.
+    fn module_kernels(&mut self, pm: &PlanningMap) -> Kernels {
         let p = &self.params.planner;
         let (map, unknown) = (&pm.map, &pm.unknown);
         // Unknown cells away from the window's edge have every action
-        // overridden below (only the high step crosses them), so the module
-        // is not asked about them.
+        // overridden by the layers (only the high step crosses them), so
+        // the module is not asked about them.
         let edge = self.actions.reach();
         let (rows, cols) = (map.rows(), map.cols());
         let placeholder: Vec<bool> = if p.allow_unknown {
@@ -165,24 +183,67 @@ impl Navigator {
         } else {
             Vec::new()
         };
-        let mut kernels = Kernels::from_model_except(
+        Kernels::from_model_except(
             map,
             &self.model,
             f32::INFINITY,
             self.kernel_options,
             &mut self.cache,
             &placeholder,
-            if p.allow_unknown { unknown } else { &[] },
-        );
-        let input = layers::LayerInput {
-            map,
-            unknown,
-            drops: &pm.drops,
-            origin: pm.origin,
-            goal: pm.goal_cell,
-        };
-        layers::KernelLayers::new(self, &input).apply(&mut kernels);
-        kernels
+            if p.allow_unknown && p.unknown_reads_level {
+                unknown
+            } else {
+                &[]
+            },
+        )
+    }
+
+    /// The plan over `kernels`: value iteration (warm-started), or for
+    /// `planner.kind` costmap Dijkstra over the moves' traversability
+    /// costs.
+    fn solve(
+        &self,
+        pm: &PlanningMap,
+        kernels: &Kernels,
+        traversability: &[f32],
+        stop: &dyn Fn() -> bool,
+    ) -> Result<hexnav_core::planner::Plan, CoreError> {
+        if self.params.planner.kind == "costmap" {
+            let (rows, cols) = (pm.map.rows(), pm.map.cols());
+            let cost = |c: Cell, a: usize| {
+                let act = &self.actions.actions[a];
+                c.offset(act.drow, act.dcol, rows, cols)
+                    .map_or(f32::INFINITY, |to| {
+                        let t = traversability[to.row * cols + to.col];
+                        costmap::move_cost(act.cost, t, &self.params.costmap)
+                    })
+            };
+            let reward = self.params.planner.goal_reward as f32;
+            return hexnav_core::planner::plan_shortest(
+                kernels,
+                pm.start,
+                pm.goal_cell,
+                reward,
+                &cost,
+            );
+        }
+        let warm = self.plan.as_ref().and_then(|p| {
+            shifted_values(
+                &p.value_map.values,
+                p.goal_cell,
+                p.origin,
+                pm.goal_cell,
+                pm.origin,
+            )
+        });
+        plan_until(
+            kernels,
+            pm.start,
+            pm.goal_cell,
+            self.vi,
+            warm.as_ref(),
+            stop,
+        )
     }
 
     /// A plan given up for a newer request: nothing published, the next

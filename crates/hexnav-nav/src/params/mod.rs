@@ -177,6 +177,13 @@ impl Default for Filters {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlannerParams {
+    /// What turns the planning map into a plan: `cin` (the capability
+    /// module's kernels and value iteration), `rule` (exact kernels of the
+    /// rule `|dh| <= the gait's climb limit` on the map, no module, value
+    /// iteration), `costmap` (a Nav2-style classical planner: the
+    /// traversability filters of [`CostmapParams`] and Dijkstra over their
+    /// cost, as NavFn plans). The kernel layers apply to all three.
+    pub kind: String,
     /// Capability weights (safetensors), relative to the working directory;
     /// the default names the weights built into the `hexnav` binary, used
     /// when no file of that name is there.
@@ -267,11 +274,20 @@ pub struct PlannerParams {
     /// highest step above them) cannot be entered: the body needs room, as
     /// Nav2's inflation layer keeps it [m].
     pub inflation_m: f64,
+    /// The robot's own cell stands at the ground under the base (from
+    /// odometry) when the map puts it farther from that than the highest
+    /// step climbs: the lidar sees little of the ground under the body.
+    pub reset_start_ground: bool,
+    /// With `allow_unknown`: the capability module reads the unknown cells
+    /// of a patch as level with its centre (else as the planning map fills
+    /// them) [bool].
+    pub unknown_reads_level: bool,
 }
 
 impl Default for PlannerParams {
     fn default() -> Self {
         Self {
+            kind: "cin".into(),
             weights: "params/capability-hexapod.safetensors".into(),
             max_sweeps: 100_000,
             epsilon: 1e-3,
@@ -294,6 +310,52 @@ impl Default for PlannerParams {
             distrust_after_stalls: 1,
             forget_stalls_on_no_path: true,
             inflation_m: 0.28,
+            reset_start_ground: true,
+            unknown_reads_level: true,
+        }
+    }
+}
+
+/// The classical baseline's traversability map (`planner.kind: costmap`),
+/// as elevation_mapping's traversability filters build one: each known
+/// cell's slope and roughness from a plane fitted to the cells within
+/// `window_radius_m`, and its step (the largest height difference to them).
+/// A cell past any critical value cannot be entered; otherwise its
+/// traversability is `1 - sum(weight * value / critical)`, and a move into
+/// it costs its tripod cycles times `1 + cost_scale * (1 - traversability)`.
+/// The critical values were chosen on the physics world's train seeds
+/// (README, "Planners side by side").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CostmapParams {
+    /// The filters' window around a cell [m].
+    pub window_radius_m: f64,
+    /// Slope beyond which a cell cannot be entered [rad].
+    pub critical_slope_rad: f64,
+    /// Step beyond which a cell cannot be entered [m].
+    pub critical_step_m: f64,
+    /// Roughness (residual RMS of the plane) beyond which a cell cannot
+    /// be entered [m].
+    pub critical_roughness_m: f64,
+    /// The filters' weights: slope, step, roughness [1].
+    pub weights: [f64; 3],
+    /// How much a move into the least traversable cell costs over one
+    /// into flat ground [1].
+    pub cost_scale: f64,
+    /// Traversability of unknown cells planned over (`allow_unknown`) [1].
+    pub unknown_traversability: f64,
+}
+
+impl Default for CostmapParams {
+    fn default() -> Self {
+        Self {
+            window_radius_m: 0.3,
+            critical_slope_rad: 0.7,
+            critical_step_m: 0.4,
+            critical_roughness_m: 0.15,
+            weights: [0.2, 0.6, 0.2],
+            cost_scale: 2.0,
+            unknown_traversability: 0.5,
         }
     }
 }
@@ -379,6 +441,8 @@ pub struct Params {
     pub filters: Filters,
     /// The planner.
     pub planner: PlannerParams,
+    /// The classical baseline's traversability map.
+    pub costmap: CostmapParams,
     /// Staleness limits.
     pub timeouts: Timeouts,
     /// The gait table.

@@ -12,6 +12,7 @@ impl Params {
         self.grid.validate()?;
         self.filters.validate()?;
         self.planner.validate(&self.grid)?;
+        self.costmap.validate()?;
         self.timeouts.validate()?;
         self.gaits.validate()?;
         self.lidar.validate()
@@ -139,6 +140,12 @@ impl PlannerParams {
                 ),
             ));
         }
+        if !["cin", "rule", "costmap"].contains(&p.kind.as_str()) {
+            return Err(invalid(
+                "planner.kind",
+                format!("must be cin, rule or costmap, got {:?}", p.kind),
+            ));
+        }
         if !["off", "uncertain", "all"].contains(&p.symmetrise.as_str()) {
             return Err(invalid(
                 "planner.symmetrise",
@@ -207,6 +214,26 @@ pub(super) fn invalid(name: &str, problem: impl Into<String>) -> NavError {
     NavError::InvalidParam {
         name: name.into(),
         problem: problem.into(),
+    }
+}
+
+impl CostmapParams {
+    fn validate(&self) -> Result<(), NavError> {
+        positive("costmap.window_radius_m", self.window_radius_m)?;
+        positive("costmap.critical_slope_rad", self.critical_slope_rad)?;
+        positive("costmap.critical_step_m", self.critical_step_m)?;
+        positive("costmap.critical_roughness_m", self.critical_roughness_m)?;
+        for w in self.weights {
+            non_negative("costmap.weights", w)?;
+        }
+        non_negative("costmap.cost_scale", self.cost_scale)?;
+        if !(0.0..=1.0).contains(&self.unknown_traversability) {
+            return Err(invalid(
+                "costmap.unknown_traversability",
+                format!("must be in [0, 1], got {}", self.unknown_traversability),
+            ));
+        }
+        Ok(())
     }
 }
 

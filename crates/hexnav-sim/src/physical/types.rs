@@ -159,7 +159,7 @@ impl PhysicalOutcome {
 }
 
 /// What a run did.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct PhysicalSummary {
     /// The scene's name and family.
     pub scene: String,

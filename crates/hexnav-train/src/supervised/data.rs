@@ -48,25 +48,41 @@ pub fn setup(env: TrainEnv) -> (Dynamics, PatchEncoding, ModelMeta) {
 }
 
 /// A training or held-out map for `env`, in the units the encoding expects.
-pub(super) fn make_map(env: TrainEnv, m: usize, rng: &mut ChaCha8Rng) -> HeightMap {
+/// (`continuous`: terrain heights not quantised.)
+pub(super) fn make_map(
+    env: TrainEnv,
+    m: usize,
+    continuous: bool,
+    rng: &mut ChaCha8Rng,
+) -> HeightMap {
     match env {
         TrainEnv::Maze(_) => maze::generate(m, rng).heights(),
         // Terrain trains at climb limit 1.0: inputs are heights / limit anyway.
         TrainEnv::Terrain => {
-            terrain::generate(m, terrain::TerrainOptions::benchmark(1.0), rng).heights
+            let options = if continuous {
+                terrain::TerrainOptions::continuous(1.0)
+            } else {
+                terrain::TerrainOptions::benchmark(1.0)
+            };
+            terrain::generate(m, options, rng).heights
         }
         TrainEnv::Hexapod { .. } => hexapod::generate(m, rng).heights,
     }
 }
 
 /// A map for the curriculum's hard stage: platforms near the climb limits.
-pub(super) fn make_hard_map(env: TrainEnv, m: usize, rng: &mut ChaCha8Rng) -> Option<HeightMap> {
+pub(super) fn make_hard_map(
+    env: TrainEnv,
+    m: usize,
+    continuous: bool,
+    rng: &mut ChaCha8Rng,
+) -> Option<HeightMap> {
     match env {
         TrainEnv::Maze(_) => None,
         TrainEnv::Terrain => Some(terrain::generate_near_limit(
             m,
             &[1.0],
-            Some(terrain::BENCHMARK_QUANTUM),
+            (!continuous).then_some(terrain::BENCHMARK_QUANTUM),
             rng,
         )),
         TrainEnv::Hexapod { .. } => Some(terrain::generate_near_limit(
@@ -89,9 +105,13 @@ pub(super) fn collect(
     for i in 0..options.maps {
         let m = rng.random_range(8..=options.map_size.max(8));
         // Every other map is a hard one (where the environment has a limit).
-        let map = match (i % 2 == 1).then(|| make_hard_map(env, m, rng)).flatten() {
+        let continuous = options.continuous;
+        let map = match (i % 2 == 1)
+            .then(|| make_hard_map(env, m, continuous, rng))
+            .flatten()
+        {
             Some(hard) => hard,
-            None => make_map(env, m, rng),
+            None => make_map(env, m, continuous, rng),
         };
         let ground: Vec<usize> = (0..map.len())
             .filter(|&i| map.as_slice()[i].is_finite())

@@ -93,6 +93,10 @@ pub struct SupervisedOptions {
     pub logit_gain: f32,
     /// Share of each batch drawn from moves near the limit in the last stage.
     pub near_share: f64,
+    /// Terrain maps with continuous heights instead of the benchmark's
+    /// quantised ones: the capability boundary then sits where the rule's
+    /// limit is, not anywhere between two height steps (terrain only).
+    pub continuous: bool,
 }
 
 /// The training loss between predicted and observed next-state distributions.
@@ -128,6 +132,7 @@ impl SupervisedOptions {
             loss: Loss::Mse,
             logit_gain: 10.0,
             near_share: 0.5,
+            continuous: false,
         }
     }
 }
@@ -301,6 +306,7 @@ impl Facts {
             ("steps".into(), options.steps.to_string()),
             ("batch".into(), options.batch.to_string()),
             ("seed".into(), options.seed.to_string()),
+            ("continuous_heights".into(), options.continuous.to_string()),
             ("samples".into(), report.samples.to_string()),
             ("recorded_samples".into(), self.n_recorded.to_string()),
             ("recorded_share".into(), self.share.to_string()),

@@ -325,7 +325,7 @@ pub(super) fn heldout(
     let maps: Vec<HeightMap> = (0..options.heldout_maps)
         .map(|_| {
             let m = rng.random_range(8..=options.map_size.max(8));
-            make_map(options.env, m, &mut rng)
+            make_map(options.env, m, options.continuous, &mut rng)
         })
         .collect();
     let (pairs, acc, boundary) = heldout_accuracy(model, dynamics, encoding, &maps);
