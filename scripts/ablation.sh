@@ -1,31 +1,27 @@
 #!/usr/bin/env bash
 # The rules' ablation: today's default stack, then each of its rules
 # switched off alone, on the same worlds and seeds of one split, set side
-# by side (`hexnav bench-nav --compare`) into OUT/compare.md. Run it on the
-# train split to decide, then on held-out to confirm a rule does no harm
-# there.
+# by side (`hexnav bench-nav --compare`) into OUT/compare.md. A rule stays
+# in the default only if it helps on the train split (the default here);
+# a second run on held-out (SPLIT=held-out) checks that no kept rule hurts
+# there, and nothing is chosen on it.
 #
-# Usage: scripts/ablation.sh [OUT] [RULE...]   (default OUT bench-nav-ablation,
-# every rule below)
+# Usage: scripts/ablation.sh [OUT] [RULE...]   (default OUT
+# bench-nav-ablation, every rule below)
 # Environment: SPLIT (default train), COUNT seeds per family (default 2),
-# SKIP, JOBS, REAL_TERRAIN, PLANNER (planner.kind, default cin), HEXNAV, as
-# for scripts/planners.sh. A suite already in OUT (its runs.json) is kept,
-# so an interrupted ablation goes on where it stopped.
+# SKIP, JOBS, HEXNAV_REAL_TERRAIN, HEXNAV as for scripts/planners.sh;
+# PLANNER (planner.kind, default cin). A suite already in OUT with the same
+# settings is kept.
+#
+# `stall_blame` switches off the progress checker itself
+# (`planner.stall_timeout_s` 0), and with it every rule that acts on a
+# stall (refused and distrusted cells, ledge guesses, forgetting).
 set -euo pipefail
 
+out="$(realpath -m "${1:-bench-nav-ablation}")"
+shift || true
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$repo"
-out="${1:-bench-nav-ablation}"
-shift || true
-split="${SPLIT:-train}"
-count="${COUNT:-2}"
-skip="${SKIP:-0}"
-planner="${PLANNER:-cin}"
-real_terrain="${REAL_TERRAIN:-$repo/../shared/data}"
-if [[ -z "${HEXNAV:-}" ]]; then
-    cargo build --release --locked --quiet
-    HEXNAV="$repo/target/release/hexnav"
-fi
 
 # Each rule and the override that switches it off.
 declare -A off=(
@@ -48,28 +44,18 @@ if (($# > 0)); then
     order=("$@")
 fi
 for rule in "${order[@]}"; do
-    [[ -n "${off[$rule]:-}" ]] || { echo "unknown rule '$rule' (one of: ${!off[*]})" >&2; exit 2; }
+    if [[ -z "${off[$rule]:-}" ]]; then
+        echo "unknown rule '$rule' (one of: ${!off[*]})" >&2
+        exit 2
+    fi
 done
 
-jobs=()
-[[ -n "${JOBS:-}" ]] && jobs=(--jobs "$JOBS")
-real=()
-[[ -d "$real_terrain" ]] && real=(--real-terrain "$real_terrain")
-suite() {
-    local name="$1"
-    shift
-    if [[ -f "$out/$name/runs.json" ]]; then
-        echo "== $name: kept from an earlier run" >&2
-        return
-    fi
-    echo "== $name" >&2
-    "$HEXNAV" bench-nav -q --split "$split" --count "$count" --skip "$skip" \
-        "${real[@]}" "${jobs[@]}" --out "$out/$name" -p "planner.kind:=$planner" "$@"
-}
-suite default
-compare=("default=$out/default")
+# shellcheck source=scripts/suites.sh
+source "$repo/scripts/suites.sh"
+planner="${PLANNER:-cin}"
+suites_init "$out" "${SPLIT:-train}" "${COUNT:-2}" "${SKIP:-0}" "planner.kind $planner"
+suite default -p "planner.kind:=$planner"
 for rule in "${order[@]}"; do
-    suite "no_$rule" -p "${off[$rule]}"
-    compare+=("no_$rule=$out/no_$rule")
+    suite "no_$rule" -p "planner.kind:=$planner" -p "${off[$rule]}"
 done
-"$HEXNAV" bench-nav --out "$out" --compare "${compare[@]}"
+compare_suites

@@ -138,4 +138,13 @@ fn bad_recorded_training_is_refused() {
         "x",
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    // Continuous heights are the terrain's, and supervised training's.
+    for args in [
+        &["train", "--env", "hexapod", "--continuous"][..],
+        &["train", "--env", "maze", "--end-to-end", "--continuous"][..],
+    ] {
+        let o = hexnav(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        assert!(text(&o).contains("--continuous is for"), "{}", text(&o));
+    }
 }

@@ -104,6 +104,12 @@ pub enum LossName {
 
 pub fn run(args: TrainArgs, quiet: bool) -> anyhow::Result<()> {
     if args.end_to_end.end_to_end {
+        if args.continuous {
+            return Err(super::CliError::Usage(
+                "--continuous is for supervised training on --env terrain".into(),
+            )
+            .into());
+        }
         return run_end_to_end(args, quiet);
     }
     let env = match args.env {
@@ -220,14 +226,17 @@ fn supervised_options(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<Supervi
     if let Some(m) = args.maps {
         options.maps = m;
     }
-    check_recorded_flags(args, env)?;
+    check_env_flags(args, env)?;
     Ok(options)
 }
 
 /// The flags of one environment or of recorded walks, checked.
-fn check_recorded_flags(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<()> {
+fn check_env_flags(args: &TrainArgs, env: TrainEnv) -> anyhow::Result<()> {
     if args.continuous && !matches!(env, TrainEnv::Terrain) {
-        return Err(super::CliError::Usage("--continuous is for --env terrain".into()).into());
+        return Err(super::CliError::Usage(
+            "--continuous is for supervised training on --env terrain".into(),
+        )
+        .into());
     }
     if !args.from_bags.is_empty() && !matches!(env, TrainEnv::Hexapod { .. }) {
         return Err(super::CliError::Usage("--from-bags needs --env hexapod".into()).into());

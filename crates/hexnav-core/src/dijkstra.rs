@@ -68,15 +68,16 @@ pub fn optimal_actions(
         .collect()
 }
 
+/// A heap entry, smallest cost first (ties: smallest item first).
 #[derive(Clone, Copy, PartialEq)]
-struct Item(f64, Cell);
-impl Eq for Item {}
-impl PartialOrd for Item {
+pub(crate) struct Item<T>(pub(crate) f64, pub(crate) T);
+impl<T: PartialEq + Ord> Eq for Item<T> {}
+impl<T: PartialEq + Ord> PartialOrd for Item<T> {
     fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
         Some(self.cmp(other))
     }
 }
-impl Ord for Item {
+impl<T: PartialEq + Ord> Ord for Item<T> {
     fn cmp(&self, other: &Self) -> Ordering {
         other
             .0

@@ -1,9 +1,9 @@
 //! Planning on one map: validate the request, run value iteration, roll out the
 //! path. Failures are named as Nav2's planners name them.
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
+use super::dijkstra::Item;
 use super::grid::{Cell, Grid};
 use super::kernels::Kernels;
 use super::path::{rollout, Path};
@@ -78,8 +78,9 @@ pub fn plan_until(
 
 /// Plans from `start` to `goal` as a classical grid planner does (Nav2's
 /// NavFn: Dijkstra backward from the goal), over the moves `kernels` make
-/// surely (an action whose most likely outcome is a move, with probability
-/// 1/2 or more), each at `cost(cell, action)` (positive; infinite = never).
+/// surely (an action whose most likely outcome other than staying, as
+/// [`rollout`] follows it, has probability 1/2 or more), each at
+/// `cost(cell, action, target)` (positive; infinite = never).
 /// The value map holds `goal_reward` minus the cost to go, and the policy
 /// the cheapest action, everywhere the goal can be reached from.
 pub fn plan_shortest(
@@ -87,7 +88,7 @@ pub fn plan_shortest(
     start: Cell,
     goal: Cell,
     goal_reward: f32,
-    cost: &dyn Fn(Cell, usize) -> f32,
+    cost: &dyn Fn(Cell, usize, Cell) -> f32,
 ) -> Result<Plan, CoreError> {
     check_request(kernels, start, goal)?;
     let dist = backward_costs(kernels, goal, cost);
@@ -122,12 +123,18 @@ pub fn plan_shortest(
     Ok(Plan { value_map, path })
 }
 
-/// The sure move of action `a` from `c`: its most likely outcome when that
-/// is another state, with probability 1/2 or more.
+/// The sure move of action `a` from `c`: the outcome [`rollout`] would
+/// follow (the most likely other state), when it has probability 1/2 or
+/// more.
 fn sure_move(kernels: &Kernels, c: Cell, a: usize) -> Option<Cell> {
-    let outcomes = kernels.outcomes(c, a);
-    let (to, p) = outcomes.into_iter().max_by(|x, y| x.1.total_cmp(&y.1))?;
-    (to != c && p >= 0.5 && kernels.is_state(to)).then_some(to)
+    let (to, p) = crate::most_likely(
+        kernels
+            .outcomes(c, a)
+            .into_iter()
+            .filter(|&(to, _)| to != c && kernels.is_state(to))
+            .map(|(to, p)| ((to, p), p)),
+    )?;
+    (p >= 0.5).then_some(to)
 }
 
 /// Cost to go and the cheapest action (-1 at the goal and where there is
@@ -135,7 +142,7 @@ fn sure_move(kernels: &Kernels, c: Cell, a: usize) -> Option<Cell> {
 fn backward_costs(
     kernels: &Kernels,
     goal: Cell,
-    cost: &dyn Fn(Cell, usize) -> f32,
+    cost: &dyn Fn(Cell, usize, Cell) -> f32,
 ) -> Vec<(f64, i8)> {
     let (rows, cols) = (kernels.rows, kernels.cols);
     // Reverse edges, grouped by their target: (from, action, cost).
@@ -146,11 +153,11 @@ fn backward_costs(
             continue;
         }
         for a in 0..kernels.num_actions {
-            let w = cost(c, a);
-            if !(w.is_finite() && w > 0.0) {
+            let Some(to) = sure_move(kernels, c, a) else {
                 continue;
-            }
-            if let Some(to) = sure_move(kernels, c, a) {
+            };
+            let w = cost(c, a, to);
+            if w.is_finite() && w > 0.0 {
                 edges.push(((to.row * cols + to.col) as u32, i as u32, a as u8, w));
             }
         }
@@ -184,25 +191,10 @@ fn backward_costs(
     dist
 }
 
-/// A heap entry, smallest cost first.
-#[derive(PartialEq)]
-struct Item(f64, usize);
-impl Eq for Item {}
-impl PartialOrd for Item {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Item {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::actions::{ActionSet, Mechanism};
+    use crate::actions::Mechanism;
     use crate::env::{maze, Dynamics};
 
     /// Plans on an ASCII maze (`#` wall, `S` start, `G` goal) with exact
@@ -299,7 +291,7 @@ mod tests {
         let dynamics = Dynamics::hexapod(0.2, 0.0);
         let k = Kernels::from_dynamics(&t.heights, &dynamics);
         let truth = crate::dijkstra::distances(&t.heights, &dynamics, t.goal);
-        let unit = |_: Cell, a: usize| dynamics.actions.actions[a].cost;
+        let unit = |_: Cell, a: usize, _: Cell| dynamics.actions.actions[a].cost;
         let start = (0..t.heights.len())
             .map(|i| t.heights.cell(i))
             .filter(|&c| truth[c].is_finite() && c != t.goal)
@@ -325,7 +317,12 @@ mod tests {
             }
         }
         assert!(checked > 100);
-        let walked: f64 = p.path.actions.iter().map(|&a| unit(start, a) as f64).sum();
+        let walked: f64 = p
+            .path
+            .actions
+            .iter()
+            .map(|&a| unit(start, a, start) as f64)
+            .sum();
         assert!(
             (walked - truth[start]).abs() < 1e-3,
             "{walked} vs {}",
@@ -343,10 +340,8 @@ mod tests {
         let start = start.unwrap();
         let dear = Cell::new(2, 2);
         let cost = |price: f32| {
-            move |c: Cell, a: usize| {
-                let act = &ActionSet::news().actions[a];
-                let to = c.offset(act.drow, act.dcol, 4, 5);
-                if to == Some(dear) {
+            move |_: Cell, _: usize, to: Cell| {
+                if to == dear {
                     price
                 } else {
                     1.0
@@ -359,7 +354,7 @@ mod tests {
         assert!(!round.path.cells.contains(&dear));
         assert_eq!(round.path.cells.len(), 5);
         assert!(matches!(
-            plan_shortest(&k, start, mz.goal, 10.0, &|_, _| f32::INFINITY),
+            plan_shortest(&k, start, mz.goal, 10.0, &|_, _, _| f32::INFINITY),
             Err(CoreError::NoPath { .. })
         ));
     }

@@ -271,9 +271,11 @@ pub fn markdown(records: &[RunRecord]) -> String {
 
 /// Planners side by side on the same worlds: `planners` names each
 /// planner's runs; only the (family, seed) worlds every planner ran are
-/// compared. A headline row per planner over all those worlds (success
-/// with its Wilson interval, SPL, falls, stalls, time to the goal,
-/// planning time), then success per family, a column per planner.
+/// compared (a world a suite ran twice counts once, its first run). A
+/// headline row per planner over all those worlds (success with its Wilson
+/// interval, SPL, falls, stalls, time to the goal over the planner's own
+/// successes, planning time), then success per family, a column per
+/// planner.
 pub fn compare_markdown(planners: &[(String, Vec<RunRecord>)]) -> String {
     let key = |r: &RunRecord| (r.summary.family.clone(), r.summary.seed);
     let mut common: Option<std::collections::BTreeSet<(String, u64)>> = None;
@@ -303,7 +305,7 @@ pub fn compare_markdown(planners: &[(String, Vec<RunRecord>)]) -> String {
         )
     };
     let mut out = format!(
-        "{} worlds every planner ran.\n\n| planner | success [95% CI] | SPL | falls | stalls | time to goal [s] | planning [ms] |\n|---|---:|---:|---:|---:|---:|---:|\n",
+        "{} worlds every planner ran.\n\n| planner | success [95% CI] | SPL | falls | stalls | time to goal [s] (its successes) | planning [ms] |\n|---|---:|---:|---:|---:|---:|---:|\n",
         common.len()
     );
     for (name, runs) in &shared {
@@ -412,6 +414,12 @@ mod tests {
         assert!(md.contains("| b | 50% ["), "{md}");
         assert!(md.contains("| hills | 1 | 1/1 | 0/1 |"), "{md}");
         assert!(md.contains("| walls | 1 | 0/1 | 1/1 |"), "{md}");
-        assert!(md.contains("| 1 | 0 |"), "falls and stalls of a: {md}");
+        let a_row = md.lines().find(|l| l.starts_with("| a |")).unwrap();
+        assert!(
+            a_row.contains("| 0.50 | 1 | 0 |"),
+            "SPL, falls, stalls of a: {md}"
+        );
+        let b_row = md.lines().find(|l| l.starts_with("| b |")).unwrap();
+        assert!(b_row.contains("| 0.50 | 1 | 0 |"), "{md}");
     }
 }

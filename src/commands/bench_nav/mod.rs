@@ -192,6 +192,9 @@ fn compare(args: &BenchNavArgs, quiet: bool) -> anyhow::Result<()> {
             ))
             .into());
         };
+        if planners.iter().any(|(n, _)| n == name) {
+            return Err(CliError::Usage(format!("--compare: {name} named twice")).into());
+        }
         planners.push((name.to_string(), read_runs(Path::new(dir))?));
     }
     let md = hexnav::sim::suite::compare_markdown(&planners);

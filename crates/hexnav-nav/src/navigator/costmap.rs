@@ -90,7 +90,9 @@ pub(super) fn score(f: Filters, p: &CostmapParams) -> f32 {
         f.step_m as f64 / p.critical_step_m,
         f.roughness_m as f64 / p.critical_roughness_m,
     ];
-    if ratios.iter().any(|&r| r > 1.0 + 1e-6) {
+    // A filter that could not be computed (a degenerate fit) closes the
+    // cell too.
+    if ratios.iter().any(|&r| r.is_nan() || r > 1.0 + 1e-6) {
         return LETHAL;
     }
     let penalty: f64 = ratios.iter().zip(p.weights).map(|(r, w)| r * w).sum();
@@ -163,6 +165,12 @@ mod tests {
         assert_eq!(score(filters_of(&map, Cell::new(2, 2)), &p), LETHAL);
         let flat = Grid::filled(5, 5, 0.0f32);
         assert_eq!(score(filters_of(&flat, Cell::new(2, 2)), &p), 1.0);
+        let nan = Filters {
+            slope_rad: f32::NAN,
+            step_m: 0.0,
+            roughness_m: 0.0,
+        };
+        assert_eq!(score(nan, &p), LETHAL);
     }
 
     #[test]

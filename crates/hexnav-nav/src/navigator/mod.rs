@@ -578,6 +578,12 @@ mod tests {
                 map[cell]
             );
         }
+        // Switched off (the ablation's switch), the lidar's height stays.
+        nav.params.planner.reset_start_ground = false;
+        let mut map = Grid::filled(n, n, 0.0f32);
+        map[cell] = 0.9;
+        assert_eq!(nav.start_cell(&mut map, &robot), Some(cell));
+        assert_eq!(map[cell], 0.9);
     }
 
     #[test]

@@ -209,14 +209,12 @@ impl Navigator {
         stop: &dyn Fn() -> bool,
     ) -> Result<hexnav_core::planner::Plan, CoreError> {
         if self.params.planner.kind == "costmap" {
-            let (rows, cols) = (pm.map.rows(), pm.map.cols());
-            let cost = |c: Cell, a: usize| {
-                let act = &self.actions.actions[a];
-                c.offset(act.drow, act.dcol, rows, cols)
-                    .map_or(f32::INFINITY, |to| {
-                        let t = traversability[to.row * cols + to.col];
-                        costmap::move_cost(act.cost, t, &self.params.costmap)
-                    })
+            let cols = pm.map.cols();
+            // The goal is never closed (as the layers never close it).
+            let cost = |_: Cell, a: usize, to: Cell| {
+                let t = traversability[to.row * cols + to.col];
+                let t = if to == pm.goal_cell { t.max(0.0) } else { t };
+                costmap::move_cost(self.actions.actions[a].cost, t, &self.params.costmap)
             };
             let reward = self.params.planner.goal_reward as f32;
             return hexnav_core::planner::plan_shortest(

@@ -220,6 +220,12 @@ pub(super) fn invalid(name: &str, problem: impl Into<String>) -> NavError {
 impl CostmapParams {
     fn validate(&self) -> Result<(), NavError> {
         positive("costmap.window_radius_m", self.window_radius_m)?;
+        if self.window_radius_m > 2.0 {
+            return Err(invalid(
+                "costmap.window_radius_m",
+                format!("must be at most 2 m, got {}", self.window_radius_m),
+            ));
+        }
         positive("costmap.critical_slope_rad", self.critical_slope_rad)?;
         positive("costmap.critical_step_m", self.critical_step_m)?;
         positive("costmap.critical_roughness_m", self.critical_roughness_m)?;

@@ -65,9 +65,11 @@ struct Pending {
 
 /// How far past the goal tolerance the true base may be when the Navigator
 /// says "reached" and the run still counts as reached [m]. The Navigator
-/// judges on odometry, which is noisy by a few millimetres and a status old
-/// by the time it is judged; a claim that far off the tolerance's edge is
-/// the estimate's, not a wrong place (that is odometry drift beyond it).
+/// judges on odometry (noisy by millimetres), and its status is judged
+/// when it reaches the robot, a latency later (0.1 s by default, or the
+/// network's over DDS), while the robot walks on at up to 0.6 m/s: a
+/// claim that close to the tolerance's edge is the estimate's and the
+/// latency's, not a wrong place (that is odometry drift beyond it).
 pub const JUDGE_SLACK_M: f64 = 0.05;
 
 /// The closed loop in the physics world.

@@ -111,7 +111,8 @@ pub enum Loss {
 impl SupervisedOptions {
     /// Defaults sized for this environment (seconds to a minute on 2 cores).
     pub fn for_env(env: TrainEnv) -> Self {
-        // The shipped weights were trained with exactly these defaults.
+        // The shipped weights: these defaults and the flags
+        // scripts/train-weights.sh gives.
         let (steps, maps, batch) = match env {
             TrainEnv::Maze(_) => (1500, 300, 1024),
             TrainEnv::Terrain => (16000, 4000, 2048),
