@@ -9,7 +9,7 @@ test sets (`--seed 0`), which no choice ever looks at. The tables go into
 the README's `terrain-continuous` and `terrain-quantised` blocks
 (scripts/readme_tables.py).
 
-Usage: scripts/terrain_tables.py [--hexnav PATH] [--weights FILE] [--n N]
+Usage: scripts/terrain_tables.py [--hexnav PATH] [--weights FILE] [--n N] [--readme FILE]
 Takes about 5 minutes on 2 cores with the default 1000 maps per size.
 """
 
@@ -67,6 +67,7 @@ def main():
     parser.add_argument("--hexnav", default=str(REPO / "target/release/hexnav"))
     parser.add_argument("--weights", default=None, help="terrain weights (default: the bundled)")
     parser.add_argument("--n", type=int, default=1000, help="maps per size")
+    parser.add_argument("--readme", default=str(REPO / "README.md"))
     args = parser.parse_args()
     blocks = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -75,7 +76,10 @@ def main():
             path.write_text(table(args.hexnav, args.weights, continuous, args.n))
             print(path.read_text())
             blocks.append(f"{name}={path}")
-        subprocess.run([sys.executable, str(REPO / "scripts/readme_tables.py"), *blocks], check=True)
+        subprocess.run(
+            [sys.executable, str(REPO / "scripts/readme_tables.py"), *blocks, "--readme", args.readme],
+            check=True,
+        )
 
 
 if __name__ == "__main__":

@@ -215,15 +215,6 @@ fn near_wall(
     false
 }
 
-impl KernelLayer for Inflation {
-    fn selects(&self, c: Cell) -> bool {
-        self.0.near(c)
-    }
-    fn verdict(&self, _c: Cell, _a: usize, step: Option<Step<'_>>) -> Verdict {
-        self.0.verdict(step)
-    }
-}
-
 /// Unknown cells a high step into stalled (while they stay unknown; the
 /// goal is never refused).
 pub(super) struct RefusedCells(ClosedCells);
@@ -362,7 +353,8 @@ impl<'a> KernelLayers<'a> {
         let climb = nav.actions.max_climb();
         let res = nav.params.grid.resolution_m;
         let inflation = Inflation::new(map, input.unknown, input.goal, p.inflation_m, res, climb);
-        layers.push(Box::new(inflation));
+        // Its closed cells are the layer.
+        layers.push(Box::new(inflation.0));
         if !input.closed.is_empty() {
             layers.push(Box::new(ClosedCells {
                 flags: input.closed.to_vec(),
@@ -524,8 +516,12 @@ mod tests {
             action: a,
             to: Cell::new(1, 3),
         };
-        assert_eq!(layer.verdict(Cell::new(1, 2), 0, Some(into)), Some(None));
-        assert!(layer.selects(Cell::new(2, 2)) && !layer.selects(Cell::new(1, 0)));
+        let closed = &layer.0;
+        assert_eq!(
+            KernelLayer::verdict(closed, Cell::new(1, 2), 0, Some(into)),
+            Some(None)
+        );
+        assert!(closed.selects(Cell::new(2, 2)) && !closed.selects(Cell::new(1, 0)));
         // Off: nothing is closed.
         let off = Inflation::new(&m, &unknown, Cell::new(0, 3), 0.0, 0.2, 0.3);
         assert!((0..m.len()).all(|i| !off.at(m.cell(i))));
