@@ -9,7 +9,8 @@
 # Usage: scripts/ablation.sh [OUT] [RULE...]   (default OUT
 # bench-nav-ablation, every rule below)
 # Environment: SPLIT (default train), COUNT seeds per family (default 2),
-# SKIP, JOBS, HEXNAV_REAL_TERRAIN, HEXNAV as for scripts/planners.sh;
+# SKIP, JOBS, HEXNAV_REAL_TERRAIN, HEXNAV, README_BLOCK as for
+# scripts/planners.sh;
 # PLANNER (planner.kind, default cin). A suite already in OUT with the same
 # settings is kept.
 #

@@ -19,7 +19,8 @@
 # 8), SKIP seeds of the split first (default 0), JOBS (default: the
 # machine's cores), HEXNAV_REAL_TERRAIN (default ../shared/data beside the
 # repository; the real-terrain worlds are left out when it is missing),
-# HEXNAV (default: the release build, built first). A suite already in OUT
+# HEXNAV (default: the release build, built first), README_BLOCK (the
+# README block the table goes into, e.g. planners-heldout; unset: none). A suite already in OUT
 # with the same settings is kept, so an interrupted run goes on where it
 # stopped. Takes about COUNT x 7 minutes on 2 cores per planner.
 set -euo pipefail

@@ -47,7 +47,11 @@ suite() {
         echo "$name: some runs could not run (above)" >&2
 }
 
-# compare_suites: every suite so far side by side, into OUT/compare.md.
+# compare_suites: every suite so far side by side, into OUT/compare.md
+# (and with README_BLOCK set, into that block of the README).
 compare_suites() {
     "$HEXNAV" bench-nav --out "$suites_out" --compare "${suites_compare[@]}"
+    if [[ -n "${README_BLOCK:-}" ]]; then
+        python3 "$repo/scripts/readme_tables.py" "$README_BLOCK=$suites_out/compare.md"
+    fi
 }
