@@ -57,6 +57,7 @@ hexnav:
       reset_start_ground: true      # the robot's own cell stands at the ground under the base when the map puts it farther off than the highest step [bool]
       unknown_reads_level: true     # with allow_unknown: the module reads a patch's unknown cells as level with its centre (else as filled) [bool]
       stall_timeout_s: 1.5          # a robot whose base has not moved 5 cm in this long has stalled: each first step it was commanded meanwhile (for a cycle or more) is marked failing there, with the weaker gaits, and replanned around; 0 = never [s]
+      cell_hysteresis_m: 0.0        # the path's first cell stays the robot's cell while the base is this far outside it in a cell off the path (a base swaying across a cell border does not flip the plan); 0 = the cell the base is in [m]
       distrust_after_stalls: 1      # stalls on steps the map shows within the gait's limit into one cell before its lidar height is not trusted (planned as unknown until the robot stands in it: drift smears a ledge's top past its edge, in the ledge's shadow); 0 = never [stalls]
       forget_stalls_on_no_path: true   # when no path is left, forget the failed steps and distrusted and refused cells and plan again (as Nav2's recovery clears its costmap) [bool]
     costmap:                        # planner.kind costmap: traversability as elevation_mapping's filters compute it
@@ -75,6 +76,7 @@ hexnav:
       step_height_m: [0.3, 0.2, 0.1]  # foot lift [m]
       rise_m: [0.3, 0.2, 0.1]         # body rise per cycle [m]
       cycle_s: 0.5                    # one tripod cycle's duration, for topics.cmd_vel and the stall check (a step commanded this long in a stall is blamed) [s]
+      foot_reach_m: 0.0               # how far the feet step ahead of and trail behind the body's centre: a move is walked with the highest-lifting gait whose step lies within this reach of the body during it; 0 = each move its own gait [m]
     lidar:                          # base_from_lidar when /tf_static has none
       xyz_m: [0.0, 0.0, 0.3]        # lidar origin in the base frame [m]
       rpy_rad: [0.0, 0.0, 0.0]      # lidar roll, pitch, yaw in the base frame [rad]

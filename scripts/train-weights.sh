@@ -8,7 +8,7 @@
 #   maze-news     hexnav train --env maze --mechanism news               ~20 s
 #   maze-moore    hexnav train --env maze --mechanism moore              ~20 s
 #   terrain       hexnav train --env terrain --loss ce --continuous
-#                 --steps 64000                                          ~35 min
+#                 --steps 128000                                         ~70 min
 #   hexapod       hexnav train --env hexapod                             ~10 min
 # Environment: OUT_DIR (default params), HEXNAV (default: the release
 # build, built first). Each runs on one thread (RAYON_NUM_THREADS=1, the
@@ -22,7 +22,7 @@ recipe() {
     case "$1" in
         maze-news) args=(--env maze --mechanism news) ;;
         maze-moore) args=(--env maze --mechanism moore) ;;
-        terrain) args=(--env terrain --loss ce --continuous --steps 64000) ;;
+        terrain) args=(--env terrain --loss ce --continuous --steps 128000) ;;
         hexapod) args=(--env hexapod) ;;
         *) return 1 ;;
     esac

@@ -321,6 +321,51 @@ fn a_stall_on_a_cell_boundary_is_still_a_stall() {
     assert!(stalls >= 2, "{:?}", nav.counters());
 }
 
+/// The plan's first cell as the base sways across the border at x = 0
+/// (8 mm either way) for 6 s: how often it changes, and over which cells.
+fn start_cell_changes(hysteresis_m: f64) -> (usize, usize) {
+    let mut params = Params::default();
+    params.planner.cell_hysteresis_m = hysteresis_m;
+    params.planner.stall_timeout_s = 0.0;
+    let mut nav = Navigator::new(params, model()).unwrap();
+    let mut recording = demo::recording(6.0, 1_000_000_000);
+    let mut flip = false;
+    for (_, _, msg) in recording.iter_mut() {
+        if let DemoMessage::Odometry(o) = msg {
+            o.pose.pose.position.x = if flip { 0.004 } else { -0.004 };
+            flip = !flip;
+        }
+    }
+    let (mut changes, mut last, mut cells) = (0, None, std::collections::BTreeSet::new());
+    for (t, _, msg) in &recording {
+        feed(&mut nav, *t, msg);
+        let first = nav.current_plan().and_then(|p| {
+            let c = p.path_cells.first()?;
+            Some((p.origin.0 + c.col as i64, p.origin.1 + c.row as i64))
+        });
+        if first.is_some() && last.is_some() && first != last {
+            changes += 1;
+        }
+        cells.extend(first);
+        last = first.or(last);
+    }
+    (changes, cells.len())
+}
+
+/// `planner.cell_hysteresis_m`: a base swaying across a cell border flips
+/// the plan's first cell at every odometry message without it, and at
+/// most once (into the path's next cell, progress) with it.
+#[test]
+fn a_base_swaying_on_a_cell_border_keeps_its_plan_with_hysteresis() {
+    let (flips, cells) = start_cell_changes(0.0);
+    assert!(
+        cells == 2 && flips >= 10,
+        "{flips} changes over {cells} cells"
+    );
+    let (flips, _) = start_cell_changes(0.05);
+    assert!(flips <= 1, "{flips} changes with hysteresis");
+}
+
 /// A global cell of a path, and whether the plan knew it.
 type PathCell = ((i64, i64), bool);
 

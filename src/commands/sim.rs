@@ -212,10 +212,7 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     let summary = sim.run(sink);
     bar.finish_and_clear();
     finish_bag(writer, failed, &out)?;
-    let png = args
-        .png
-        .clone()
-        .unwrap_or_else(|| out.with_extension("png"));
+    let png = args.png.clone().unwrap_or_else(|| picture_beside(&out));
     if png.as_os_str() != "none" {
         write_picture(&sim, &summary, &png)?;
     }
@@ -394,4 +391,23 @@ fn print_summary(s: &SimSummary, wall_s: f64, out: &std::path::Path) -> anyhow::
     ))?;
     emit(&format!("recorded   {}", out.display()))?;
     Ok(())
+}
+
+/// `<out>.png` beside the bag folder `out` (a dot in its name is kept:
+/// `runs/stairs-0.45` gives `runs/stairs-0.45.png`).
+pub(super) fn picture_beside(out: &Path) -> PathBuf {
+    let mut name = out.as_os_str().to_owned();
+    name.push(".png");
+    PathBuf::from(name)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_picture_is_named_after_the_whole_folder_name() {
+        let png = super::picture_beside(std::path::Path::new("runs/stairs-0.45"));
+        assert_eq!(png, std::path::Path::new("runs/stairs-0.45.png"));
+        let png = super::picture_beside(std::path::Path::new("sim_stairs_0"));
+        assert_eq!(png, std::path::Path::new("sim_stairs_0.png"));
+    }
 }

@@ -70,7 +70,7 @@ pub fn run(args: &SimArgs, quiet: bool) -> anyhow::Result<()> {
     let png = args
         .png
         .clone()
-        .unwrap_or_else(|| out.with_extension("png"));
+        .unwrap_or_else(|| super::sim::picture_beside(&out));
     if png.as_os_str() != "none" {
         let record = RunRecord::new(summary.clone(), None, sim.trajectory(), sim.last_path());
         super::bench_nav::grid::picture(&record, &scene)?

@@ -25,6 +25,8 @@ pub fn direction_yaw(d: usize) -> f64 {
 /// Turns hexapod actions (`gait * 8 + direction`) along a path into
 /// commands. `body_yaw` is the robot's heading in the grid frame, for the
 /// walking direction relative to the body; `resolution_m` the cell edge.
+/// The actions are walked as given: [`reach_gaits`] first gives the gaits
+/// the feet need.
 pub fn commands(
     actions: &[usize],
     gaits: &GaitTable,
@@ -59,6 +61,45 @@ pub fn commands(
         i = j;
     }
     out
+}
+
+/// The path's actions with each move's gait raised to the highest-lifting
+/// gait of the moves whose step (the middle of the move) lies within
+/// `gaits.foot_reach_m` of the body during it: the feet stand ahead of and
+/// behind the body's centre, so they meet a riser before the body's cell
+/// does and leave it after. Directions are kept; a reach of 0 changes
+/// nothing.
+pub fn reach_gaits(actions: &[usize], gaits: &GaitTable, resolution_m: f64) -> Vec<usize> {
+    let reach = gaits.foot_reach_m;
+    let length = |a: usize| resolution_m * if a % 8 % 2 == 1 { SQRT_2 } else { 1.0 };
+    let lift = |a: usize| gaits.step_height_m.get(a / 8).copied().unwrap_or(f64::NAN);
+    // Distance along the path to the start of each move, and to its middle.
+    let mut start = Vec::with_capacity(actions.len() + 1);
+    start.push(0.0);
+    for &a in actions {
+        start.push(start[start.len() - 1] + length(a));
+    }
+    let middle: Vec<f64> = (0..actions.len())
+        .map(|j| 0.5 * (start[j] + start[j + 1]))
+        .collect();
+    let mut lo = 0;
+    (0..actions.len())
+        .map(|i| {
+            let (from, to) = (start[i] - reach, start[i + 1] + reach);
+            while middle[lo] < from {
+                lo += 1;
+            }
+            let gait = (lo..actions.len())
+                .take_while(|&j| middle[j] <= to)
+                .map(|j| actions[j])
+                .fold(
+                    actions[i],
+                    |best, a| if lift(a) > lift(best) { a } else { best },
+                )
+                / 8;
+            gait * 8 + actions[i] % 8
+        })
+        .collect()
 }
 
 /// A plan's path actions (`gait * 8 + direction`, one per move between its
@@ -112,6 +153,27 @@ mod tests {
         assert_eq!((c[1].step_height_m, c[1].rise_m), (0.3, 0.3));
         assert_eq!(c[2].cycles, 1); // 0.2 m / 0.3 -> 1
         assert!(commands(&[], &gaits, 0.2, 0.0).is_empty());
+    }
+
+    #[test]
+    fn the_feet_lift_for_a_step_within_their_reach() {
+        let mut gaits = GaitTable::default();
+        // Five moves east on the long gait, the fourth onto a riser on the
+        // high gait (0), then two more long ones.
+        let actions = [16, 16, 16, 0, 16, 16, 16];
+        assert_eq!(reach_gaits(&actions, &gaits, 0.2), actions);
+        gaits.foot_reach_m = 0.35;
+        // Moves whose body span comes within 0.35 m of the riser's middle
+        // (0.7 m along): the second (0.2-0.4 m), third, the riser, and the
+        // two after it (1.0-1.2 m starts 0.3 m past it); not the first or last.
+        assert_eq!(reach_gaits(&actions, &gaits, 0.2), [16, 0, 0, 0, 0, 0, 16]);
+        let c = commands(&reach_gaits(&actions, &gaits, 0.2), &gaits, 0.2, 0.0);
+        assert_eq!(c.len(), 3);
+        assert_eq!((c[0].gait, c[1].gait, c[2].gait), (2, 0, 2));
+        assert_eq!(c[1].cycles, 10); // 1.0 m / 0.1
+                                     // Directions stay; a medium step next to a high one rises to it.
+        assert_eq!(reach_gaits(&[10, 1], &gaits, 0.2), [2, 1]);
+        assert!(reach_gaits(&[], &gaits, 0.2).is_empty());
     }
 
     #[test]

@@ -13,8 +13,7 @@ impl Navigator {
             self.dirty = true; // the window moved: the next step replans
             return;
         }
-        let v = robot.translation.vector;
-        let Some(cell) = grid.cell_of(v.x, v.y) else {
+        let Some(cell) = self.robot_cell(robot) else {
             return;
         };
         if plan.path_cells.first() == Some(&cell) {
@@ -38,5 +37,29 @@ impl Navigator {
                 self.dirty = true; // off the policy: replan on the next step
             }
         }
+    }
+
+    /// The robot's cell: the one its base is in, except that the current
+    /// path's first cell is kept while the base is within
+    /// `planner.cell_hysteresis_m` outside it and in a cell off the path
+    /// (progress into the path's next cells is taken at once).
+    pub(super) fn robot_cell(&self, robot: &Isometry3<f64>) -> Option<Cell> {
+        let grid = self.grid.as_ref()?;
+        let v = robot.translation.vector;
+        let cell = grid.cell_of(v.x, v.y)?;
+        let margin = self.params.planner.cell_hysteresis_m;
+        let Some(plan) = self.plan.as_ref().filter(|p| p.origin == grid.origin()) else {
+            return Some(cell);
+        };
+        let Some(&held) = plan.path_cells.first() else {
+            return Some(cell);
+        };
+        if margin <= 0.0 || held == cell || plan.path_cells.contains(&cell) {
+            return Some(cell);
+        }
+        let (x, y) = grid.cell_centre(held);
+        let half = 0.5 * grid.resolution() + margin;
+        let inside = (v.x - x).abs() <= half && (v.y - y).abs() <= half;
+        Some(if inside { held } else { cell })
     }
 }

@@ -72,7 +72,7 @@ impl Navigator {
     pub(super) fn start_cell(&self, map: &mut HeightMap, robot: &Isometry3<f64>) -> Option<Cell> {
         let grid = self.grid.as_ref()?;
         let v = robot.translation.vector;
-        let cell = grid.cell_of(v.x, v.y)?;
+        let cell = self.robot_cell(robot)?;
         let b = self.params.filters.body_box_m;
         let reach = [b[0], b[1], b[2], b[3]]
             .iter()

@@ -59,8 +59,10 @@ impl Navigator {
             self.walking = None;
             return;
         };
-        let (Some(&cell), Some(&action)) = (plan.path_cells.first(), plan.path_actions.first())
-        else {
+        // The step as walked: with the gait the feet's reach gave it.
+        let res = self.params.grid.resolution_m;
+        let walked = crate::gait::reach_gaits(&plan.path_actions, &self.params.gaits, res);
+        let (Some(&cell), Some(&action)) = (plan.path_cells.first(), walked.first()) else {
             self.walking = None;
             return;
         };

@@ -55,7 +55,9 @@ impl Navigator {
         let (path_cells, cycles) = match path {
             Some((cells, actions)) => {
                 let res = self.params.grid.resolution_m;
-                let cmds = gait::commands(actions, &self.params.gaits, res, 0.0);
+                let gaits = &self.params.gaits;
+                let walked = gait::reach_gaits(actions, gaits, res);
+                let cmds = gait::commands(&walked, gaits, res, 0.0);
                 (cells.len() as u32, cmds.iter().map(|c| c.cycles).sum())
             }
             None => (0, 0),
@@ -90,9 +92,10 @@ impl Navigator {
         let header = self.header(now_ns);
         let res = grid.resolution();
         let poses = path_poses(grid, plan);
-        let mut commands = gait::commands(&plan.path_actions, &self.params.gaits, res, yaw(robot));
+        let walked = gait::reach_gaits(&plan.path_actions, &self.params.gaits, res);
+        let mut commands = gait::commands(&walked, &self.params.gaits, res, yaw(robot));
         if let Some(first) = commands.first_mut() {
-            walk_from_the_base(grid, plan, robot, first);
+            walk_from_the_base(grid, plan, &walked, robot, first);
         }
         out.push(Output::Path(Path {
             header: header.clone(),
@@ -251,16 +254,16 @@ fn path_poses(grid: &HeightGrid, plan: &CurrentPlan) -> Vec<Pose> {
 fn walk_from_the_base(
     grid: &HeightGrid,
     plan: &CurrentPlan,
+    walked: &[usize],
     robot: &Isometry3<f64>,
     first: &mut hexnav_msgs::hexnav_msgs::GaitCommand,
 ) {
     // The first command walks from where the base is to the centre of
     // its last cell, so the robot does not drift off the cell centres
     // the plan assumes (as a path tracker would).
-    let run = plan
-        .path_actions
+    let run = walked
         .iter()
-        .take_while(|&&a| Some(a) == plan.path_actions.first().copied())
+        .take_while(|&&a| Some(a) == walked.first().copied())
         .count();
     if let Some(&end) = plan.path_cells.get(run) {
         let (x, y) = grid.cell_centre(end);

@@ -257,6 +257,13 @@ pub struct PlannerParams {
     /// weaker gaits, and the Navigator replans without them (like Nav2's
     /// progress checker). 0 = never [s].
     pub stall_timeout_s: f64,
+    /// The path's first cell stays the robot's cell while the base is
+    /// within this distance outside it in a cell off the path, so that a
+    /// base swaying across a cell border does not flip the plan between
+    /// two cells' paths at every odometry message (a Schmitt trigger on
+    /// the start cell; progress into the path's next cells is taken at
+    /// once). 0 = the cell the base is in [m].
+    pub cell_hysteresis_m: f64,
     /// A stall on a step whose cells the planning map shows within the
     /// gait's climb limit of each other proves the map wrong there; after
     /// this many such stalls into a cell, its lidar height is not trusted
@@ -307,6 +314,7 @@ impl Default for PlannerParams {
             drop_estimate_m: 0.8,
             enforce_climb_limits: true,
             stall_timeout_s: 1.5,
+            cell_hysteresis_m: 0.0,
             distrust_after_stalls: 1,
             forget_stalls_on_no_path: true,
             inflation_m: 0.28,
@@ -394,6 +402,13 @@ pub struct GaitTable {
     /// on `topics.cmd_vel`; a step commanded this long in a stall is blamed
     /// for it).
     pub cycle_s: f64,
+    /// How far the feet step ahead of (and trail behind) the body's centre
+    /// along the path [m]. Each move is walked with the highest-lifting
+    /// gait of the moves whose step lies within this reach of the body
+    /// during it, so the front feet already lift for a riser the body
+    /// reaches only cells later, and the rear feet still lift for it after
+    /// the body has passed it. 0: each move with its own gait.
+    pub foot_reach_m: f64,
 }
 
 impl Default for GaitTable {
@@ -404,6 +419,7 @@ impl Default for GaitTable {
             step_height_m: vec![0.3, 0.2, 0.1],
             rise_m: vec![0.3, 0.2, 0.1],
             cycle_s: 0.5,
+            foot_reach_m: 0.0,
         }
     }
 }

@@ -160,6 +160,7 @@ impl PlannerParams {
         non_negative("planner.inpaint_m", p.inpaint_m)?;
         non_negative("planner.drop_estimate_m", p.drop_estimate_m)?;
         non_negative("planner.stall_timeout_s", p.stall_timeout_s)?;
+        non_negative("planner.cell_hysteresis_m", p.cell_hysteresis_m)?;
         non_negative("planner.inflation_m", p.inflation_m)?;
         Ok(())
     }
@@ -192,6 +193,7 @@ impl GaitTable {
             non_negative(&format!("gaits[{i}] height"), *v)?;
         }
         positive("gaits.cycle_s", t.cycle_s)?;
+        non_negative("gaits.foot_reach_m", t.foot_reach_m)?;
         Ok(())
     }
 }
