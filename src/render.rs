@@ -415,8 +415,14 @@ pub fn render_run(run: &RunPicture) -> Result<RgbImage, DrawError> {
             .draw()?;
         let terrain = [run.origin, run.far_corner()];
         chart.draw_series([Rectangle::new(terrain, BLACK.stroke_width(1))])?;
-        let trajectory = run.trajectory.iter().copied();
-        chart.draw_series(LineSeries::new(trajectory, TRAJECTORY.stroke_width(3)))?;
+        // Segment by segment: a thick polyline's mitred joins draw long
+        // spikes where a swaying robot's trajectory turns back on itself.
+        let style = TRAJECTORY.stroke_width(3);
+        let segments = run
+            .trajectory
+            .windows(2)
+            .map(|w| PathElement::new([w[0], w[1]], style));
+        chart.draw_series(segments)?;
         chart.draw_series(LineSeries::new(
             run.plan.iter().copied(),
             PLAN.stroke_width(2),

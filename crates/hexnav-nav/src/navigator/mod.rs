@@ -586,6 +586,35 @@ mod tests {
         assert_eq!(map[cell], 0.9);
     }
 
+    /// A robot whose lidar has seen nothing within its blind ring (its own
+    /// cell and every cell within a metre unknown) still starts once the
+    /// window holds any ground: its own cell takes the ground under its
+    /// base. An empty window gives no start.
+    #[test]
+    fn a_robot_in_its_lidars_blind_ring_still_has_a_start() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../params/capability-hexapod.safetensors");
+        let model = CapabilityModel::from_safetensors(&std::fs::read(path).unwrap()).unwrap();
+        let mut nav = Navigator::new(Params::default(), model).unwrap();
+        // Base 0.36 m over ground at 0.1 m (planner.base_height_m).
+        let base = 0.1 + nav.params.planner.base_height_m;
+        let robot = isometry_from_xyz_rpy([0.1, 0.1, base], [0.0, 0.0, 0.0]);
+        let mut odom = Odometry::default();
+        odom.header.frame_id = "odom".into();
+        odom.child_frame_id = "base_link".into();
+        odom.pose.pose = pose_from_isometry(&robot);
+        nav.handle(1_000_000_000, Input::Odometry(&odom));
+        let n = nav.grid().expect("a grid from odometry").size();
+        let cell = nav.grid().unwrap().cell_of(0.1, 0.1).unwrap();
+        let mut map = Grid::filled(n, n, f32::NAN);
+        assert_eq!(nav.start_cell(&mut map, &robot), None);
+        // Ground seen 2.6 m away only.
+        let far = cell.offset(13, 0, n, n).unwrap();
+        map[far] = 0.0;
+        assert_eq!(nav.start_cell(&mut map, &robot), Some(cell));
+        assert!((map[cell] - 0.1).abs() < 1e-6, "{}", map[cell]);
+    }
+
     #[test]
     fn a_warm_start_follows_the_window_and_needs_the_same_goal() {
         let mut old = Grid::filled(4, 5, 0.0f32);

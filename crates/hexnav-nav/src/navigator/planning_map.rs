@@ -98,10 +98,18 @@ impl Navigator {
                 break;
             }
         }
-        if !map[cell].is_finite() && !any_known {
+        // Nothing seen near the robot: the lidar's blind ring around the
+        // body can be wider than the search. Once the window holds any
+        // ground, the robot's own cell takes the ground under its base (it
+        // stands there, as elevation_mapping initialises the cells under a
+        // legged robot's feet); before, there is nothing to plan over.
+        if !map[cell].is_finite() && !any_known && !map.as_slice().iter().any(|h| h.is_finite()) {
             return None;
         }
         let ground = self.ground_under(robot);
+        if !map[cell].is_finite() {
+            map[cell] = ground;
+        }
         let far_off = (map[cell] - ground).abs() > self.actions.max_climb() + CLIMB_TOLERANCE_M;
         if self.params.planner.reset_start_ground && far_off {
             map[cell] = ground;
