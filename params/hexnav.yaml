@@ -54,6 +54,7 @@ hexnav:
       drop_estimate_m: 0.8          # with allow_unknown: unknown cells this close to a stalled step and to ground reachable through seen cells are guessed at the lowest such ground, and a step down into one from a known cell beyond its gait's limit never succeeds (a ledge's unseen foot); 0 = off [m]
       enforce_climb_limits: true    # a move the map shows beyond its gait's climb limit never succeeds, whatever the module predicts (a safety net at the limits) [bool]
       inflation_m: 0.28             # cells with their centre this close to a wall (a cell higher than the highest step) cannot be entered [m]
+      inflate_drops: false          # inflation closes the cells near a drop too (a cell more than the highest step below: a foot set over a ditch's edge goes down it) [bool]
       reset_start_ground: true      # the robot's own cell stands at the ground under the base when the map puts it farther off than the highest step [bool]
       unknown_reads_level: true     # with allow_unknown: the module reads a patch's unknown cells as level with its centre (else as filled) [bool]
       stall_timeout_s: 1.5          # a robot whose base has not moved 5 cm in this long has stalled: each first step it was commanded meanwhile (for a cycle or more) is marked failing there, with the weaker gaits, and replanned around; 0 = never [s]

@@ -248,6 +248,13 @@ pub fn square_max(map: &HeightMap, exclude: &[bool], radius: usize) -> Vec<f32> 
     square_fold(map, &include, radius, f32::NEG_INFINITY, f32::max)
 }
 
+/// For every cell, the lowest height among the cells within `radius` cells
+/// (Chebyshev) that `exclude` does not flag; +inf where there is none.
+pub fn square_min(map: &HeightMap, exclude: &[bool], radius: usize) -> Vec<f32> {
+    let include: Vec<bool> = exclude.iter().map(|&e| !e).collect();
+    square_fold(map, &include, radius, f32::INFINITY, f32::min)
+}
+
 /// `fold` over the heights of the `include`d cells in the square of
 /// `radius` around every cell, from `init`: a row pass, then columns.
 fn square_fold(

@@ -140,8 +140,25 @@ impl KernelLayer for ClosedCells {
 }
 
 /// Cells whose centre is within `planner.inflation_m` of a wall (a cell
-/// more than the highest step above them); the goal is never inflated.
+/// more than the highest step above them) or, with `planner.inflate_drops`,
+/// of a drop (a cell more than the highest step below them: the feet reach
+/// past the body's cell, and one set over a ditch's edge goes down it);
+/// the goal is never inflated.
 pub(super) struct Inflation(ClosedCells);
+
+/// What closes a cell near it: walls, and drops too if `drops`.
+#[derive(Debug, Clone, Copy)]
+struct Obstacles {
+    climb: f32,
+    drops: bool,
+}
+
+impl Obstacles {
+    /// True if a cell at `other` is an obstacle to one at `h`.
+    fn blocks(self, h: f32, other: f32) -> bool {
+        other > h + self.climb || (self.drops && other < h - self.climb)
+    }
+}
 
 impl Inflation {
     fn new(
@@ -150,7 +167,7 @@ impl Inflation {
         goal: Cell,
         radius_m: f64,
         res: f64,
-        climb: f32,
+        obstacles: Obstacles,
     ) -> Self {
         let (rows, cols) = (map.rows(), map.cols());
         let reach = (radius_m / res).ceil() as i32;
@@ -159,14 +176,22 @@ impl Inflation {
             // The highest known cell within the square around each cell: a
             // cell with none above its own height plus the climb has no
             // wall near it (most cells), and skips the exact test below.
-            let nearby_max = hexnav_core::grid::square_max(map, unknown, reach.max(0) as usize);
+            let r = reach.max(0) as usize;
+            let nearby_max = hexnav_core::grid::square_max(map, unknown, r);
+            let nearby_min = if obstacles.drops {
+                hexnav_core::grid::square_min(map, unknown, r)
+            } else {
+                Vec::new()
+            };
             for (i, flag) in inflated.iter_mut().enumerate() {
                 let c = map.cell(i);
                 let h = map[c];
-                if unknown[i] || h.is_nan() || nearby_max[i] <= h + climb {
+                let low = nearby_min.get(i).copied().unwrap_or(h);
+                let clear = !obstacles.blocks(h, nearby_max[i]) && !obstacles.blocks(h, low);
+                if unknown[i] || h.is_nan() || clear {
                     continue;
                 }
-                *flag = near_wall(map, unknown, c, reach, radius_m, res, climb);
+                *flag = near_wall(map, unknown, c, reach, radius_m, res, obstacles);
             }
         }
         Self(ClosedCells {
@@ -183,8 +208,8 @@ impl Inflation {
     }
 }
 
-/// True if a wall (a known cell more than `climb` above known `c`) has a
-/// point within `radius_m` of `c`'s centre.
+/// True if an obstacle (a known cell more than the climb above known `c`,
+/// or below it with drops) has a point within `radius_m` of `c`'s centre.
 fn near_wall(
     map: &HeightMap,
     unknown: &[bool],
@@ -192,7 +217,7 @@ fn near_wall(
     reach: i32,
     radius_m: f64,
     res: f64,
-    climb: f32,
+    obstacles: Obstacles,
 ) -> bool {
     let (rows, cols) = (map.rows(), map.cols());
     let h = map[c];
@@ -201,7 +226,7 @@ fn near_wall(
             let Some(o) = c.offset(dr, dc, rows, cols) else {
                 continue;
             };
-            let wall = map[o] > h + climb;
+            let wall = obstacles.blocks(h, map[o]);
             if unknown[map.index(c)] || unknown[map.index(o)] || !wall {
                 continue;
             }
@@ -352,7 +377,18 @@ impl<'a> KernelLayers<'a> {
         layers.push(Box::new(StallMemory { failed }));
         let climb = nav.actions.max_climb();
         let res = nav.params.grid.resolution_m;
-        let inflation = Inflation::new(map, input.unknown, input.goal, p.inflation_m, res, climb);
+        let obstacles = Obstacles {
+            climb,
+            drops: p.inflate_drops,
+        };
+        let inflation = Inflation::new(
+            map,
+            input.unknown,
+            input.goal,
+            p.inflation_m,
+            res,
+            obstacles,
+        );
         // Its closed cells are the layer.
         layers.push(Box::new(inflation.0));
         if !input.closed.is_empty() {
@@ -468,6 +504,8 @@ mod tests {
                 m[Cell::new(rows - 1 - i, col)] = match ch {
                     '#' => 1.0,
                     's' => 0.25,
+                    'd' => -0.25,
+                    'v' => -0.5,
                     '?' => f32::NAN,
                     _ => 0.0,
                 };
@@ -500,7 +538,11 @@ mod tests {
     #[test]
     fn inflation_closes_cells_beside_a_wall_except_the_goal() {
         let (m, unknown) = map(&["....#", "....#", "....#"]);
-        let layer = Inflation::new(&m, &unknown, Cell::new(0, 3), 0.28, 0.2, 0.3);
+        let walls = Obstacles {
+            climb: 0.3,
+            drops: false,
+        };
+        let layer = Inflation::new(&m, &unknown, Cell::new(0, 3), 0.28, 0.2, walls);
         // Beside the wall, within 0.28 m of it: closed, but for the goal.
         assert!(layer.at(Cell::new(1, 3)));
         assert!(!layer.at(Cell::new(0, 3)));
@@ -523,8 +565,32 @@ mod tests {
         );
         assert!(closed.selects(Cell::new(2, 2)) && !closed.selects(Cell::new(1, 0)));
         // Off: nothing is closed.
-        let off = Inflation::new(&m, &unknown, Cell::new(0, 3), 0.0, 0.2, 0.3);
+        let off = Inflation::new(&m, &unknown, Cell::new(0, 3), 0.0, 0.2, walls);
         assert!((0..m.len()).all(|i| !off.at(m.cell(i))));
+    }
+
+    #[test]
+    fn with_drops_inflation_closes_cells_beside_a_ditch_too() {
+        // A ditch ('v', 0.5 m deep) down the east side; a step down of
+        // 0.25 m ('d') is within the climb and closes nothing.
+        let (m, unknown) = map(&["d...v", "....v", "....v"]);
+        let goal = Cell::new(0, 0);
+        let walls = Obstacles {
+            climb: 0.3,
+            drops: false,
+        };
+        let layer = Inflation::new(&m, &unknown, goal, 0.28, 0.2, walls);
+        assert!(!layer.at(Cell::new(1, 3)), "walls only: a ditch is no wall");
+        let drops = Obstacles {
+            drops: true,
+            ..walls
+        };
+        let layer = Inflation::new(&m, &unknown, goal, 0.28, 0.2, drops);
+        assert!(layer.at(Cell::new(1, 3)) && layer.at(Cell::new(2, 3)));
+        assert!(!layer.at(Cell::new(1, 2)), "0.3 m from the edge: open");
+        assert!(!layer.at(Cell::new(2, 1)), "beside the shallow step: open");
+        // The ditch's floor has the rim beside it as a wall, either way.
+        assert!(layer.at(Cell::new(1, 4)));
     }
 
     #[test]

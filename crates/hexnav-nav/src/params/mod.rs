@@ -281,6 +281,10 @@ pub struct PlannerParams {
     /// highest step above them) cannot be entered: the body needs room, as
     /// Nav2's inflation layer keeps it [m].
     pub inflation_m: f64,
+    /// Inflation closes the cells near a drop too (a cell more than the
+    /// highest step below): the feet reach past the body's cell, and one
+    /// set over a ditch's edge goes down it [bool].
+    pub inflate_drops: bool,
     /// The robot's own cell stands at the ground under the base (from
     /// odometry) when the map puts it farther from that than the highest
     /// step climbs: the lidar sees little of the ground under the body.
@@ -318,6 +322,7 @@ impl Default for PlannerParams {
             distrust_after_stalls: 1,
             forget_stalls_on_no_path: true,
             inflation_m: 0.28,
+            inflate_drops: false,
             reset_start_ground: true,
             unknown_reads_level: true,
         }
