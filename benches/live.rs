@@ -19,6 +19,7 @@
 //! Not a criterion benchmark: the figures are a distribution over one long
 //! run, printed at the end.
 
+use hexnav::sim::closed_loop::block_robot_params;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -72,7 +73,7 @@ fn generate(periods: usize, points: f64) -> (Vec<Period>, TFMessage, PoseStamped
     sp.lidar.azimuth_step_deg = 360.0 * beams / points;
     let mut world = World::stairs();
     world.time_limit_s = 1e9;
-    let mut sim = Sim::new(world, sp, Params::default(), model, 0).unwrap();
+    let mut sim = Sim::new(world, sp, block_robot_params(), model, 0).unwrap();
     let mut out: Vec<Period> = Vec::new();
     let mut tf_static = None;
     let mut goal = None;

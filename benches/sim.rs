@@ -4,12 +4,12 @@
 //! least 10x real time, at most 1 s an iteration (criterion's "elements"
 //! are simulated seconds).
 
+use hexnav::sim::closed_loop::block_robot_params;
 use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 use hexnav::core::capability::CapabilityModel;
-use hexnav::nav::params::Params;
 use hexnav::sim::closed_loop::{Sim, SimParams};
 use hexnav::sim::world::World;
 
@@ -26,7 +26,7 @@ fn bench(c: &mut Criterion) {
             let mut sim = Sim::new(
                 World::stairs(),
                 SimParams::default(),
-                Params::default(),
+                block_robot_params(),
                 model.clone(),
                 0,
             )

@@ -14,6 +14,7 @@
 #   cell_hysteresis   planner.cell_hysteresis_m 0.06: the start cell held
 #                     while the base sways across a border
 #   inflate_drops     planner.inflate_drops: ditches' edges inflated too
+#   three             the first three together
 #   all               the four together
 #
 # Usage: scripts/mechanisms.sh [OUT] [NAME...]   (default OUT
@@ -37,13 +38,17 @@ declare -A on=(
     [cell_hysteresis]="planner.cell_hysteresis_m:=0.06"
     [inflate_drops]="planner.inflate_drops:=true"
 )
-order=(inflation_0_4 foot_reach cell_hysteresis inflate_drops all)
+order=(inflation_0_4 foot_reach cell_hysteresis inflate_drops three all)
+declare -A together=(
+    [three]="inflation_0_4 foot_reach cell_hysteresis"
+    [all]="inflation_0_4 foot_reach cell_hysteresis inflate_drops"
+)
 if (($# > 0)); then
     order=("$@")
 fi
 for name in "${order[@]}"; do
-    if [[ "$name" != all && -z "${on[$name]:-}" ]]; then
-        echo "unknown mechanism '$name' (one of: ${!on[*]} all)" >&2
+    if [[ -z "${together[$name]:-}" && -z "${on[$name]:-}" ]]; then
+        echo "unknown mechanism '$name' (one of: ${!on[*]} ${!together[*]})" >&2
         exit 2
     fi
 done
@@ -53,12 +58,12 @@ source "$repo/scripts/suites.sh"
 suites_init "$out" "${SPLIT:-train}" "${COUNT:-3}" "${SKIP:-0}" "mechanisms"
 suite baseline "${baseline[@]}"
 for name in "${order[@]}"; do
-    if [[ "$name" == all ]]; then
+    if [[ -n "${together[$name]:-}" ]]; then
         every=()
-        for m in inflation_0_4 foot_reach cell_hysteresis inflate_drops; do
+        for m in ${together[$name]}; do
             every+=(-p "${on[$m]}")
         done
-        suite all "${baseline[@]}" "${every[@]}"
+        suite "$name" "${baseline[@]}" "${every[@]}"
     else
         suite "$name" "${baseline[@]}" -p "${on[$name]}"
     fi

@@ -11,6 +11,9 @@
 #            module, the same rules around them (`planner.kind: rule`)
 #   costmap  a Nav2-style classical planner: elevation_mapping-style
 #            traversability filters and Dijkstra (`planner.kind: costmap`)
+#   previous the default stack before the body's mechanisms
+#            (scripts/mechanisms.sh's baseline: inflation 0.28 m, no foot
+#            reach, no cell hysteresis)
 #   cin      today's default stack: the bundled capability module, value
 #            iteration and every default rule (`planner.kind: cin`)
 #
@@ -36,7 +39,10 @@ suites_init "$out" "${SPLIT:-held-out}" "${COUNT:-8}" "${SKIP:-0}"
 if [[ -n "$weights" ]]; then
     suite walks -p "planner.weights:=$weights" -p planner.enforce_climb_limits:=false
 fi
-for kind in rule costmap cin; do
+for kind in rule costmap; do
     suite "$kind" -p "planner.kind:=$kind"
 done
+suite previous -p planner.kind:=cin -p planner.inflation_m:=0.28 -p gaits.foot_reach_m:=0 \
+    -p planner.cell_hysteresis_m:=0
+suite cin -p planner.kind:=cin
 compare_suites

@@ -287,7 +287,10 @@ fn stalls_that_leave_no_path_are_forgotten_and_planned_again() {
 /// whole stall timeout. It is still found stalled, with both steps blamed.
 #[test]
 fn a_stall_on_a_cell_boundary_is_still_a_stall() {
-    let mut nav = navigator();
+    // Without the start cell's hysteresis, so that the plan flips.
+    let mut params = Params::default();
+    params.planner.cell_hysteresis_m = 0.0;
+    let mut nav = Navigator::new(params, model()).unwrap();
     let mut recording = demo::recording(6.0, 1_000_000_000);
     let mut flip = false;
     for (_, _, msg) in recording.iter_mut() {

@@ -2,6 +2,7 @@
 //! taken, determinism, recorded bags that replay to the same plans, and
 //! clear errors for bad worlds, goals and maps.
 
+use hexnav::sim::closed_loop::block_robot_params;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
@@ -9,7 +10,6 @@ use hexnav::bag::BagReader;
 use hexnav::core::capability::CapabilityModel;
 use hexnav::msgs::decode;
 use hexnav::msgs::hexnav_msgs::GaitPlan;
-use hexnav::nav::params::Params;
 use hexnav::sim::closed_loop::{Outcome, Sim, SimParams};
 use hexnav::sim::world::{true_dynamics, World, WORLD_NAMES};
 
@@ -46,7 +46,14 @@ fn scratch(name: &str) -> PathBuf {
 fn stairs_are_climbed_with_only_feasible_steps() {
     let world = World::stairs();
     let limit = world.time_limit_s;
-    let mut sim = Sim::new(world, SimParams::default(), Params::default(), model(), 0).unwrap();
+    let mut sim = Sim::new(
+        world,
+        SimParams::default(),
+        block_robot_params(),
+        model(),
+        0,
+    )
+    .unwrap();
     let summary = sim.run(|_, _| {});
     assert_eq!(summary.outcome, Some(Outcome::Reached), "{summary:?}");
     assert!(summary.sim_time_s < limit);
@@ -64,7 +71,7 @@ fn stairs_are_climbed_with_only_feasible_steps() {
 #[test]
 fn the_baseline_planners_plan_through_the_same_door() {
     for (kind, name) in [("rule", "stairs"), ("costmap", "uneven")] {
-        let mut params = Params::default();
+        let mut params = block_robot_params();
         params.planner.kind = kind.into();
         let world = World::named(name, 0, None).unwrap();
         let mut sim = Sim::new(world, SimParams::default(), params, model(), 0).unwrap();
@@ -138,7 +145,7 @@ fn worlds_are_finished_within_their_time_limits() {
                         let mut sim = Sim::new(
                             world,
                             SimParams::default(),
-                            Params::default(),
+                            block_robot_params(),
                             model.clone(),
                             seed,
                         )
@@ -219,13 +226,24 @@ fn runs_are_deterministic_and_replay_to_the_same_plans() {
     assert!(recorded.len() >= 3, "{} plans", recorded.len());
     assert!(recorded.iter().any(|(_, p)| !p.commands.is_empty()));
     let replayed_bag = scratch("det_replayed");
-    let o = hexnav(&[
+    // With the block world's robot described as the simulator did.
+    let robot = hexnav::sim::closed_loop::BLOCK_ROBOT;
+    let described = [
+        format!("planner.inflation_m:={}", robot.inflation_m),
+        format!("gaits.foot_reach_m:={}", robot.foot_reach_m),
+        format!("planner.cell_hysteresis_m:={}", robot.cell_hysteresis_m),
+    ];
+    let mut args = vec![
         "replay",
         a.to_str().unwrap(),
         "--out",
         replayed_bag.to_str().unwrap(),
         "--json",
-    ]);
+    ];
+    for d in &described {
+        args.extend(["-p", d.as_str()]);
+    }
+    let o = hexnav(&args);
     assert!(o.status.success(), "{}", text(&o));
     let replayed = read_plans(&replayed_bag);
     assert_eq!(replayed.len(), recorded.len());
@@ -370,7 +388,14 @@ fn an_unreachable_goal_ends_the_run() {
     world.goal = (0.7, 3.1);
     world.time_limit_s = 30.0;
     assert!(world.optimal_cycles().is_none());
-    let mut sim = Sim::new(world, SimParams::default(), Params::default(), model(), 0).unwrap();
+    let mut sim = Sim::new(
+        world,
+        SimParams::default(),
+        block_robot_params(),
+        model(),
+        0,
+    )
+    .unwrap();
     let summary = sim.run(|_, _| {});
     assert!(
         matches!(summary.outcome, Some(Outcome::NoPath | Outcome::TimeLimit)),

@@ -98,6 +98,17 @@ pub(super) fn parse_xy(s: &str) -> Result<(f64, f64), String> {
 
 /// Loads the parameters: the file (or the defaults), then `-p` overrides.
 pub fn load_params(file: Option<&Path>, overrides: &[String]) -> anyhow::Result<Params> {
+    load_params_over(None, file, overrides)
+}
+
+/// [`load_params`] over `underlay`, a parameter file's text the robot's
+/// own description comes in (the block world's robot): the file and the
+/// overrides still win over it.
+pub fn load_params_over(
+    underlay: Option<&str>,
+    file: Option<&Path>,
+    overrides: &[String],
+) -> anyhow::Result<Params> {
     let text = match file {
         Some(path) => super::read_text(path)?,
         None => "hexnav:\n  ros__parameters: {}\n".to_string(),
@@ -109,7 +120,8 @@ pub fn load_params(file: Option<&Path>, overrides: &[String]) -> anyhow::Result<
         };
         pairs.push((name.trim().to_string(), value.trim().to_string()));
     }
-    let params = Params::from_ros_yaml_with(&text, "hexnav", &pairs).with_context(|| {
+    let texts: Vec<&str> = underlay.into_iter().chain([text.as_str()]).collect();
+    let (params, _) = Params::from_ros_files(&texts, "hexnav", &pairs).with_context(|| {
         format!(
             "parameters{}",
             file.map(|p| format!(" {}", p.display()))

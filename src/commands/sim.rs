@@ -15,7 +15,7 @@ use hexnav::sim::record::{RecordOptions, Recorder};
 use hexnav::sim::world::{World, WORLD_NAMES};
 use hexnav::sim::SimError;
 
-use super::replay::{load_hexapod_model, load_params};
+use super::replay::{load_hexapod_model, load_params_over};
 use super::{emit, CliError};
 
 /// The real outdoor lidar map `real_map` is built from (relative to the
@@ -187,7 +187,10 @@ pub fn run(args: SimArgs, quiet: bool) -> anyhow::Result<()> {
     }
     let wall = Instant::now();
     let world = world(&args)?;
-    let params = load_params(args.params.as_deref(), &args.overrides)?;
+    // The block world's robot describes itself first: a file or `-p`
+    // still wins.
+    let robot = block_robot_yaml();
+    let params = load_params_over(Some(&robot), args.params.as_deref(), &args.overrides)?;
     let topics = params.topics.in_root_namespace();
     let limit = world.time_limit_s;
     let name = world.name.clone();
@@ -393,6 +396,16 @@ fn print_summary(s: &SimSummary, wall_s: f64, out: &std::path::Path) -> anyhow::
     Ok(())
 }
 
+/// [`hexnav::sim::closed_loop::BLOCK_ROBOT`] as a parameter file's text.
+fn block_robot_yaml() -> String {
+    let r = &hexnav::sim::closed_loop::BLOCK_ROBOT;
+    format!(
+        "hexnav:\n  ros__parameters:\n    planner:\n      inflation_m: {:?}\n      \
+         cell_hysteresis_m: {:?}\n    gaits:\n      foot_reach_m: {:?}\n",
+        r.inflation_m, r.cell_hysteresis_m, r.foot_reach_m
+    )
+}
+
 /// `<out>.png` beside the bag folder `out` (a dot in its name is kept:
 /// `runs/stairs-0.45` gives `runs/stairs-0.45.png`).
 pub(super) fn picture_beside(out: &Path) -> PathBuf {
@@ -409,5 +422,21 @@ mod tests {
         assert_eq!(png, std::path::Path::new("runs/stairs-0.45.png"));
         let png = super::picture_beside(std::path::Path::new("sim_stairs_0"));
         assert_eq!(png, std::path::Path::new("sim_stairs_0.png"));
+    }
+
+    #[test]
+    fn the_block_robot_describes_itself_under_the_file_and_overrides() {
+        let robot = super::block_robot_yaml();
+        let p = super::load_params_over(Some(&robot), None, &[]).unwrap();
+        let mut want = hexnav::nav::params::Params::default();
+        hexnav::sim::closed_loop::describe_block_robot(&mut want);
+        assert_eq!(p, want);
+        assert_ne!(
+            p.planner.inflation_m,
+            hexnav::nav::params::Params::default().planner.inflation_m
+        );
+        let o = ["planner.inflation_m:=0.5".to_string()];
+        let p = super::load_params_over(Some(&robot), None, &o).unwrap();
+        assert_eq!(p.planner.inflation_m, 0.5);
     }
 }

@@ -157,7 +157,10 @@ mod tests {
 
     #[test]
     fn the_feet_lift_for_a_step_within_their_reach() {
-        let mut gaits = GaitTable::default();
+        let mut gaits = GaitTable {
+            foot_reach_m: 0.0,
+            ..GaitTable::default()
+        };
         // Five moves east on the long gait, the fourth onto a riser on the
         // high gait (0), then two more long ones.
         let actions = [16, 16, 16, 0, 16, 16, 16];

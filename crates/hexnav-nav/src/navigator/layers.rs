@@ -377,10 +377,8 @@ impl<'a> KernelLayers<'a> {
         layers.push(Box::new(StallMemory { failed }));
         let climb = nav.actions.max_climb();
         let res = nav.params.grid.resolution_m;
-        let obstacles = Obstacles {
-            climb,
-            drops: p.inflate_drops,
-        };
+        let drops = p.inflate_drops;
+        let obstacles = Obstacles { climb, drops };
         let inflation = Inflation::new(
             map,
             input.unknown,

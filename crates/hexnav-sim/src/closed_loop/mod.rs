@@ -32,7 +32,10 @@ use hexnav_nav::navigator::{Input, Navigator, Output};
 use hexnav_nav::params::Params;
 use hexnav_nav::transforms::{isometry_from_xyz_rpy, pose_from_isometry, transform_from_isometry};
 
-pub use types::{Outcome, SimMessage, SimParams, SimSummary, Stamped};
+pub use types::{
+    block_robot_params, describe_block_robot, BlockRobot, Outcome, SimMessage, SimParams,
+    SimSummary, Stamped, BLOCK_ROBOT,
+};
 
 /// Bag time of the simulation's t = 0 [ns] (2023-11-14, so stamps look
 /// like a recording's).

@@ -153,3 +153,39 @@ pub struct SimSummary {
     /// Tripod cycles of the best path under the true dynamics.
     pub optimal_cycles: Option<f64>,
 }
+
+/// The block world's robot, described to the Navigator: a point on the
+/// planner's grid, whose moves are the grid's own (no legs past its cell),
+/// so it plans with the inflation its 0.6 m gaps were built for (0.28 m)
+/// and walks each move with its own gait in the cell it is in. The
+/// physics hexapod is the parameters' default robot (0.4 m, its feet's
+/// reach 0.45 m, a 6 cm hysteresis on its cell).
+pub fn describe_block_robot(nav: &mut hexnav_nav::params::Params) {
+    nav.planner.inflation_m = BLOCK_ROBOT.inflation_m;
+    nav.gaits.foot_reach_m = BLOCK_ROBOT.foot_reach_m;
+    nav.planner.cell_hysteresis_m = BLOCK_ROBOT.cell_hysteresis_m;
+}
+
+/// [`describe_block_robot`]'s values.
+pub struct BlockRobot {
+    /// `planner.inflation_m` [m].
+    pub inflation_m: f64,
+    /// `gaits.foot_reach_m` [m].
+    pub foot_reach_m: f64,
+    /// `planner.cell_hysteresis_m` [m].
+    pub cell_hysteresis_m: f64,
+}
+
+/// The block world's robot.
+pub const BLOCK_ROBOT: BlockRobot = BlockRobot {
+    inflation_m: 0.28,
+    foot_reach_m: 0.0,
+    cell_hysteresis_m: 0.0,
+};
+
+/// The Navigator's default parameters for the block world's robot.
+pub fn block_robot_params() -> hexnav_nav::params::Params {
+    let mut p = hexnav_nav::params::Params::default();
+    describe_block_robot(&mut p);
+    p
+}
