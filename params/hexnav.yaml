@@ -77,7 +77,7 @@ hexnav:
       step_height_m: [0.3, 0.2, 0.1]  # foot lift [m]
       rise_m: [0.3, 0.2, 0.1]         # body rise per cycle [m]
       cycle_s: 0.5                    # one tripod cycle's duration, for topics.cmd_vel and the stall check (a step commanded this long in a stall is blamed) [s]
-      foot_reach_m: 0.45              # how far the feet step ahead of and trail behind the body's centre: a move is walked with the highest-lifting gait whose step lies within this reach of the body during it; 0 = each move its own gait [m]
+      foot_reach_m: 0.45              # how far the feet step ahead of the body's centre: a move is walked with the highest-lifting gait of the moves ahead whose step lies within this reach of the body during it; 0 = each move its own gait [m]
     lidar:                          # base_from_lidar when /tf_static has none
       xyz_m: [0.0, 0.0, 0.3]        # lidar origin in the base frame [m]
       rpy_rad: [0.0, 0.0, 0.0]      # lidar roll, pitch, yaw in the base frame [rad]

@@ -285,22 +285,28 @@ fn stalls_that_leave_no_path_are_forgotten_and_planned_again() {
 /// moving it across and back every message: each flip gives the plan a new
 /// first step (from the other cell), and neither is ever commanded for the
 /// whole stall timeout. It is still found stalled, with both steps blamed.
+/// The demo recording for 6 s with the base swaying across x = 0, the
+/// boundary between two cells, at every odometry message: 8 mm apart, far
+/// less than the 5 cm that counts as moving.
+fn swaying_on_a_border() -> Vec<(u64, &'static str, DemoMessage)> {
+    let mut recording = demo::recording(6.0, 1_000_000_000);
+    let mut flip = false;
+    for (_, _, msg) in recording.iter_mut() {
+        if let DemoMessage::Odometry(o) = msg {
+            o.pose.pose.position.x = if flip { 0.004 } else { -0.004 };
+            flip = !flip;
+        }
+    }
+    recording
+}
+
 #[test]
 fn a_stall_on_a_cell_boundary_is_still_a_stall() {
     // Without the start cell's hysteresis, so that the plan flips.
     let mut params = Params::default();
     params.planner.cell_hysteresis_m = 0.0;
     let mut nav = Navigator::new(params, model()).unwrap();
-    let mut recording = demo::recording(6.0, 1_000_000_000);
-    let mut flip = false;
-    for (_, _, msg) in recording.iter_mut() {
-        if let DemoMessage::Odometry(o) = msg {
-            // x = 0 is the boundary between two cells; 8 mm apart is far
-            // less than the 5 cm that counts as moving.
-            o.pose.pose.position.x = if flip { 0.004 } else { -0.004 };
-            flip = !flip;
-        }
-    }
+    let recording = swaying_on_a_border();
     let mut first_cells = std::collections::BTreeSet::new();
     for (t, _, msg) in &recording {
         for out in feed(&mut nav, *t, msg) {
@@ -325,20 +331,13 @@ fn a_stall_on_a_cell_boundary_is_still_a_stall() {
 }
 
 /// The plan's first cell as the base sways across the border at x = 0
-/// (8 mm either way) for 6 s: how often it changes, and over which cells.
+/// (4 mm either side) for 6 s: how often it changes, and over which cells.
 fn start_cell_changes(hysteresis_m: f64) -> (usize, usize) {
     let mut params = Params::default();
     params.planner.cell_hysteresis_m = hysteresis_m;
     params.planner.stall_timeout_s = 0.0;
     let mut nav = Navigator::new(params, model()).unwrap();
-    let mut recording = demo::recording(6.0, 1_000_000_000);
-    let mut flip = false;
-    for (_, _, msg) in recording.iter_mut() {
-        if let DemoMessage::Odometry(o) = msg {
-            o.pose.pose.position.x = if flip { 0.004 } else { -0.004 };
-            flip = !flip;
-        }
-    }
+    let recording = swaying_on_a_border();
     let (mut changes, mut last, mut cells) = (0, None, std::collections::BTreeSet::new());
     for (t, _, msg) in &recording {
         feed(&mut nav, *t, msg);
@@ -365,8 +364,11 @@ fn a_base_swaying_on_a_cell_border_keeps_its_plan_with_hysteresis() {
         cells == 2 && flips >= 10,
         "{flips} changes over {cells} cells"
     );
-    let (flips, _) = start_cell_changes(0.05);
-    assert!(flips <= 1, "{flips} changes with hysteresis");
+    let (flips, cells) = start_cell_changes(0.05);
+    assert!(
+        cells >= 1 && flips <= 1,
+        "{flips} changes over {cells} cells"
+    );
 }
 
 /// A global cell of a path, and whether the plan knew it.

@@ -29,6 +29,18 @@ fn model() -> CapabilityModel {
     CapabilityModel::from_safetensors(&bytes).unwrap()
 }
 
+/// The block world's loop on `world` with its robot's parameters, seed 0.
+fn block_sim(world: World) -> Sim {
+    Sim::new(
+        world,
+        SimParams::default(),
+        block_robot_params(),
+        model(),
+        0,
+    )
+    .unwrap()
+}
+
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("hexnav-sim-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -46,14 +58,7 @@ fn scratch(name: &str) -> PathBuf {
 fn stairs_are_climbed_with_only_feasible_steps() {
     let world = World::stairs();
     let limit = world.time_limit_s;
-    let mut sim = Sim::new(
-        world,
-        SimParams::default(),
-        block_robot_params(),
-        model(),
-        0,
-    )
-    .unwrap();
+    let mut sim = block_sim(world);
     let summary = sim.run(|_, _| {});
     assert_eq!(summary.outcome, Some(Outcome::Reached), "{summary:?}");
     assert!(summary.sim_time_s < limit);
@@ -388,14 +393,7 @@ fn an_unreachable_goal_ends_the_run() {
     world.goal = (0.7, 3.1);
     world.time_limit_s = 30.0;
     assert!(world.optimal_cycles().is_none());
-    let mut sim = Sim::new(
-        world,
-        SimParams::default(),
-        block_robot_params(),
-        model(),
-        0,
-    )
-    .unwrap();
+    let mut sim = block_sim(world);
     let summary = sim.run(|_, _| {});
     assert!(
         matches!(summary.outcome, Some(Outcome::NoPath | Outcome::TimeLimit)),

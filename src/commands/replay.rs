@@ -120,6 +120,16 @@ pub fn load_params_over(
         };
         pairs.push((name.trim().to_string(), value.trim().to_string()));
     }
+    if underlay.is_some() && file.is_some() {
+        // The file alone must hold the node's block: the underlay's would
+        // hide a file written for another node.
+        Params::from_ros_files(&[text.as_str()], "hexnav", &[]).with_context(|| {
+            format!(
+                "parameters {}",
+                file.map(|p| p.display().to_string()).unwrap_or_default()
+            )
+        })?;
+    }
     let texts: Vec<&str> = underlay.into_iter().chain([text.as_str()]).collect();
     let (params, _) = Params::from_ros_files(&texts, "hexnav", &pairs).with_context(|| {
         format!(

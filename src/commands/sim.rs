@@ -401,17 +401,28 @@ fn block_robot_yaml() -> String {
     let r = &hexnav::sim::closed_loop::BLOCK_ROBOT;
     format!(
         "hexnav:\n  ros__parameters:\n    planner:\n      inflation_m: {:?}\n      \
-         cell_hysteresis_m: {:?}\n    gaits:\n      foot_reach_m: {:?}\n",
-        r.inflation_m, r.cell_hysteresis_m, r.foot_reach_m
+         cell_hysteresis_m: {:?}\n      inflate_drops: {}\n    gaits:\n      foot_reach_m: {:?}\n",
+        r.inflation_m, r.cell_hysteresis_m, r.inflate_drops, r.foot_reach_m
     )
 }
 
 /// `<out>.png` beside the bag folder `out` (a dot in its name is kept:
-/// `runs/stairs-0.45` gives `runs/stairs-0.45.png`).
+/// `runs/stairs-0.45` gives `runs/stairs-0.45.png`; a bare bag `run.mcap`
+/// gives `run.png`).
 pub(super) fn picture_beside(out: &Path) -> PathBuf {
-    let mut name = out.as_os_str().to_owned();
+    let file = out
+        .file_name()
+        .map_or_else(|| "sim".into(), |n| n.to_owned());
+    let mut name = if Path::new(&file).extension().is_some_and(|e| e == "mcap") {
+        Path::new(&file).with_extension("").into_os_string()
+    } else {
+        file
+    };
     name.push(".png");
-    PathBuf::from(name)
+    match out.parent() {
+        Some(dir) => dir.join(name),
+        None => PathBuf::from(name),
+    }
 }
 
 #[cfg(test)]
@@ -422,6 +433,10 @@ mod tests {
         assert_eq!(png, std::path::Path::new("runs/stairs-0.45.png"));
         let png = super::picture_beside(std::path::Path::new("sim_stairs_0"));
         assert_eq!(png, std::path::Path::new("sim_stairs_0.png"));
+        let png = super::picture_beside(std::path::Path::new("runs/stairs/"));
+        assert_eq!(png, std::path::Path::new("runs/stairs.png"));
+        let png = super::picture_beside(std::path::Path::new("runs/run.mcap"));
+        assert_eq!(png, std::path::Path::new("runs/run.png"));
     }
 
     #[test]
@@ -438,5 +453,12 @@ mod tests {
         let o = ["planner.inflation_m:=0.5".to_string()];
         let p = super::load_params_over(Some(&robot), None, &o).unwrap();
         assert_eq!(p.planner.inflation_m, 0.5);
+        // A file for another node is refused, underlay or not.
+        let dir = std::env::temp_dir().join(format!("hexnav-underlay-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("other.yaml");
+        std::fs::write(&file, "other_node:\n  ros__parameters: {}\n").unwrap();
+        assert!(super::load_params_over(Some(&robot), Some(&file), &[]).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -67,10 +67,12 @@ pub fn commands(
 /// gait of the moves whose step (the middle of the move) lies within
 /// `gaits.foot_reach_m` of the body during it: the feet stand ahead of and
 /// behind the body's centre, so they meet a riser before the body's cell
-/// does and leave it after. Directions are kept; a reach of 0 changes
+/// does and leave it after. The Navigator's paths start at the robot's
+/// cell, so there only the moves ahead count (a riser already passed is
+/// no longer in the path). Directions are kept; a reach of 0 changes
 /// nothing.
 pub fn reach_gaits(actions: &[usize], gaits: &GaitTable, resolution_m: f64) -> Vec<usize> {
-    let reach = gaits.foot_reach_m;
+    let reach = gaits.foot_reach_m.max(0.0);
     let length = |a: usize| resolution_m * if a % 8 % 2 == 1 { SQRT_2 } else { 1.0 };
     let lift = |a: usize| gaits.step_height_m.get(a / 8).copied().unwrap_or(f64::NAN);
     // Distance along the path to the start of each move, and to its middle.
@@ -161,8 +163,8 @@ mod tests {
             foot_reach_m: 0.0,
             ..GaitTable::default()
         };
-        // Five moves east on the long gait, the fourth onto a riser on the
-        // high gait (0), then two more long ones.
+        // Seven moves east on the long gait (2), the fourth onto a riser on
+        // the high gait (0).
         let actions = [16, 16, 16, 0, 16, 16, 16];
         assert_eq!(reach_gaits(&actions, &gaits, 0.2), actions);
         gaits.foot_reach_m = 0.35;
@@ -173,9 +175,13 @@ mod tests {
         let c = commands(&reach_gaits(&actions, &gaits, 0.2), &gaits, 0.2, 0.0);
         assert_eq!(c.len(), 3);
         assert_eq!((c[0].gait, c[1].gait, c[2].gait), (2, 0, 2));
-        assert_eq!(c[1].cycles, 10); // 1.0 m / 0.1
-                                     // Directions stay; a medium step next to a high one rises to it.
+        // 1.0 m on the high gait's 0.1 m a cycle.
+        assert_eq!(c[1].cycles, 10);
+        // Directions stay; a medium step next to a high one rises to it.
         assert_eq!(reach_gaits(&[10, 1], &gaits, 0.2), [2, 1]);
+        // A reach below 0 is none.
+        gaits.foot_reach_m = -1.0;
+        assert_eq!(reach_gaits(&actions, &gaits, 0.2), actions);
         assert!(reach_gaits(&[], &gaits, 0.2).is_empty());
     }
 

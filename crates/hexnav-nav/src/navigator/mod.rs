@@ -551,16 +551,15 @@ mod tests {
     use super::*;
     use hexnav_core::grid::Grid;
 
-    /// The robot's own cell: a lidar height further from the ground under
-    /// the base than the highest step climbs is replaced by that ground; a
-    /// nearer one (a kerb the base straddles) is kept.
-    #[test]
-    fn the_robots_cell_stands_at_the_ground_under_it_when_the_map_is_far_off() {
+    /// A Navigator with the default parameters whose odometry puts the
+    /// base at (0.1, 0.1, `z`): it, the base's pose, the window's edge and
+    /// the base's cell.
+    fn standing_at(z: f64) -> (Navigator, Isometry3<f64>, usize, Cell) {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../params/capability-hexapod.safetensors");
         let model = CapabilityModel::from_safetensors(&std::fs::read(path).unwrap()).unwrap();
         let mut nav = Navigator::new(Params::default(), model).unwrap();
-        let robot = isometry_from_xyz_rpy([0.1, 0.1, 0.15], [0.0, 0.0, 0.0]);
+        let robot = isometry_from_xyz_rpy([0.1, 0.1, z], [0.0, 0.0, 0.0]);
         let mut odom = Odometry::default();
         odom.header.frame_id = "odom".into();
         odom.child_frame_id = "base_link".into();
@@ -568,6 +567,15 @@ mod tests {
         nav.handle(1_000_000_000, Input::Odometry(&odom));
         let n = nav.grid().expect("a grid from odometry").size();
         let cell = nav.grid().unwrap().cell_of(0.1, 0.1).unwrap();
+        (nav, robot, n, cell)
+    }
+
+    /// The robot's own cell: a lidar height further from the ground under
+    /// the base than the highest step climbs is replaced by that ground; a
+    /// nearer one (a kerb the base straddles) is kept.
+    #[test]
+    fn the_robots_cell_stands_at_the_ground_under_it_when_the_map_is_far_off() {
+        let (mut nav, robot, n, cell) = standing_at(0.15);
         for (lidar, expected) in [(0.9f32, 0.0f32), (-0.5, 0.0), (0.2, 0.2), (0.0, 0.0)] {
             let mut map = Grid::filled(n, n, 0.0f32);
             map[cell] = lidar;
@@ -592,20 +600,9 @@ mod tests {
     /// base. An empty window gives no start.
     #[test]
     fn a_robot_in_its_lidars_blind_ring_still_has_a_start() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../params/capability-hexapod.safetensors");
-        let model = CapabilityModel::from_safetensors(&std::fs::read(path).unwrap()).unwrap();
-        let mut nav = Navigator::new(Params::default(), model).unwrap();
-        // Base 0.36 m over ground at 0.1 m (planner.base_height_m).
-        let base = 0.1 + nav.params.planner.base_height_m;
-        let robot = isometry_from_xyz_rpy([0.1, 0.1, base], [0.0, 0.0, 0.0]);
-        let mut odom = Odometry::default();
-        odom.header.frame_id = "odom".into();
-        odom.child_frame_id = "base_link".into();
-        odom.pose.pose = pose_from_isometry(&robot);
-        nav.handle(1_000_000_000, Input::Odometry(&odom));
-        let n = nav.grid().expect("a grid from odometry").size();
-        let cell = nav.grid().unwrap().cell_of(0.1, 0.1).unwrap();
+        // Base over ground at 0.1 m (planner.base_height_m above it).
+        let base = 0.1 + Params::default().planner.base_height_m;
+        let (nav, robot, n, cell) = standing_at(base);
         let mut map = Grid::filled(n, n, f32::NAN);
         assert_eq!(nav.start_cell(&mut map, &robot), None);
         // Ground seen 2.6 m away only.

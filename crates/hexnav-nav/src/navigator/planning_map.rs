@@ -63,8 +63,9 @@ impl Navigator {
     /// The robot's cell. The body filter leaves the cells under the robot
     /// empty (the lidar never sees there), so its cell, and without
     /// `planner.allow_unknown` the unknown cells of the body's footprint,
-    /// get the height of the ground under the base (once any cell around
-    /// the robot is known). A height of the robot's own cell further from
+    /// get the height of the ground under the base (the own cell once any
+    /// cell of the window is known, the footprint once any cell around the
+    /// robot is). A height of the robot's own cell further from
     /// the ground under the base than the highest step climbs is wrong (the
     /// robot stands there): a wall's face smeared into the cell by drift,
     /// seen from a cell boundary the base never stood well inside. It too

@@ -407,12 +407,12 @@ pub struct GaitTable {
     /// on `topics.cmd_vel`; a step commanded this long in a stall is blamed
     /// for it).
     pub cycle_s: f64,
-    /// How far the feet step ahead of (and trail behind) the body's centre
-    /// along the path [m]. Each move is walked with the highest-lifting
-    /// gait of the moves whose step lies within this reach of the body
-    /// during it, so the front feet already lift for a riser the body
-    /// reaches only cells later, and the rear feet still lift for it after
-    /// the body has passed it. 0: each move with its own gait.
+    /// How far the feet step ahead of the body's centre along the path
+    /// [m]. Each move is walked with the highest-lifting gait of the
+    /// moves ahead whose step lies within this reach of the body during
+    /// it, so the front feet already lift for a riser the body reaches
+    /// only cells later (the path starts at the robot's cell: a riser
+    /// already passed is not in it). 0: each move with its own gait.
     pub foot_reach_m: f64,
 }
 

@@ -164,6 +164,7 @@ pub fn describe_block_robot(nav: &mut hexnav_nav::params::Params) {
     nav.planner.inflation_m = BLOCK_ROBOT.inflation_m;
     nav.gaits.foot_reach_m = BLOCK_ROBOT.foot_reach_m;
     nav.planner.cell_hysteresis_m = BLOCK_ROBOT.cell_hysteresis_m;
+    nav.planner.inflate_drops = BLOCK_ROBOT.inflate_drops;
 }
 
 /// [`describe_block_robot`]'s values.
@@ -174,6 +175,8 @@ pub struct BlockRobot {
     pub foot_reach_m: f64,
     /// `planner.cell_hysteresis_m` [m].
     pub cell_hysteresis_m: f64,
+    /// `planner.inflate_drops`.
+    pub inflate_drops: bool,
 }
 
 /// The block world's robot.
@@ -181,6 +184,7 @@ pub const BLOCK_ROBOT: BlockRobot = BlockRobot {
     inflation_m: 0.28,
     foot_reach_m: 0.0,
     cell_hysteresis_m: 0.0,
+    inflate_drops: false,
 };
 
 /// The Navigator's default parameters for the block world's robot.
