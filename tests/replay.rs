@@ -76,6 +76,8 @@ fn gait_per_move(plan: &GaitPlan, resolution: f64) -> Vec<u8> {
 fn replay_plans_around_the_wall_with_the_high_gait_only_on_the_step() {
     let bag = demo_bag("wall_step");
     let out = scratch("wall_step_out");
+    // The planner's own gaits: without the feet's reach, which walks the
+    // moves beside an edge on the high step too (gait::reach_gaits).
     let o = hexnav(&[
         "replay",
         bag.to_str().unwrap(),
@@ -83,6 +85,8 @@ fn replay_plans_around_the_wall_with_the_high_gait_only_on_the_step() {
         out.to_str().unwrap(),
         "--with-inputs",
         "--json",
+        "-p",
+        "gaits.foot_reach_m:=0",
     ]);
     assert!(o.status.success(), "{}", text(&o));
     let summary: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON summary");
