@@ -53,12 +53,12 @@ hexnav:
       refuse_unknown_after_stall: true  # with allow_unknown: a stall on the high step into an unknown cell refuses that cell to every step while it stays unknown (unseen ground the body cannot enter from one side is most often a slope or drop it fits on from none) [bool]
       drop_estimate_m: 0.8          # with allow_unknown: unknown cells this close to a stalled step and to ground reachable through seen cells are guessed at the lowest such ground, and a step down into one from a known cell beyond its gait's limit never succeeds (a ledge's unseen foot); 0 = off [m]
       enforce_climb_limits: true    # a move the map shows beyond its gait's climb limit never succeeds, whatever the module predicts (a safety net at the limits) [bool]
-      inflation_m: 0.4              # cells with their centre this close to a wall (a cell higher than the highest step) cannot be entered [m]
+      inflation_m: 0.28             # cells with their centre this close to a wall (a cell higher than the highest step) cannot be entered [m]
       inflate_drops: false          # inflation closes the cells near a drop too (a cell more than the highest step below: a foot set over a ditch's edge goes down it) [bool]
       reset_start_ground: true      # the robot's own cell stands at the ground under the base when the map puts it farther off than the highest step [bool]
       unknown_reads_level: true     # with allow_unknown: the module reads a patch's unknown cells as level with its centre (else as filled) [bool]
       stall_timeout_s: 1.5          # a robot whose base has not moved 5 cm in this long has stalled: each first step it was commanded meanwhile (for a cycle or more) is marked failing there, with the weaker gaits, and replanned around; 0 = never [s]
-      cell_hysteresis_m: 0.06       # the path's first cell stays the robot's cell while the base is this far outside it in a cell off the path (a base swaying across a cell border does not flip the plan); 0 = the cell the base is in [m]
+      cell_hysteresis_m: 0.0        # the path's first cell stays the robot's cell while the base is this far outside it in a cell off the path (a base swaying across a cell border does not flip the plan); 0 = the cell the base is in [m]
       distrust_after_stalls: 1      # stalls on steps the map shows within the gait's limit into one cell before its lidar height is not trusted (planned as unknown until the robot stands in it: drift smears a ledge's top past its edge, in the ledge's shadow); 0 = never [stalls]
       forget_stalls_on_no_path: true   # when no path is left, forget the failed steps and distrusted and refused cells and plan again (as Nav2's recovery clears its costmap) [bool]
     costmap:                        # planner.kind costmap: traversability as elevation_mapping's filters compute it
@@ -77,7 +77,7 @@ hexnav:
       step_height_m: [0.3, 0.2, 0.1]  # foot lift [m]
       rise_m: [0.3, 0.2, 0.1]         # body rise per cycle [m]
       cycle_s: 0.5                    # one tripod cycle's duration, for topics.cmd_vel and the stall check (a step commanded this long in a stall is blamed) [s]
-      foot_reach_m: 0.45              # how far the feet step ahead of the body's centre: a move is walked with the highest-lifting gait of the moves ahead whose step lies within this reach of the body during it; 0 = each move its own gait [m]
+      foot_reach_m: 0.0               # how far the feet step ahead of the body's centre: a move is walked with the highest-lifting gait of the moves ahead whose step lies within this reach of the body during it; 0 = each move its own gait [m]
     lidar:                          # base_from_lidar when /tf_static has none
       xyz_m: [0.0, 0.0, 0.3]        # lidar origin in the base frame [m]
       rpy_rad: [0.0, 0.0, 0.0]      # lidar roll, pitch, yaw in the base frame [rad]

@@ -11,9 +11,9 @@
 #            module, the same rules around them (`planner.kind: rule`)
 #   costmap  a Nav2-style classical planner: elevation_mapping-style
 #            traversability filters and Dijkstra (`planner.kind: costmap`)
-#   previous the default stack before the body's mechanisms
-#            (scripts/mechanisms.sh's baseline: inflation 0.28 m, no foot
-#            reach, no cell hysteresis)
+#   mechanisms  the default stack with the body's three mechanisms that
+#            won on validation (scripts/mechanisms.sh's `three`: inflation
+#            0.4 m, foot reach 0.45 m, cell hysteresis 0.06 m)
 #   cin      today's default stack: the bundled capability module, value
 #            iteration and every default rule (`planner.kind: cin`)
 #
@@ -42,7 +42,7 @@ fi
 for kind in rule costmap; do
     suite "$kind" -p "planner.kind:=$kind"
 done
-suite previous -p planner.kind:=cin -p planner.inflation_m:=0.28 -p gaits.foot_reach_m:=0 \
-    -p planner.cell_hysteresis_m:=0
+suite mechanisms -p planner.kind:=cin -p planner.inflation_m:=0.4 -p gaits.foot_reach_m:=0.45 \
+    -p planner.cell_hysteresis_m:=0.06
 suite cin -p planner.kind:=cin
 compare_suites

@@ -318,10 +318,10 @@ impl Default for PlannerParams {
             drop_estimate_m: 0.8,
             enforce_climb_limits: true,
             stall_timeout_s: 1.5,
-            cell_hysteresis_m: 0.06,
+            cell_hysteresis_m: 0.0,
             distrust_after_stalls: 1,
             forget_stalls_on_no_path: true,
-            inflation_m: 0.4,
+            inflation_m: 0.28,
             inflate_drops: false,
             reset_start_ground: true,
             unknown_reads_level: true,
@@ -424,7 +424,7 @@ impl Default for GaitTable {
             step_height_m: vec![0.3, 0.2, 0.1],
             rise_m: vec![0.3, 0.2, 0.1],
             cycle_s: 0.5,
-            foot_reach_m: 0.45,
+            foot_reach_m: 0.0,
         }
     }
 }
