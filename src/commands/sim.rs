@@ -446,10 +446,10 @@ mod tests {
         let mut want = hexnav::nav::params::Params::default();
         hexnav::sim::closed_loop::describe_block_robot(&mut want);
         assert_eq!(p, want);
-        assert_ne!(
-            p.planner.inflation_m,
-            hexnav::nav::params::Params::default().planner.inflation_m
-        );
+        // An underlay's value is taken when nothing else sets it.
+        let other = "hexnav:\n  ros__parameters:\n    planner:\n      inflation_m: 0.33\n";
+        let q = super::load_params_over(Some(other), None, &[]).unwrap();
+        assert_eq!(q.planner.inflation_m, 0.33);
         let o = ["planner.inflation_m:=0.5".to_string()];
         let p = super::load_params_over(Some(&robot), None, &o).unwrap();
         assert_eq!(p.planner.inflation_m, 0.5);
