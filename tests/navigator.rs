@@ -220,6 +220,69 @@ fn bad_odometry_and_goal_frames_are_skipped() {
     }
 }
 
+/// Finite but huge poses (as a broken localiser sends) are skipped, and a
+/// cloud above the point cap is skipped, counted and not fused; the
+/// Navigator goes on with the next good input.
+#[test]
+fn huge_poses_and_clouds_above_the_cap_are_skipped() {
+    use hexnav::nav::navigator::SkipKind;
+    let mut params = Params::default();
+    params.filters.max_cloud_points = 40_000;
+    let mut nav = Navigator::new(params, model()).unwrap();
+    let rec = demo::recording(0.5, 1_000_000_000);
+    let skipped = |out: &[Output], want: SkipKind| {
+        out.iter()
+            .any(|o| matches!(o, Output::Skipped { kind, .. } if *kind == want))
+    };
+    let mut clouds = 0;
+    let (mut fused_before, mut too_large) = (0, 0);
+    for (t, _, m) in &rec {
+        if let DemoMessage::Cloud(c) = m {
+            clouds += 1;
+            let points = c.width as u64 * c.height as u64;
+            assert!(points > 0 && points < 40_000, "{points}");
+            if clouds == 2 {
+                // The same cloud with more rows than the cap allows.
+                let mut big = c.clone();
+                big.height = 40_001u32.div_ceil(big.width.max(1)).max(2);
+                let out = nav.handle(*t, Input::Cloud(&big));
+                assert!(skipped(&out, SkipKind::CloudTooLarge), "{out:?}");
+                too_large += 1;
+                continue;
+            }
+        }
+        let before = nav.counters().clouds;
+        feed(&mut nav, *t, m);
+        fused_before += nav.counters().clouds - before;
+    }
+    assert_eq!(too_large, 1);
+    assert!(
+        fused_before + 1 >= clouds && fused_before > 0,
+        "{fused_before} of {clouds}"
+    );
+    assert_eq!(
+        nav.counters().clouds,
+        fused_before,
+        "the big cloud was fused"
+    );
+    let mut odom = rec
+        .iter()
+        .find_map(|(_, _, m)| match m {
+            DemoMessage::Odometry(o) => Some(o.clone()),
+            _ => None,
+        })
+        .unwrap();
+    odom.header.stamp = hexnav::msgs::builtin_interfaces::Time::from_nanos(60_000_000_000);
+    odom.pose.pose.position.x = -1e300;
+    let out = nav.handle(60_000_000_000, Input::Odometry(&odom));
+    assert!(skipped(&out, SkipKind::BadOdometry), "{out:?}");
+    let mut goal = hexnav::msgs::geometry_msgs::PoseStamped::default();
+    goal.pose.orientation.w = 1.0;
+    goal.pose.position.y = 1e300;
+    let out = nav.handle(60_000_000_000, Input::Goal(&goal));
+    assert!(skipped(&out, SkipKind::BadGoal), "{out:?}");
+}
+
 #[test]
 fn a_raised_cancel_flag_gives_the_plan_up_and_the_next_input_plans() {
     use std::sync::atomic::{AtomicBool, Ordering};

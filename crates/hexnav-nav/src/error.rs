@@ -34,6 +34,14 @@ pub enum NavError {
     /// NaN or infinite position or orientation.
     #[error("non-finite pose or transform")]
     NonFinitePose,
+    /// A position farther from the frame's origin than any robot goes.
+    #[error("position {value_m:e} m is beyond the sane range of +-{limit_m:e} m")]
+    PositionOutOfRange {
+        /// The offending coordinate [m].
+        value_m: f64,
+        /// [`crate::transforms::MAX_COORDINATE_M`].
+        limit_m: f64,
+    },
     /// A quaternion of (near) zero norm.
     #[error("quaternion of zero norm")]
     ZeroQuaternion,

@@ -21,9 +21,19 @@ fn unit_quaternion(x: f64, y: f64, z: f64, w: f64) -> Result<UnitQuaternion<f64>
     Ok(UnitQuaternion::from_quaternion(q))
 }
 
+/// Largest coordinate a pose or transform may have [m]: no robot's odom
+/// frame spans more, and grid cell indices stay far from overflow.
+pub const MAX_COORDINATE_M: f64 = 1e6;
+
 fn translation(x: f64, y: f64, z: f64) -> Result<Translation3<f64>, NavError> {
     if ![x, y, z].iter().all(|v| v.is_finite()) {
         return Err(NavError::NonFinitePose);
+    }
+    if let Some(&value_m) = [x, y, z].iter().find(|v| v.abs() > MAX_COORDINATE_M) {
+        return Err(NavError::PositionOutOfRange {
+            value_m,
+            limit_m: MAX_COORDINATE_M,
+        });
     }
     Ok(Translation3::new(x, y, z))
 }
@@ -322,5 +332,21 @@ mod tests {
         assert_eq!(isometry_from_pose(&pose), Err(NavError::ZeroQuaternion));
         pose.orientation.w = f64::NAN;
         assert_eq!(isometry_from_pose(&pose), Err(NavError::NonFinitePose));
+    }
+
+    #[test]
+    fn a_position_beyond_the_sane_range_is_an_error() {
+        let mut pose = Pose::default();
+        pose.orientation.w = 1.0;
+        pose.position.x = -1e300;
+        assert_eq!(
+            isometry_from_pose(&pose),
+            Err(NavError::PositionOutOfRange {
+                value_m: -1e300,
+                limit_m: MAX_COORDINATE_M
+            })
+        );
+        pose.position.x = 0.9e6;
+        assert!(isometry_from_pose(&pose).is_ok());
     }
 }

@@ -79,23 +79,23 @@ impl CapabilityModel {
             "output".into(),
             "per action (in `actions` order) F*F logits, softmax over the neighbourhood".into(),
         );
-        meta.insert("layers".into(), self.mlp.layers.len().to_string());
+        meta.insert("layers".into(), self.mlp.layers().len().to_string());
         for (k, v) in &m.training {
             meta.insert(format!("train.{k}"), v.clone());
         }
         let tensors: Vec<(String, Vec<usize>, &[f32])> = self
             .mlp
-            .layers
+            .layers()
             .iter()
             .enumerate()
             .flat_map(|(i, l)| {
                 [
                     (
                         format!("layers.{i}.weight"),
-                        vec![l.outputs, l.inputs],
-                        &l.weight[..],
+                        vec![l.outputs(), l.inputs()],
+                        l.weight(),
                     ),
-                    (format!("layers.{i}.bias"), vec![l.outputs], &l.bias[..]),
+                    (format!("layers.{i}.bias"), vec![l.outputs()], l.bias()),
                 ]
             })
             .collect();
@@ -123,7 +123,7 @@ impl CapabilityModel {
         let layers = read_layers(&tensors, n_layers, meta.patch_size)?;
         let model = Self {
             meta,
-            mlp: Mlp { layers },
+            mlp: Mlp::new(layers)?,
         };
         model.check_fits_mechanism()?;
         Ok(model)
@@ -158,7 +158,10 @@ impl CapabilityModel {
         let want = self.num_actions() * patch_size * patch_size;
         if self.mlp.outputs() != want {
             return Err(CoreError::WeightTensor {
-                name: format!("layers.{}.weight", self.mlp.layers.len().saturating_sub(1)),
+                name: format!(
+                    "layers.{}.weight",
+                    self.mlp.layers().len().saturating_sub(1)
+                ),
                 problem: format!(
                     "{} outputs, but {} actions x {patch_size}^2 = {want}",
                     self.mlp.outputs(),
@@ -312,12 +315,12 @@ fn read_layers(
             });
         }
         let outputs = shape[0];
-        layers.push(Dense {
+        layers.push(Dense::new(
             inputs,
             outputs,
-            weight: read_tensor(tensors, &name, &[outputs, inputs])?,
-            bias: read_tensor(tensors, &format!("layers.{i}.bias"), &[outputs])?,
-        });
+            read_tensor(tensors, &name, &[outputs, inputs])?,
+            read_tensor(tensors, &format!("layers.{i}.bias"), &[outputs])?,
+        )?);
         inputs = outputs;
     }
     Ok(layers)

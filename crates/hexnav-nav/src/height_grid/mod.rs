@@ -16,6 +16,10 @@ pub use rasterise::*;
 /// SSE4.1 `roundsd`); saturates like `as` for huge or NaN inputs.
 #[inline]
 fn floor_i64(v: f64) -> i64 {
+    // Clamped to +-2^52 (and NaN to 0) so that index arithmetic on it
+    // cannot overflow: such a cell lies far off any window.
+    const LIMIT: f64 = (1u64 << 52) as f64;
+    let v = v.clamp(-LIMIT, LIMIT);
     let i = v as i64;
     i - ((i as f64) > v) as i64
 }
@@ -208,6 +212,9 @@ impl HeightGrid {
     /// The buffer slot of odom point `(x, y)`, if inside the window.
     #[inline]
     fn slot(&self, x: f64, y: f64) -> Option<usize> {
+        if !(x.is_finite() && y.is_finite()) {
+            return None;
+        }
         let rx = floor_i64(x * self.inv_resolution) - self.origin.0;
         let ry = floor_i64(y * self.inv_resolution) - self.origin.1;
         let n = self.size as i64;
@@ -393,6 +400,25 @@ impl HeightGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn huge_coordinates_land_off_the_window_without_overflow() {
+        let mut g = HeightGrid::new(10, 0.2, 100, (0.0, 0.0));
+        let huge = [-1e300, 1e300, f64::MAX, f64::MIN, -3.4e38, f64::NAN];
+        for v in huge {
+            assert!(!g.insert(v, 1e300, 1.0, 1), "{v}");
+            assert!(g.cell_of(v, 0.0).is_none() || v.is_nan(), "{v}");
+            let _ = g.nearest_cell(v, v);
+        }
+        assert!(!g.insert(f64::NAN, 0.0, 1.0, 1) && !g.insert(0.0, f64::NAN, 1.0, 1));
+        assert_eq!(g.known(), 0);
+        // A window moved out there (the Navigator's pose check keeps it
+        // within 1e6 m) does not overflow either.
+        for v in huge {
+            g.recentre((v, -v), 1.0);
+            let _ = g.insert(v, -v, 1.0, 1);
+        }
+    }
 
     #[test]
     fn points_land_in_their_cells_and_fuse_by_mean() {

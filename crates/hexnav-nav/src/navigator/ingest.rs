@@ -95,6 +95,15 @@ impl Navigator {
             out.push(backwards(SkipKind::CloudStampBackwards, stamp, "cloud"));
             return;
         }
+        let points = u64::from(msg.width) * u64::from(msg.height);
+        let cap = self.params.filters.max_cloud_points;
+        if points > cap {
+            out.push(Output::Skipped {
+                kind: SkipKind::CloudTooLarge,
+                reason: format!("{points} points, above filters.max_cloud_points {cap}"),
+            });
+            return;
+        }
         let decoder = match CloudLayout::of(msg).decoder() {
             Ok(d) => d,
             Err(e) => {

@@ -240,6 +240,41 @@ fn near_wall(
     false
 }
 
+/// Known cells steeper than `max_slope_deg` (0 = none): along each axis
+/// the gentler of the cell's two one-sided height differences to its known
+/// neighbours over `res` (a riser on one side is a step, not a slope; on a
+/// ramp both sides agree), combined over the two axes.
+fn steep_cells(map: &HeightMap, unknown: &[bool], max_slope_deg: f64, res: f64) -> Vec<bool> {
+    let mut steep = vec![false; map.len()];
+    if max_slope_deg <= 0.0 {
+        return steep;
+    }
+    let (rows, cols) = (map.rows(), map.cols());
+    let tan = max_slope_deg.to_radians().tan() as f32;
+    let res = res as f32;
+    let known = |c: Option<Cell>| c.filter(|&o| !unknown[map.index(o)] && map[o].is_finite());
+    for (i, flag) in steep.iter_mut().enumerate() {
+        let c = map.cell(i);
+        let h = map[c];
+        if unknown[i] || !h.is_finite() {
+            continue;
+        }
+        // The gentler one-sided gradient along (dr, dc); 0 with no known
+        // neighbour that way.
+        let gentle = |dr: i32, dc: i32| {
+            let before = known(c.offset(-dr, -dc, rows, cols)).map(|o| (h - map[o]) / res);
+            let after = known(c.offset(dr, dc, rows, cols)).map(|o| (map[o] - h) / res);
+            [before, after]
+                .into_iter()
+                .flatten()
+                .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+                .unwrap_or(0.0)
+        };
+        *flag = gentle(0, 1).hypot(gentle(1, 0)) > tan;
+    }
+    steep
+}
+
 /// Unknown cells a high step into stalled (while they stay unknown; the
 /// goal is never refused).
 pub(super) struct RefusedCells(ClosedCells);
@@ -389,6 +424,14 @@ impl<'a> KernelLayers<'a> {
         );
         // Its closed cells are the layer.
         layers.push(Box::new(inflation.0));
+        if p.max_slope_deg > 0.0 {
+            layers.push(Box::new(ClosedCells {
+                flags: steep_cells(map, input.unknown, p.max_slope_deg, res),
+                rows,
+                cols,
+                goal: input.goal,
+            }));
+        }
         if !input.closed.is_empty() {
             layers.push(Box::new(ClosedCells {
                 flags: input.closed.to_vec(),
@@ -565,6 +608,38 @@ mod tests {
         // Off: nothing is closed.
         let off = Inflation::new(&m, &unknown, Cell::new(0, 3), 0.0, 0.2, walls);
         assert!((0..m.len()).all(|i| !off.at(m.cell(i))));
+    }
+
+    #[test]
+    fn a_ramp_steeper_than_the_limit_is_closed_and_a_riser_is_not() {
+        // Columns 0-2 flat, then a ramp rising `rise` per 0.2 m cell over
+        // columns 3-7, then flat; a second map has one 0.25 m riser.
+        let ramp = |rise: f32| {
+            let mut m = Grid::filled(3, 12, 0.0f32);
+            for r in 0..3 {
+                for c in 0..12 {
+                    m[Cell::new(r, c)] = rise * (c.clamp(2, 7) - 2) as f32;
+                }
+            }
+            m
+        };
+        let none = vec![false; 36];
+        // 30 deg: tan = 0.577, 0.115 m a cell. 20 deg: 0.073 m a cell.
+        let steep = steep_cells(&ramp(0.115), &none, 25.0, 0.2);
+        let closed: Vec<usize> = (0..12).filter(|&c| steep[12 + c]).collect();
+        assert_eq!(closed, vec![3, 4, 5, 6], "the ramp's inside, not its ends");
+        assert!(steep_cells(&ramp(0.073), &none, 25.0, 0.2)
+            .iter()
+            .all(|s| !s));
+        assert!(steep_cells(&ramp(0.115), &none, 0.0, 0.2)
+            .iter()
+            .all(|s| !s));
+        let (riser, unknown) = map(&[".....ssssss", ".....ssssss"]);
+        let flags = steep_cells(&riser, &unknown, 25.0, 0.2);
+        assert!(flags.iter().all(|s| !s), "a riser is a step, not a slope");
+        // A cell with no known neighbour along an axis is level along it.
+        let (holes, unknown) = map(&["?s?"]);
+        assert!(!steep_cells(&holes, &unknown, 25.0, 0.2)[1]);
     }
 
     #[test]

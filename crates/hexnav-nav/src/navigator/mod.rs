@@ -86,6 +86,8 @@ pub enum SkipKind {
     BadTransform,
     /// A goal with NaN/Inf, or in a frame with no transform to odom.
     BadGoal,
+    /// A cloud of more points than `filters.max_cloud_points`.
+    CloudTooLarge,
 }
 
 impl SkipKind {
@@ -99,6 +101,7 @@ impl SkipKind {
             SkipKind::OdometryStampBackwards => "odometry stamp went backwards",
             SkipKind::BadTransform => "bad transform",
             SkipKind::BadGoal => "unusable goal",
+            SkipKind::CloudTooLarge => "cloud above the point cap",
         }
     }
 }

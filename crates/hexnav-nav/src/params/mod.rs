@@ -160,6 +160,10 @@ pub struct Filters {
     /// Points whose height relative to the base is outside `[low, high]`
     /// are dropped (overhangs, ceilings, deep holes) [m].
     pub height_band_m: [f64; 2],
+    /// Clouds of more points than this (`width x height`) are skipped and
+    /// counted, not fused: the node's work per cloud stays bounded
+    /// [points].
+    pub max_cloud_points: u64,
 }
 
 impl Default for Filters {
@@ -169,6 +173,7 @@ impl Default for Filters {
             max_range_m: 30.0,
             body_box_m: [-0.35, 0.35, -0.3, 0.3, -0.4, 0.3],
             height_band_m: [-3.0, 1.5],
+            max_cloud_points: 1_000_000,
         }
     }
 }
@@ -285,6 +290,13 @@ pub struct PlannerParams {
     /// highest step below): the feet reach past the body's cell, and one
     /// set over a ditch's edge goes down it [bool].
     pub inflate_drops: bool,
+    /// Cells steeper than this cannot be entered: the slope of a cell is
+    /// taken along each axis as the gentler of its two one-sided height
+    /// differences to its known neighbours (a riser on one side is a step,
+    /// not a slope; on a ramp both sides agree), as the evaluation's
+    /// reference path takes it. The physics robot's slope sweep puts its
+    /// limit at 25 deg. 0 = off [deg].
+    pub max_slope_deg: f64,
     /// The robot's own cell stands at the ground under the base (from
     /// odometry) when the map puts it farther from that than the highest
     /// step climbs: the lidar sees little of the ground under the body.
@@ -323,6 +335,7 @@ impl Default for PlannerParams {
             forget_stalls_on_no_path: true,
             inflation_m: 0.28,
             inflate_drops: false,
+            max_slope_deg: 0.0,
             reset_start_ground: true,
             unknown_reads_level: true,
         }
@@ -515,6 +528,18 @@ mod tests {
                 "gaits: {step_length_m: [0.1], step_height_m: [0.3, 0.2], rise_m: [0.3]}",
                 "gaits",
             ),
+            // Upper bounds: a huge value would allocate or loop without end.
+            (
+                "grid: {max_fused_points: 4294967295}",
+                "grid.max_fused_points",
+            ),
+            ("planner: {inflation_m: 1e9}", "planner.inflation_m"),
+            ("planner: {fill_unknown_m: 41}", "planner.fill_unknown_m"),
+            ("planner: {max_slope_deg: 91}", "planner.max_slope_deg"),
+            ("planner: {max_sweeps: 100000000}", "planner.max_sweeps"),
+            ("timeouts: {odom_s: 1e300}", "timeouts.odom_s"),
+            ("lidar: {xyz_m: [0, 0, 1e9]}", "lidar"),
+            ("gaits: {foot_reach_m: 1e9}", "gaits.foot_reach_m"),
         ] {
             let text = format!("hexnav:\n  ros__parameters: {{{yaml}}}\n");
             match Params::from_ros_yaml(&text, "hexnav") {

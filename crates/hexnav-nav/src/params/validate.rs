@@ -4,6 +4,31 @@
 
 use super::*;
 
+/// Largest `grid.max_fused_points`: the grid allocates a weight per count.
+pub const MAX_FUSED_POINTS: u32 = 65_536;
+/// Largest `filters.max_cloud_points`: the decoder's own limit.
+pub const MAX_CLOUD_POINTS: u64 = hexnav_msgs::pointcloud::MAX_POINTS;
+/// Largest `planner.max_sweeps`.
+pub const MAX_SWEEPS: usize = 10_000_000;
+/// Largest range or height band of the filters [m].
+const MAX_RANGE_M: f64 = 1000.0;
+/// Largest offset on the robot (body box, lidar mounting, base height,
+/// critical step) [m or rad].
+const MAX_OFFSET_M: f64 = 100.0;
+/// Longest period or timeout [s].
+const MAX_PERIOD_S: f64 = 3600.0;
+/// Largest step length, step height, rise or foot reach [m].
+const MAX_GAIT_M: f64 = 10.0;
+/// Most gaits a table may hold.
+const MAX_GAITS: usize = 8;
+
+impl GridParams {
+    /// The window's edge [m]: no distance over the window exceeds it.
+    pub fn edge_m(&self) -> f64 {
+        self.size_cells as f64 * self.resolution_m
+    }
+}
+
 impl Params {
     /// Checks every value; the error names the parameter and the problem.
     pub fn validate(&self) -> Result<(), NavError> {
@@ -61,14 +86,25 @@ impl GridParams {
                 format!("must be in 8..=4096, got {}", g.size_cells),
             ));
         }
-        positive("grid.resolution_m", g.resolution_m)?;
+        in_range("grid.resolution_m", g.resolution_m, 0.01, 10.0)?;
         if g.min_points == 0 {
             return Err(invalid("grid.min_points", "must be at least 1"));
         }
-        if g.max_fused_points == 0 {
-            return Err(invalid("grid.max_fused_points", "must be at least 1"));
+        if !(1..=MAX_FUSED_POINTS).contains(&g.max_fused_points) {
+            return Err(invalid(
+                "grid.max_fused_points",
+                format!(
+                    "must be in 1..={MAX_FUSED_POINTS} (its table of weights is allocated), got {}",
+                    g.max_fused_points
+                ),
+            ));
         }
-        non_negative("grid.recentre_distance_m", g.recentre_distance_m)?;
+        in_range(
+            "grid.recentre_distance_m",
+            g.recentre_distance_m,
+            0.0,
+            g.edge_m(),
+        )?;
         Ok(())
     }
 }
@@ -76,8 +112,8 @@ impl GridParams {
 impl Filters {
     fn validate(&self) -> Result<(), NavError> {
         let f = self;
-        non_negative("filters.min_range_m", f.min_range_m)?;
-        positive("filters.max_range_m", f.max_range_m)?;
+        in_range("filters.min_range_m", f.min_range_m, 0.0, MAX_RANGE_M)?;
+        in_range("filters.max_range_m", f.max_range_m, 0.0, MAX_RANGE_M)?;
         if f.min_range_m >= f.max_range_m {
             return Err(invalid(
                 "filters.min_range_m",
@@ -85,17 +121,27 @@ impl Filters {
             ));
         }
         let b = f.body_box_m;
-        if b.iter().any(|v| !v.is_finite()) || b[0] > b[1] || b[2] > b[3] || b[4] > b[5] {
+        if b.iter().any(|v| !within(*v, MAX_OFFSET_M)) || b[0] > b[1] || b[2] > b[3] || b[4] > b[5]
+        {
             return Err(invalid(
                 "filters.body_box_m",
-                "must be finite [x_min, x_max, y_min, y_max, z_min, z_max] with min <= max",
+                "must be [x_min, x_max, y_min, y_max, z_min, z_max] within +-100 m with min <= max",
+            ));
+        }
+        if !(1..=MAX_CLOUD_POINTS).contains(&f.max_cloud_points) {
+            return Err(invalid(
+                "filters.max_cloud_points",
+                format!(
+                    "must be in 1..={MAX_CLOUD_POINTS}, got {}",
+                    f.max_cloud_points
+                ),
             ));
         }
         let hb = f.height_band_m;
-        if hb.iter().any(|v| !v.is_finite()) || hb[0] >= hb[1] {
+        if hb.iter().any(|v| !within(*v, MAX_RANGE_M)) || hb[0] >= hb[1] {
             return Err(invalid(
                 "filters.height_band_m",
-                "must be finite [low, high] with low < high",
+                "must be [low, high] within +-1000 m with low < high",
             ));
         }
         Ok(())
@@ -108,10 +154,14 @@ impl PlannerParams {
         if p.weights.trim().is_empty() {
             return Err(invalid("planner.weights", "must name a weight file"));
         }
-        if p.max_sweeps == 0 {
-            return Err(invalid("planner.max_sweeps", "must be at least 1"));
+        if !(1..=MAX_SWEEPS).contains(&p.max_sweeps) {
+            return Err(invalid(
+                "planner.max_sweeps",
+                format!("must be in 1..={MAX_SWEEPS}, got {}", p.max_sweeps),
+            ));
         }
         positive("planner.epsilon", p.epsilon)?;
+        in_range("planner.epsilon", p.epsilon, 0.0, 1e3)?;
         if !(p.gamma > 0.0 && p.gamma <= 1.0) {
             return Err(invalid(
                 "planner.gamma",
@@ -119,10 +169,11 @@ impl PlannerParams {
             ));
         }
         positive("planner.goal_reward", p.goal_reward)?;
-        if !(p.living_cost.is_finite() && p.living_cost < 0.0) {
+        in_range("planner.goal_reward", p.goal_reward, 0.0, 1e6)?;
+        if !(p.living_cost < 0.0 && p.living_cost >= -1e6) {
             return Err(invalid(
                 "planner.living_cost",
-                format!("must be negative, got {}", p.living_cost),
+                format!("must be in [-1e6, 0), got {}", p.living_cost),
             ));
         }
         if !(p.prune_below.is_finite() && (0.0..1.0).contains(&p.prune_below)) {
@@ -152,16 +203,34 @@ impl PlannerParams {
                 format!("must be off, uncertain or all, got {:?}", p.symmetrise),
             ));
         }
-        non_negative("planner.replan_period_s", p.replan_period_s)?;
-        non_negative("planner.goal_tolerance_m", p.goal_tolerance_m)?;
-        non_negative("planner.height_quantum_m", p.height_quantum_m)?;
-        non_negative("planner.fill_unknown_m", p.fill_unknown_m)?;
-        non_negative("planner.base_height_m", p.base_height_m)?;
-        non_negative("planner.inpaint_m", p.inpaint_m)?;
-        non_negative("planner.drop_estimate_m", p.drop_estimate_m)?;
-        non_negative("planner.stall_timeout_s", p.stall_timeout_s)?;
-        non_negative("planner.cell_hysteresis_m", p.cell_hysteresis_m)?;
-        non_negative("planner.inflation_m", p.inflation_m)?;
+        in_range(
+            "planner.replan_period_s",
+            p.replan_period_s,
+            0.0,
+            MAX_PERIOD_S,
+        )?;
+        in_range("planner.height_quantum_m", p.height_quantum_m, 0.0, 1.0)?;
+        in_range("planner.base_height_m", p.base_height_m, 0.0, MAX_OFFSET_M)?;
+        in_range(
+            "planner.stall_timeout_s",
+            p.stall_timeout_s,
+            0.0,
+            MAX_PERIOD_S,
+        )?;
+        // Distances over the window: the layers loop over the cells within
+        // them, so none may exceed the window's edge.
+        let edge = grid.edge_m();
+        for (name, v) in [
+            ("planner.goal_tolerance_m", p.goal_tolerance_m),
+            ("planner.fill_unknown_m", p.fill_unknown_m),
+            ("planner.inpaint_m", p.inpaint_m),
+            ("planner.drop_estimate_m", p.drop_estimate_m),
+            ("planner.cell_hysteresis_m", p.cell_hysteresis_m),
+            ("planner.inflation_m", p.inflation_m),
+        ] {
+            in_range(name, v, 0.0, edge)?;
+        }
+        in_range("planner.max_slope_deg", p.max_slope_deg, 0.0, 90.0)?;
         Ok(())
     }
 }
@@ -170,6 +239,8 @@ impl Timeouts {
     fn validate(&self) -> Result<(), NavError> {
         positive("timeouts.odom_s", self.odom_s)?;
         positive("timeouts.cloud_s", self.cloud_s)?;
+        in_range("timeouts.odom_s", self.odom_s, 0.0, MAX_PERIOD_S)?;
+        in_range("timeouts.cloud_s", self.cloud_s, 0.0, MAX_PERIOD_S)?;
         Ok(())
     }
 }
@@ -178,22 +249,29 @@ impl GaitTable {
     fn validate(&self) -> Result<(), NavError> {
         let t = self;
         if t.step_length_m.is_empty()
+            || t.step_length_m.len() > MAX_GAITS
             || t.step_length_m.len() != t.step_height_m.len()
             || t.step_length_m.len() != t.rise_m.len()
         {
             return Err(invalid(
                 "gaits",
-                "step_length_m, step_height_m and rise_m must be non-empty and of equal length",
+                "step_length_m, step_height_m and rise_m must hold 1 to 8 gaits each, as many in each",
             ));
         }
         for (i, v) in t.step_length_m.iter().enumerate() {
-            positive(&format!("gaits.step_length_m[{i}]"), *v)?;
+            let name = format!("gaits.step_length_m[{i}]");
+            positive(&name, *v)?;
+            in_range(&name, *v, 0.0, MAX_GAIT_M)?;
         }
-        for (i, v) in t.step_height_m.iter().chain(&t.rise_m).enumerate() {
-            non_negative(&format!("gaits[{i}] height"), *v)?;
+        for (i, v) in t.step_height_m.iter().enumerate() {
+            in_range(&format!("gaits.step_height_m[{i}]"), *v, 0.0, MAX_GAIT_M)?;
+        }
+        for (i, v) in t.rise_m.iter().enumerate() {
+            in_range(&format!("gaits.rise_m[{i}]"), *v, 0.0, MAX_GAIT_M)?;
         }
         positive("gaits.cycle_s", t.cycle_s)?;
-        non_negative("gaits.foot_reach_m", t.foot_reach_m)?;
+        in_range("gaits.cycle_s", t.cycle_s, 0.0, MAX_PERIOD_S)?;
+        in_range("gaits.foot_reach_m", t.foot_reach_m, 0.0, MAX_GAIT_M)?;
         Ok(())
     }
 }
@@ -204,9 +282,9 @@ impl LidarExtrinsic {
             .xyz_m
             .iter()
             .chain(&self.rpy_rad)
-            .any(|v| !v.is_finite())
+            .any(|v| !within(*v, MAX_OFFSET_M))
         {
-            return Err(invalid("lidar", "xyz_m and rpy_rad must be finite"));
+            return Err(invalid("lidar", "xyz_m and rpy_rad must be within +-100"));
         }
         Ok(())
     }
@@ -229,12 +307,30 @@ impl CostmapParams {
             ));
         }
         positive("costmap.critical_slope_rad", self.critical_slope_rad)?;
+        in_range(
+            "costmap.critical_slope_rad",
+            self.critical_slope_rad,
+            0.0,
+            std::f64::consts::FRAC_PI_2,
+        )?;
         positive("costmap.critical_step_m", self.critical_step_m)?;
+        in_range(
+            "costmap.critical_step_m",
+            self.critical_step_m,
+            0.0,
+            MAX_OFFSET_M,
+        )?;
         positive("costmap.critical_roughness_m", self.critical_roughness_m)?;
+        in_range(
+            "costmap.critical_roughness_m",
+            self.critical_roughness_m,
+            0.0,
+            MAX_OFFSET_M,
+        )?;
         for w in self.weights {
-            non_negative("costmap.weights", w)?;
+            in_range("costmap.weights", w, 0.0, 1e3)?;
         }
-        non_negative("costmap.cost_scale", self.cost_scale)?;
+        in_range("costmap.cost_scale", self.cost_scale, 0.0, 1e3)?;
         if !(0.0..=1.0).contains(&self.unknown_traversability) {
             return Err(invalid(
                 "costmap.unknown_traversability",
@@ -253,11 +349,16 @@ fn positive(name: &str, v: f64) -> Result<(), NavError> {
     }
 }
 
-fn non_negative(name: &str, v: f64) -> Result<(), NavError> {
-    if v.is_finite() && v >= 0.0 {
+/// True if `v` is a number within `+-limit` (NaN is not).
+fn within(v: f64, limit: f64) -> bool {
+    v.is_finite() && v.abs() <= limit
+}
+
+fn in_range(name: &str, v: f64, lo: f64, hi: f64) -> Result<(), NavError> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
         Ok(())
     } else {
-        Err(invalid(name, format!("must be >= 0, got {v}")))
+        Err(invalid(name, format!("must be in [{lo}, {hi}], got {v}")))
     }
 }
 

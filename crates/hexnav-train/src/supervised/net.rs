@@ -73,13 +73,14 @@ impl Net {
             let g = if i == last { self.gain as f32 } else { 1.0 };
             let weight: Vec<f32> = w.as_tensor().flatten_all()?.to_vec1()?;
             let bias: Vec<f32> = b.as_tensor().to_vec1()?;
-            layers.push(Dense {
+            let dense = Dense::new(
                 inputs,
                 outputs,
-                weight: weight.into_iter().map(|v| v * g).collect(),
-                bias: bias.into_iter().map(|v| v * g).collect(),
-            });
+                weight.into_iter().map(|v| v * g).collect(),
+                bias.into_iter().map(|v| v * g).collect(),
+            );
+            layers.push(dense.map_err(|e| candle_core::Error::Msg(e.to_string()))?);
         }
-        Ok(Mlp { layers })
+        Mlp::new(layers).map_err(|e| candle_core::Error::Msg(e.to_string()))
     }
 }
