@@ -136,6 +136,7 @@ fn main() {
         domain,
         use_sim_time: false,
         tick: Duration::from_millis(50),
+        fault: None,
     };
     let runtime = dds::runtime().unwrap();
     runtime.block_on(async move {

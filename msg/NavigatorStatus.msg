@@ -7,6 +7,7 @@ uint8 REACHED = 3       # the robot is at the goal
 uint8 NO_PATH = 4       # no path to the goal through the current grid
 uint8 STALE_INPUT = 5   # the point cloud or odometry is too old to plan on
 uint8 GOAL_CLIPPED = 6  # goal outside the window: planning toward the nearest window cell
+uint8 FAULT = 7         # the planner failed (panicked, or a plan overran timeouts.plan_s): the robot was sent a stop
 
 std_msgs/Header header      # stamp of the inputs the state is based on; frame of `goal`
 uint8 state                 # one of the constants above

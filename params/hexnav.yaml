@@ -77,6 +77,7 @@ hexnav:
     timeouts:
       odom_s: 0.5                   # odometry older than this behind the newest input: stop [s; > 0, <= 3600]
       cloud_s: 1.0                  # no cloud for this long: stop [s; > 0, <= 3600]
+      plan_s: 2.0                   # hexnav run's watchdog: a plan running longer than this publishes a stop (state FAULT) and is given up [s; > 0, <= 3600]
     gaits:                          # triangle gaits, in the order of the capability weights
       step_length_m: [0.1, 0.2, 0.3]  # horizontal distance per tripod cycle [m; each > 0, <= 10; 1 to 8 gaits]
       step_height_m: [0.3, 0.2, 0.1]  # foot lift [m; each 0 to 10]

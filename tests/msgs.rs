@@ -951,6 +951,7 @@ fn navigator_status_matches_its_msg_file() {
         ("uint8", "NO_PATH", NavigatorStatus::NO_PATH),
         ("uint8", "STALE_INPUT", NavigatorStatus::STALE_INPUT),
         ("uint8", "GOAL_CLIPPED", NavigatorStatus::GOAL_CLIPPED),
+        ("uint8", "FAULT", NavigatorStatus::FAULT),
     ]);
 }
 

@@ -269,3 +269,171 @@ fn hexnav_plans_for_a_cyclone_dds_robot_stack() {
     assert!(summary["plans"].as_u64().unwrap() >= 1, "{context}");
     eprintln!("passed in {:.1?}", started.elapsed());
 }
+
+/// `hexnav run` on `domain` with `HEXNAV_FAULT=fault` and `extra` node
+/// arguments (after `--ros-args`).
+fn node_with_fault(domain: &str, fault: &str, extra: &[&str]) -> Reaper {
+    let mut args = vec![
+        "-v",
+        "run",
+        "--localhost-only",
+        "--duration",
+        "25",
+        "--json",
+    ];
+    if !extra.is_empty() {
+        args.push("--ros-args");
+        args.extend_from_slice(extra);
+    }
+    Reaper(Some(
+        Command::new(env!("CARGO_BIN_EXE_hexnav"))
+            .args(&args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .env("ROS_DOMAIN_ID", domain)
+            .env("ROS_LOCALHOST_ONLY", "1")
+            .env("HEXNAV_FAULT", fault)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start hexnav run"),
+    ))
+}
+
+/// The Cyclone peer on `domain`, waiting for a plan and then for a stop.
+fn peer_until_stop(python: &Path, uri: &str, domain: &str) -> Reaper {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    Reaper(Some(
+        Command::new(python)
+            .arg(repo.join("tests/python/cyclone_peer.py"))
+            .args([
+                "--domain",
+                domain,
+                "--timeout",
+                PEER_TIMEOUT_S,
+                "--until-stop",
+            ])
+            .env("CYCLONEDDS_URI", uri)
+            .env("ROS_DOMAIN_ID", domain)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start cyclone_peer.py"),
+    ))
+}
+
+/// The number after `marker` in `text` (the node's log of a fault's time).
+fn unix_ns_after(text: &str, marker: &str) -> Option<u128> {
+    let rest = &text[text.find(marker)? + marker.len()..];
+    rest.split(|c: char| !c.is_ascii_digit())
+        .find(|s| !s.is_empty())?
+        .parse()
+        .ok()
+}
+
+/// A panic in the Navigator's thread: the Cyclone peer receives a stop (an
+/// empty GaitPlan) and a FAULT status within 100 ms, and the node exits on
+/// its own, non-zero, so that `respawn` restarts it.
+#[test]
+fn a_planner_panic_stops_the_robot_within_100_ms_and_exits_non_zero() {
+    let Some(python) = python_with_cyclonedds() else {
+        return;
+    };
+    let Some(uri) = cyclone_uri() else { return };
+    let domain = "62";
+    let mut node = node_with_fault(domain, "panic-after-first-plan", &[]);
+    let node_io = capture(node.child());
+    let mut peer = peer_until_stop(&python, &uri, domain);
+    let peer_io = capture(peer.child());
+    let peer_status = peer.wait_for(Duration::from_secs(24));
+    drop(peer);
+    // No SIGTERM: the node must end by itself.
+    let node_status = node.wait_for(Duration::from_secs(5));
+    drop(node);
+    let ((peer_out, peer_err), (node_out, node_err)) = (peer_io.join(), node_io.join());
+    let context = format!(
+        "peer: {peer_status:?}\n{peer_out}\n{peer_err}\nnode: {node_status:?}\n{node_out}\n{node_err}"
+    );
+    assert!(
+        peer_status.is_some_and(|s| s.success()),
+        "no stop\n{context}"
+    );
+    assert!(
+        node_status.is_some_and(|s| !s.success()),
+        "the node did not exit non-zero by itself within 5 s\n{context}"
+    );
+    let got: serde_json::Value =
+        serde_json::from_str(peer_out.lines().last().unwrap_or_default()).expect("peer JSON");
+    let stop = &got["stop"];
+    assert_eq!(stop["status"]["state"], "FAULT", "{context}");
+    assert!(
+        stop["status"]["reason"]
+            .as_str()
+            .is_some_and(|r| r.contains("panicked") && r.contains("injected fault")),
+        "{context}"
+    );
+    let caught = unix_ns_after(&node_err, "caught at unix ").expect("the panic's time");
+    let received = stop["unix_ns"].as_u64().expect("stop time") as u128;
+    let ms = (received as f64 - caught as f64) / 1e6;
+    eprintln!("panic caught -> stop received over Cyclone: {ms:.1} ms");
+    assert!((0.0..100.0).contains(&ms), "{ms:.1} ms\n{context}");
+}
+
+/// A plan that overruns `timeouts.plan_s`: the watchdog stops the robot
+/// (FAULT) within 100 ms of the limit, and the node lives on (it exits 0
+/// on SIGTERM afterwards) with the fault in its summary.
+#[test]
+fn a_plan_past_the_watchdog_limit_stops_the_robot_and_the_node_lives_on() {
+    let Some(python) = python_with_cyclonedds() else {
+        return;
+    };
+    let Some(uri) = cyclone_uri() else { return };
+    let domain = "63";
+    let mut node = node_with_fault(
+        domain,
+        "stall-after-first-plan:2",
+        &["-p", "timeouts.plan_s:=0.5"],
+    );
+    let node_io = capture(node.child());
+    let node_pid = node.child().id();
+    let mut peer = peer_until_stop(&python, &uri, domain);
+    let peer_io = capture(peer.child());
+    let peer_status = peer.wait_for(Duration::from_secs(24));
+    drop(peer);
+    // Past the stall, then stopped as a launch system stops it.
+    std::thread::sleep(Duration::from_secs(2));
+    let alive = node.child().try_wait().expect("try_wait").is_none();
+    let term = Command::new("kill")
+        .args(["-TERM", &node_pid.to_string()])
+        .status();
+    let node_status = node.wait_for(Duration::from_secs(5));
+    drop(node);
+    let ((peer_out, peer_err), (node_out, node_err)) = (peer_io.join(), node_io.join());
+    let context = format!(
+        "peer: {peer_status:?}\n{peer_out}\n{peer_err}\nnode: {node_status:?}\n{node_out}\n{node_err}"
+    );
+    assert!(
+        peer_status.is_some_and(|s| s.success()),
+        "no stop\n{context}"
+    );
+    assert!(alive, "the node ended after the overrun\n{context}");
+    assert!(term.is_ok_and(|s| s.success()), "{context}");
+    assert!(node_status.is_some_and(|s| s.success()), "{context}");
+    let got: serde_json::Value =
+        serde_json::from_str(peer_out.lines().last().unwrap_or_default()).expect("peer JSON");
+    let stop = &got["stop"];
+    assert_eq!(stop["status"]["state"], "FAULT", "{context}");
+    let stalled = unix_ns_after(&node_err, "a stall of 2.00 s from unix ").expect("stall time");
+    let received = stop["unix_ns"].as_u64().expect("stop time") as u128;
+    let ms = (received as f64 - stalled as f64) / 1e6;
+    eprintln!("stall began -> stop received over Cyclone: {ms:.1} ms (limit 500 ms)");
+    assert!((500.0..600.0).contains(&ms), "{ms:.1} ms\n{context}");
+    let summary: serde_json::Value = serde_json::from_str(&node_out).expect("summary");
+    assert_eq!(
+        summary["faults"].as_array().map(Vec::len),
+        Some(1),
+        "{context}"
+    );
+    assert_eq!(summary["panicked"], false, "{context}");
+}

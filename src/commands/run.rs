@@ -119,6 +119,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         domain: s.domain,
         use_sim_time: s.use_sim_time,
         tick: Duration::from_millis(50),
+        fault: injected_fault()?,
     };
     let runtime = hexnav::ros::dds::runtime()?;
     let duration = args.duration;
@@ -138,6 +139,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         node::run(config, shutdown).await
     })?;
     runtime.shutdown_timeout(Duration::from_secs(2));
+    let panicked = summary.panicked;
     if args.json {
         emit(&serde_json::to_string_pretty(&summary)?)?;
     } else {
@@ -155,7 +157,29 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             ))?;
         }
     }
+    if panicked {
+        anyhow::bail!(
+            "the Navigator failed ({}); a stop was published",
+            summary.faults.last().map_or("a panic", String::as_str)
+        );
+    }
     Ok(())
+}
+
+/// The fault `HEXNAV_FAULT` asks to inject into the Navigator's thread,
+/// for the tests of its supervision: `panic-after-first-plan` or
+/// `stall-after-first-plan:SECONDS`. Unset in use.
+fn injected_fault() -> anyhow::Result<Option<node::Fault>> {
+    match std::env::var("HEXNAV_FAULT") {
+        Ok(v) if !v.is_empty() => {
+            let fault = v
+                .parse()
+                .map_err(|e| CliError::Usage(format!("HEXNAV_FAULT: {e}")))?;
+            tracing::warn!("HEXNAV_FAULT: injecting {fault:?}");
+            Ok(Some(fault))
+        }
+        _ => Ok(None),
+    }
 }
 
 /// Completes on Ctrl-C ("interrupted") or SIGTERM ("terminated"), as a

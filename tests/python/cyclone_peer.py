@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """A robot stack on Eclipse Cyclone DDS (Python ``cyclonedds``) for hexnav run.
 
-Usage: cyclone_peer.py [--domain N] [--timeout S] [--goal X Y]
+Usage: cyclone_peer.py [--domain N] [--timeout S] [--goal X Y] [--until-stop]
 
 Plays a hexapod standing still on flat ground, as ROS 2 nodes would on the
 wire (topics ``rt/<name>``, types ``pkg::msg::dds_::Type_``, plain CDR):
@@ -26,6 +26,11 @@ Path and a non-empty GaitPlan it prints one JSON line on stdout and exits 0:
    "gait_plan": {"frame_id": "odom", "commands": [{"direction": d, "gait": g,
    "cycles": c, ...}, ...], "poses": n, "last": [x, y]},
    "status": {"state": s, "reason": "..."} or null, "elapsed_s": t}
+
+With --until-stop it goes on after that plan, polling every 2 ms, until an
+empty GaitPlan (a stop) arrives, and adds to the line
+``"stop": {"unix_ns": t, "status": {...} or null}``: the wall-clock time
+the stop was taken and the status that came with it.
 
 Progress goes to stderr. Exit status: 0 a plan arrived; 1 timeout (no plan
 within S seconds, default 20) or a DDS failure; 2 bad usage; 3 the
@@ -194,7 +199,7 @@ if MISSING is None:
 
 
 FLOAT32 = 7
-STATES = ["IDLE", "PLANNING", "FOLLOWING", "REACHED", "NO_PATH", "STALE_INPUT", "GOAL_CLIPPED"]
+STATES = ["IDLE", "PLANNING", "FOLLOWING", "REACHED", "NO_PATH", "STALE_INPUT", "GOAL_CLIPPED", "FAULT"]
 BASE_Z_M = 0.15  # base above the ground (params planner.base_height_m)
 LIDAR_Z_M = 0.3  # lidar above the base (params lidar.xyz_m)
 
@@ -277,7 +282,7 @@ def run(args) -> int:
     goal_matched_at = None
     goals_sent = 0
     last_goal_sent = -math.inf
-    path = gait = status = None
+    path = gait = status = plan = stop_ns = None
     counts = {"path": 0, "gait_plan": 0, "status": 0}
     matched_logged = set()
     period = 0.1
@@ -339,6 +344,8 @@ def run(args) -> int:
             path = s
         for s in take_valid(gait_r):
             counts["gait_plan"] += 1
+            if plan is not None and not s.commands and stop_ns is None:
+                stop_ns = time.time_ns()
             gait = s
         for s in take_valid(status_r):
             counts["status"] += 1
@@ -347,8 +354,8 @@ def run(args) -> int:
                 log(f"status {name}: {s.reason!r}")
             status = s
 
-        if path is not None and path.poses and gait is not None and gait.commands:
-            result = {
+        if path is not None and path.poses and gait is not None and gait.commands and plan is None:
+            plan = {
                 "elapsed_s": round(time.monotonic() - start, 3),
                 "goals_sent": goals_sent,
                 "received": counts,
@@ -383,10 +390,32 @@ def run(args) -> int:
                     "cycles_to_goal": status.cycles_to_goal,
                 },
             }
-            print(json.dumps(result, sort_keys=True), flush=True)
-            return 0
+            if not args.until_stop:
+                print(json.dumps(plan, sort_keys=True), flush=True)
+                return 0
+            log(f"plan received at {now - start:.2f} s; waiting for a stop")
 
         tick += period
+        while plan is not None and stop_ns is None and time.monotonic() < tick:
+            if any(not s.commands for s in take_valid(gait_r)):
+                stop_ns = time.time_ns()
+            else:
+                time.sleep(0.002)
+        if stop_ns is not None:
+            time.sleep(0.05)  # the status published beside it
+            for s in take_valid(status_r):
+                status = s
+            plan["stop"] = {
+                "unix_ns": stop_ns,
+                "status": None
+                if status is None
+                else {
+                    "state": STATES[status.state] if status.state < len(STATES) else status.state,
+                    "reason": status.reason,
+                },
+            }
+            print(json.dumps(plan, sort_keys=True), flush=True)
+            return 0
         time.sleep(max(0.0, tick - time.monotonic()))
 
     missing = [n for n in ("/goal_pose", "/points", "/odom", "/hexnav/path", "/hexnav/gait_plan") if n not in matched_logged]
@@ -405,6 +434,7 @@ def main() -> int:
     parser.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "0") or 0))
     parser.add_argument("--timeout", type=float, default=20.0)
     parser.add_argument("--goal", type=float, nargs=2, default=[2.0, 0.0], metavar=("X", "Y"))
+    parser.add_argument("--until-stop", action="store_true")
     try:
         args = parser.parse_args()
     except SystemExit as e:

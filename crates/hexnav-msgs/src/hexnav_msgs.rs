@@ -123,6 +123,9 @@ impl NavigatorStatus {
     pub const STALE_INPUT: u8 = 5;
     /// Goal outside the window: planning toward the nearest window cell.
     pub const GOAL_CLIPPED: u8 = 6;
+    /// The planner failed (panicked, or a plan overran `timeouts.plan_s`):
+    /// the robot was sent a stop.
+    pub const FAULT: u8 = 7;
 
     /// The name of a `state` value ("unknown" for a value not listed).
     pub fn state_name(state: u8) -> &'static str {
@@ -134,6 +137,7 @@ impl NavigatorStatus {
             Self::NO_PATH => "no path",
             Self::STALE_INPUT => "stale input",
             Self::GOAL_CLIPPED => "goal clipped",
+            Self::FAULT => "fault",
             _ => "unknown",
         }
     }

@@ -410,28 +410,7 @@ impl<'a> KernelLayers<'a> {
             .filter_map(|&(g, a)| Some((window(g)?, a)))
             .collect();
         layers.push(Box::new(StallMemory { failed }));
-        let climb = nav.actions.max_climb();
-        let res = nav.params.grid.resolution_m;
-        let drops = p.inflate_drops;
-        let obstacles = Obstacles { climb, drops };
-        let inflation = Inflation::new(
-            map,
-            input.unknown,
-            input.goal,
-            p.inflation_m,
-            res,
-            obstacles,
-        );
-        // Its closed cells are the layer.
-        layers.push(Box::new(inflation.0));
-        if p.max_slope_deg > 0.0 {
-            layers.push(Box::new(ClosedCells {
-                flags: steep_cells(map, input.unknown, p.max_slope_deg, res),
-                rows,
-                cols,
-                goal: input.goal,
-            }));
-        }
+        layers.extend(Self::room(nav, input));
         if !input.closed.is_empty() {
             layers.push(Box::new(ClosedCells {
                 flags: input.closed.to_vec(),
@@ -484,6 +463,37 @@ impl<'a> KernelLayers<'a> {
             rows,
             cols,
         }
+    }
+
+    /// The cells the body has no room in: inflation around walls (and
+    /// drops), and steep cells when `planner.max_slope_deg` is on.
+    fn room(nav: &Navigator, input: &LayerInput<'a>) -> Vec<Box<dyn KernelLayer + 'a>> {
+        let p = &nav.params.planner;
+        let map = input.map;
+        let res = nav.params.grid.resolution_m;
+        let obstacles = Obstacles {
+            climb: nav.actions.max_climb(),
+            drops: p.inflate_drops,
+        };
+        let inflation = Inflation::new(
+            map,
+            input.unknown,
+            input.goal,
+            p.inflation_m,
+            res,
+            obstacles,
+        );
+        // Its closed cells are the layer.
+        let mut layers: Vec<Box<dyn KernelLayer + 'a>> = vec![Box::new(inflation.0)];
+        if p.max_slope_deg > 0.0 {
+            layers.push(Box::new(ClosedCells {
+                flags: steep_cells(map, input.unknown, p.max_slope_deg, res),
+                rows: map.rows(),
+                cols: map.cols(),
+                goal: input.goal,
+            }));
+        }
+        layers
     }
 
     /// The cells some layer selects.

@@ -394,6 +394,9 @@ pub struct Timeouts {
     pub odom_s: f64,
     /// No cloud for this long stops the robot [s].
     pub cloud_s: f64,
+    /// The live node's watchdog: a Navigator call (a plan) running longer
+    /// than this publishes a stop and gives the plan up [s].
+    pub plan_s: f64,
 }
 
 impl Default for Timeouts {
@@ -401,6 +404,7 @@ impl Default for Timeouts {
         Self {
             odom_s: 0.5,
             cloud_s: 1.0,
+            plan_s: 2.0,
         }
     }
 }

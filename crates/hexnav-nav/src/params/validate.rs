@@ -203,6 +203,12 @@ impl PlannerParams {
                 format!("must be off, uncertain or all, got {:?}", p.symmetrise),
             ));
         }
+        p.validate_ranges(grid)
+    }
+
+    /// The numeric ranges of the planner's distances and periods.
+    fn validate_ranges(&self, grid: &GridParams) -> Result<(), NavError> {
+        let p = self;
         in_range(
             "planner.replan_period_s",
             p.replan_period_s,
@@ -241,6 +247,8 @@ impl Timeouts {
         positive("timeouts.cloud_s", self.cloud_s)?;
         in_range("timeouts.odom_s", self.odom_s, 0.0, MAX_PERIOD_S)?;
         in_range("timeouts.cloud_s", self.cloud_s, 0.0, MAX_PERIOD_S)?;
+        positive("timeouts.plan_s", self.plan_s)?;
+        in_range("timeouts.plan_s", self.plan_s, 0.0, MAX_PERIOD_S)?;
         Ok(())
     }
 }

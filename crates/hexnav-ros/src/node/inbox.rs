@@ -21,6 +21,21 @@ pub(super) struct InboxState {
 }
 
 impl InboxState {
+    /// The latest arrival stamp in the batch (0 if none).
+    pub(super) fn latest_ns(&self) -> u64 {
+        let queued = self.queue.iter().map(|(t, _)| *t).max();
+        [
+            queued,
+            self.cloud.as_ref().map(|c| c.0),
+            self.tick,
+            self.stop,
+        ]
+        .into_iter()
+        .flatten()
+        .max()
+        .unwrap_or(0)
+    }
+
     pub(super) fn is_empty(&self) -> bool {
         self.queue.is_empty()
             && self.cloud.is_none()
@@ -38,6 +53,8 @@ pub(super) struct Inbox {
     /// Raised when an input makes the plan in flight moot (a new goal,
     /// shutdown): the Navigator gives that plan up at its next check.
     pub(super) cancel: Arc<AtomicBool>,
+    /// The Navigator's thread ended on a fault: the intake stops too.
+    pub(super) failed: AtomicBool,
 }
 
 impl Inbox {
@@ -53,6 +70,15 @@ impl Inbox {
             self.cancel.store(true, Ordering::Relaxed);
         }
         self.with(|s| s.queue.push((now, q)));
+    }
+
+    /// The Navigator's thread has failed (it published a stop).
+    pub(super) fn fail(&self) {
+        self.failed.store(true, Ordering::Release);
+    }
+
+    pub(super) fn has_failed(&self) -> bool {
+        self.failed.load(Ordering::Acquire)
     }
 
     pub(super) fn stop(&self, now: u64) {

@@ -62,6 +62,10 @@ impl Subscriptions {
                 m = tf.next() => (&t.tf, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Transforms(m, false))))),
                 m = tf_static.next() => (&t.tf_static, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Transforms(m, true))))),
                 _ = ticks.tick() => {
+                    if inbox.has_failed() {
+                        tracing::error!("the Navigator's thread failed: the node stops");
+                        break;
+                    }
                     for (topic, count) in reader_counts {
                         count.store(node.subscription_count(topic), Ordering::Relaxed);
                     }

@@ -16,7 +16,7 @@
 //! dropped before its context, so peers are told it left.
 
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
@@ -48,6 +48,7 @@ mod worker;
 use inbox::*;
 use intake::Subscriptions;
 pub use outputs::*;
+pub use worker::Fault;
 use worker::*;
 
 /// How the node is started.
@@ -68,6 +69,9 @@ pub struct NodeConfig {
     pub use_sim_time: bool,
     /// Period of the timer that lets the Navigator notice stale inputs.
     pub tick: Duration,
+    /// A fault to inject into the Navigator's thread (tests of its
+    /// supervision); `None` in use.
+    pub fault: Option<Fault>,
 }
 
 /// What a node run did (printed on exit by `hexnav run`).
@@ -105,6 +109,12 @@ pub struct NodeSummary {
     pub latency_samples: usize,
     /// The Navigator's final state.
     pub final_state: String,
+    /// Faults that stopped the robot (a panic, a plan past
+    /// `timeouts.plan_s`), in order; a panic ends the node.
+    pub faults: Vec<String>,
+    /// True if the Navigator's thread panicked (the node then exits
+    /// non-zero).
+    pub panicked: bool,
 }
 
 /// The topics of node `name` in `ns` after resolution and remapping.
@@ -136,6 +146,7 @@ pub async fn run(
         domain,
         use_sim_time,
         tick,
+        fault,
     } = config;
     let topics = resolve_topics(&params.topics, &namespace, &name, &remaps)?;
     let clock = Instant::now();
@@ -170,11 +181,10 @@ pub async fn run(
         t.gait_plan
     );
 
-    let worker = Worker::new(nav, outputs, &topics);
-    let worker_inbox = Arc::clone(&inbox);
-    let worker = std::thread::Builder::new()
-        .name("hexnav-navigator".into())
-        .spawn(move || worker.run(worker_inbox))?;
+    let mut worker = Worker::new(nav, outputs, &topics, &params.frames.odom);
+    worker.fault = fault;
+    let limit = Duration::from_secs_f64(params.timeouts.plan_s);
+    let (worker, watchdog) = worker.spawn(&inbox, limit, clock)?;
 
     let (received, malformed) = subs
         .intake(&node, t, &inbox, &reader_counts, tick, shutdown)
@@ -185,6 +195,10 @@ pub async fn run(
     let mut summary = worker
         .join()
         .map_err(|_| anyhow::anyhow!("the navigator thread panicked"))?;
+    summary.panicked = inbox.has_failed();
+    if watchdog.join().is_err() {
+        tracing::error!("the watchdog thread panicked");
+    }
     summary.received = received;
     summary.malformed = malformed;
     // Let the stop reach reliable readers before the writers go.
