@@ -13,8 +13,10 @@
 //! ```text
 //! cargo bench --bench live                        # 1,000 clouds (about 2 min)
 //! HEXNAV_LIVE_CLOUDS=200 cargo bench --bench live # a shorter run
-//! HEXNAV_SOAK_S=600 HEXNAV_LIVE_POINTS=100000 cargo bench --bench live
-//!                                                 # the 10-minute soak: RSS at start and end
+//! HEXNAV_SOAK_S=3600 HEXNAV_LIVE_POINTS=100000 HEXNAV_SOAK_OUT=DIR cargo bench --bench live
+//!                                                 # the hour's soak: 100,000-point clouds, the goal
+//!                                                 # moved every minute, RSS every 10 s into
+//!                                                 # DIR/soak_rss.csv and DIR/soak_rss.png
 //! ```
 //! Not a criterion benchmark: the figures are a distribution over one long
 //! run, printed at the end.
@@ -45,6 +47,46 @@ fn env_num(name: &str, default: f64) -> f64 {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(default)
+}
+
+/// The soak's memory after a warm-up of a sixth of the run: its range and
+/// its change from then to the end; the samples into HEXNAV_SOAK_OUT.
+fn report_soak(rss: &[(f64, f64)]) {
+    let end = rss.last().map_or(0.0, |s| s.0);
+    let after: Vec<f64> = rss
+        .iter()
+        .filter(|s| s.0 >= end / 6.0)
+        .map(|s| s.1)
+        .collect();
+    if let (Some(first), Some(last)) = (after.first(), after.last()) {
+        let lo = after.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = after.iter().copied().fold(0.0, f64::max);
+        println!(
+            "  soak: after {:.0} s of warm-up RSS {first:.0} -> {last:.0} MB ({:+.1}%), range {lo:.0}..{hi:.0} MB over {} samples",
+            end / 6.0,
+            100.0 * (last / first - 1.0),
+            after.len()
+        );
+    }
+    let Some(dir) = std::env::var_os("HEXNAV_SOAK_OUT") else {
+        return;
+    };
+    let dir = PathBuf::from(dir);
+    let csv: String = std::iter::once("seconds,rss_mb\n".to_string())
+        .chain(rss.iter().map(|(t, m)| format!("{t:.1},{m:.1}\n")))
+        .collect();
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("soak_rss.csv"), csv).unwrap();
+    let minutes: Vec<(f64, f64)> = rss.iter().map(|(t, m)| (t / 60.0, *m)).collect();
+    let png = hexnav::plot::series_png(
+        &minutes,
+        "hexnav run: resident memory over the soak (100,000-point clouds at 10 Hz)",
+        "minutes",
+        "RSS [MB]",
+    )
+    .unwrap();
+    png.save(dir.join("soak_rss.png")).unwrap();
+    println!("  wrote {}", dir.join("soak_rss.png").display());
 }
 
 fn rss_mb() -> f64 {
@@ -226,6 +268,8 @@ fn main() {
         interval.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
         let mut sent = 0usize;
         let mut tick = 0usize;
+        let mut rss: Vec<(f64, f64)> = vec![(0.0, rss_start)];
+        let soak_started = Instant::now();
         while sent < clouds {
             interval.tick().await;
             let period = &periods[sent % periods.len()];
@@ -244,8 +288,16 @@ fn main() {
             if tick % 5 == 0 {
                 sent += 1;
             }
-            if soak_s > 0.0 && sent % 600 == 0 && k == 4 {
-                eprintln!("  {sent} clouds, RSS {:.0} MB", rss_mb());
+            if soak_s > 0.0 && sent % 100 == 0 && k == 4 {
+                rss.push((soak_started.elapsed().as_secs_f64(), rss_mb()));
+                if sent % 600 == 0 {
+                    eprintln!("  {sent} clouds, RSS {:.0} MB", rss_mb());
+                    // A new goal every minute: 1 m to the side and back.
+                    let mut g = goal.clone();
+                    g.pose.position.y += if sent % 1200 == 0 { 0.0 } else { 1.0 };
+                    g.header.stamp = now_time();
+                    let _ = goal_p.publish(g);
+                }
             }
         }
         let rss_end = rss_mb();
@@ -314,5 +366,8 @@ fn main() {
             stale.map_or("never".into(), |s| format!("{s:.2} s"))
         );
         println!("  RSS: {rss_start:.0} MB at start, {rss_end:.0} MB at the end");
+        if soak_s > 0.0 {
+            report_soak(&rss);
+        }
     });
 }

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The body's mechanisms: the physics robot's legs reach past its cell, and
-# four mechanisms around the plan answer that. Each is switched on alone
+# four mechanisms around the plan answer that (and a slope limit beside
+# them). Each is switched on alone
 # over a baseline with all four off, then all four together, on the same
 # worlds and seeds of one split, set side by side (`hexnav bench-nav
 # --compare`) into OUT/compare.md. They are measured on the train split
@@ -14,6 +15,8 @@
 #   cell_hysteresis   planner.cell_hysteresis_m 0.06: the start cell held
 #                     while the base sways across a border
 #   inflate_drops     planner.inflate_drops: ditches' edges inflated too
+#   max_slope_25      planner.max_slope_deg 25: cells steeper than the
+#                     physics robot's measured slope limit closed
 #   three             the first three together
 #   all               the four together
 #
@@ -31,14 +34,16 @@ repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$repo"
 
 baseline=(-p planner.inflation_m:=0.28 -p gaits.foot_reach_m:=0
-    -p planner.cell_hysteresis_m:=0 -p planner.inflate_drops:=false)
+    -p planner.cell_hysteresis_m:=0 -p planner.inflate_drops:=false
+    -p planner.max_slope_deg:=0)
 declare -A on=(
     [inflation_0_4]="planner.inflation_m:=0.4"
     [foot_reach]="gaits.foot_reach_m:=0.45"
     [cell_hysteresis]="planner.cell_hysteresis_m:=0.06"
     [inflate_drops]="planner.inflate_drops:=true"
+    [max_slope_25]="planner.max_slope_deg:=25"
 )
-order=(inflation_0_4 foot_reach cell_hysteresis inflate_drops three all)
+order=(inflation_0_4 foot_reach cell_hysteresis inflate_drops max_slope_25 three all)
 declare -A together=(
     [three]="inflation_0_4 foot_reach cell_hysteresis"
     [all]="inflation_0_4 foot_reach cell_hysteresis inflate_drops"

@@ -362,6 +362,44 @@ pub fn learning_curves_png(curves: &[Curve], title: &str) -> Result<RgbImage, Dr
     })
 }
 
+/// One measured series (`(x, y)` points in order) as a line with a dot per
+/// point, 960 x 600: for figures over time (the soak's memory).
+pub fn series_png(
+    points: &[(f64, f64)],
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+) -> Result<RgbImage, DrawError> {
+    let finite: Vec<(f64, f64)> = points
+        .iter()
+        .copied()
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .collect();
+    let x_max = finite.iter().map(|p| p.0).fold(1.0, f64::max);
+    let y_max = finite.iter().map(|p| p.1).fold(1.0, f64::max) * 1.1;
+    render::picture(WIDTH, HEIGHT, |root| {
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, (SANS, 24))
+            .margin(20)
+            .x_label_area_size(55)
+            .y_label_area_size(80)
+            .build_cartesian_2d(0.0..x_max, 0.0..y_max)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .label_style((SANS, 15))
+            .axis_desc_style((SANS, 17))
+            .bold_line_style(RGBColor(215, 215, 215))
+            .light_line_style(RGBColor(240, 240, 240))
+            .draw()?;
+        let colour = PALETTE[0];
+        chart.draw_series(LineSeries::new(finite, colour.stroke_width(2)).point_size(2))?;
+        Ok(())
+    })
+}
+
 /// One model: its min–max band (translucent, so overlaps show), then its
 /// mean line with a dot per epoch, named in the legend.
 fn draw_band<'a, 'b: 'a>(
@@ -399,6 +437,16 @@ mod tests {
         cin,1,1,1.0,10.0,1.0,100\ncin,1,2,0.5,2.0,1.0,100\n\
         cin,2,1,1.0,20.0,1.0,100\ncin,2,2,0.5,4.0,1.0,100\n\
         vin,1,1,1.0,50.0,1.0,50\nvin,1,2,0.9,40.0,1.0,50\n";
+
+    #[test]
+    fn a_series_is_drawn_and_bad_points_are_left_out() {
+        let img = series_png(&[(0.0, 100.0), (1.0, f64::NAN), (2.0, 120.0)], "t", "x", "y")
+            .unwrap();
+        assert_eq!((img.width(), img.height()), (WIDTH, HEIGHT));
+        let blue = img.pixels().filter(|p| p.0 == [PALETTE[0].0, PALETTE[0].1, PALETTE[0].2]);
+        assert!(blue.count() > 100, "the line is drawn");
+        assert!(series_png(&[], "t", "x", "y").is_ok());
+    }
 
     #[test]
     fn bands_are_mean_min_max_over_seeds() {
