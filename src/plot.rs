@@ -440,10 +440,17 @@ mod tests {
 
     #[test]
     fn a_series_is_drawn_and_bad_points_are_left_out() {
-        let img = series_png(&[(0.0, 100.0), (1.0, f64::NAN), (2.0, 120.0)], "t", "x", "y")
-            .unwrap();
+        let img = series_png(
+            &[(0.0, 100.0), (1.0, f64::NAN), (2.0, 120.0)],
+            "t",
+            "x",
+            "y",
+        )
+        .unwrap();
         assert_eq!((img.width(), img.height()), (WIDTH, HEIGHT));
-        let blue = img.pixels().filter(|p| p.0 == [PALETTE[0].0, PALETTE[0].1, PALETTE[0].2]);
+        let blue = img
+            .pixels()
+            .filter(|p| p.0 == [PALETTE[0].0, PALETTE[0].1, PALETTE[0].2]);
         assert!(blue.count() > 100, "the line is drawn");
         assert!(series_png(&[], "t", "x", "y").is_ok());
     }

@@ -224,5 +224,15 @@ mod tests {
         assert!(e.contains("nope"), "{e}");
         // Setting a read-only parameter to its current value is not a change.
         assert!(check_set(&p, "grid.size_cells", &ParameterValue::Integer(200)).is_ok());
+        // The ranges hold for a live set too: a huge distance would loop
+        // over millions of cells, a huge timeout never fire.
+        for (name, v) in [
+            ("planner.inflation_m", 1e9),
+            ("planner.fill_unknown_m", 1e6),
+            ("timeouts.plan_s", 1e300),
+        ] {
+            let e = check_set(&p, name, &ParameterValue::Double(v)).unwrap_err();
+            assert!(e.contains(name) && e.contains("must be in"), "{e}");
+        }
     }
 }
