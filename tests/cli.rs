@@ -269,6 +269,22 @@ fn bad_input_gives_one_line_errors_and_distinct_exit_codes() {
             "--sizes",
         ),
         (vec!["eval".into(), "--n".into(), "0".into()], 2, "--n"),
+        // Waits and rates a Duration cannot hold are refused, not panics.
+        (
+            vec!["run".into(), "--duration".into(), "1e20".into()],
+            2,
+            "--duration",
+        ),
+        (
+            vec!["play".into(), "x".into(), "--rate".into(), "1e-300".into()],
+            2,
+            "--rate",
+        ),
+        (
+            vec!["play".into(), "x".into(), "--delay".into(), "inf".into()],
+            2,
+            "--delay",
+        ),
         (
             vec!["eval".into(), "--bogus".into()],
             2,

@@ -191,6 +191,29 @@ pub fn params_dir() -> std::path::PathBuf {
     std::path::PathBuf::from("params")
 }
 
+/// Longest wait a command line may ask for [s] (about 116 days).
+const MAX_SECONDS: f64 = 1e7;
+
+/// A clap parser for a number of seconds: finite, 0 to [`MAX_SECONDS`].
+pub fn seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if v.is_finite() && (0.0..=MAX_SECONDS).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{s} s: must be between 0 and {MAX_SECONDS:e} s"))
+    }
+}
+
+/// A clap parser for a real-time factor: 0.001 to 1000.
+pub fn rate(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if v.is_finite() && (1e-3..=1e3).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{s}: a rate must be between 0.001 and 1000"))
+    }
+}
+
 /// Prints a line on stdout; a closed pipe (`| head`) ends quietly.
 pub fn emit(line: &str) -> anyhow::Result<()> {
     use std::io::Write;

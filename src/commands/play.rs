@@ -25,11 +25,11 @@ pub struct PlayArgs {
     /// The recording: a bag folder (metadata.yaml + .mcap) or a bare .mcap file.
     pub bag: PathBuf,
     /// Speed factor (2 = twice as fast).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = super::rate)]
     pub rate: f64,
     /// Seconds to wait after creating the publishers, so subscribers are
     /// discovered before the first message.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = super::seconds)]
     pub delay: f64,
     /// Publish /clock with each message's log time (for nodes with use_sim_time).
     #[arg(long)]

@@ -43,7 +43,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub localhost_only: bool,
     /// Stop after this many seconds (tests and demos) [default: run until Ctrl-C].
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", value_parser = super::seconds)]
     pub duration: Option<f64>,
     /// Print the exit summary as JSON.
     #[arg(long)]

@@ -121,10 +121,10 @@ pub struct SimArgs {
     #[arg(long)]
     pub localhost_only: bool,
     /// With --live: real-time factor (2 = twice as fast as real time).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = super::rate)]
     pub rate: f64,
     /// With --live: seconds to wait for the node to subscribe.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = 60.0, value_parser = super::seconds)]
     pub wait: f64,
 }
 

@@ -148,6 +148,9 @@ where
     occupancy_from_image(&meta, &bytes)
 }
 
+/// Widest or tallest map image read [pixels].
+pub const MAX_IMAGE_SIDE: u32 = 20_000;
+
 /// Parses and validates map YAML text.
 pub fn parse_map_yaml(text: &str) -> Result<MapYaml, FormatError> {
     let doc = yaml_mapping(text)?;
@@ -299,9 +302,16 @@ pub fn occupancy_from_image(
         image: meta.image.clone(),
         reason,
     };
-    let reader = image::ImageReader::new(Cursor::new(image_bytes))
+    let mut reader = image::ImageReader::new(Cursor::new(image_bytes))
         .with_guessed_format()
         .map_err(|e| decode_err(one_line(e)))?;
+    // A map of at most 20,000 x 20,000 cells and 64 MiB decoded: a small
+    // file claiming a huge image is refused before it is allocated.
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_IMAGE_SIDE);
+    limits.max_image_height = Some(MAX_IMAGE_SIDE);
+    limits.max_alloc = Some(64 << 20);
+    reader.limits(limits);
     if reader.format().is_none() {
         return Err(decode_err(
             "expected a PGM, PPM or PNG image, found unrecognised data".to_owned(),

@@ -71,7 +71,11 @@ pub fn parse_terrain_npz(bytes: &[u8]) -> Result<TerrainDataset, FormatError> {
 
     let values = height_values(&heights, "heights")?;
     drop(heights);
-    let per_map = rows * cols;
+    let per_map = rows.checked_mul(cols).ok_or_else(|| FormatError::Shape {
+        array: "heights".to_owned(),
+        expected: "maps of at most usize::MAX cells".into(),
+        found: vec![n, rows, cols],
+    })?;
     let mut maps = Vec::with_capacity(n);
     let mut goals = Vec::with_capacity(n);
     for i in 0..n {

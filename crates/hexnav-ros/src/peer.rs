@@ -42,7 +42,8 @@ pub fn recorded_qos(topic: &TopicInfo) -> QosProfile {
         return fallback;
     };
     let int = |key: &str| p.get(key).and_then(serde_yaml_ng::Value::as_u64);
-    let depth = int("depth").filter(|&d| d > 0).unwrap_or(10) as usize;
+    // A recorded depth is kept within what a DDS history holds sensibly.
+    let depth = int("depth").filter(|&d| d > 0).unwrap_or(10).min(10_000) as usize;
     let mut qos = match int("reliability") {
         Some(2) => dds::best_effort(depth),
         _ => dds::reliable(depth),

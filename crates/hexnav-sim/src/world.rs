@@ -367,13 +367,17 @@ impl World {
             y1 = y1.max(p[1]);
         }
         let (fx, fy) = ((x0 / res).floor(), (y0 / res).floor());
-        let cols = ((x1 / res).floor() - fx) as usize + 1;
-        let rows = ((y1 / res).floor() - fy) as usize + 1;
-        if cols > 2000 || rows > 2000 {
+        // Spans checked as floats first: a far point would saturate the
+        // cast (and overflow the + 1).
+        let (span_x, span_y) = ((x1 / res).floor() - fx, (y1 / res).floor() - fy);
+        if !(span_x.is_finite() && span_y.is_finite() && span_x < 2000.0 && span_y < 2000.0) {
             return Err(SimError::MapPoints(format!(
-                "the map spans {cols} x {rows} cells of 0.2 m; at most 2000 x 2000"
+                "the map spans {:.0} x {:.0} m; at most 2000 x 2000 cells of 0.2 m",
+                x1 - x0,
+                y1 - y0
             )));
         }
+        let (cols, rows) = (span_x as usize + 1, span_y as usize + 1);
         let mut sum = Grid::filled(rows, cols, 0.0f64);
         let mut count = Grid::filled(rows, cols, 0u32);
         for p in &points {

@@ -105,7 +105,7 @@ impl BagReader {
         let message_count = topics
             .iter()
             .map(|t| t.message_count)
-            .sum::<Option<u64>>()
+            .try_fold(0u64, |sum, c| c.map(|c| sum.saturating_add(c)))
             .or_else(|| metadata.as_ref().and_then(|m| m.message_count));
         Ok(Self {
             path: path.to_path_buf(),

@@ -111,7 +111,7 @@ impl TopicTable {
         match self.topics.get_mut(&key) {
             Some(topic) => {
                 topic.message_count = match (topic.message_count, count) {
-                    (Some(a), Some(b)) => Some(a + b),
+                    (Some(a), Some(b)) => Some(a.saturating_add(b)),
                     _ => None,
                 };
                 if topic.offered_qos_profiles.is_empty() {

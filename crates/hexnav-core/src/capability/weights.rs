@@ -111,7 +111,7 @@ impl CapabilityModel {
         let map = header.metadata().clone().unwrap_or_default();
         let meta = read_meta(&map)?;
         let n_layers: usize = meta_parse(&map, "layers")?;
-        if n_layers == 0 || n_layers * 2 > tensors.len() {
+        if n_layers == 0 || n_layers > tensors.len() / 2 {
             return Err(bad_meta(
                 "layers",
                 format!(
@@ -324,4 +324,43 @@ fn read_layers(
         inputs = outputs;
     }
     Ok(layers)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_layer_count_past_the_tensors_is_an_error_not_an_overflow() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../params/capability-maze-moore.safetensors");
+        let bytes = std::fs::read(path).unwrap();
+        let (_, header) = SafeTensors::read_metadata(&bytes).unwrap();
+        let tensors = SafeTensors::deserialize(&bytes).unwrap();
+        let owned: Vec<(String, Vec<usize>, Vec<f32>)> = tensors
+            .tensors()
+            .into_iter()
+            .map(|(name, view)| {
+                let values = view
+                    .data()
+                    .chunks_exact(4)
+                    .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                    .collect();
+                (name, view.shape().to_vec(), values)
+            })
+            .collect();
+        let views: Vec<(String, Vec<usize>, &[f32])> = owned
+            .iter()
+            .map(|(n, s, v)| (n.clone(), s.clone(), &v[..]))
+            .collect();
+        for layers in [u64::MAX.to_string(), (1u64 << 63).to_string(), "0".into()] {
+            let mut meta = header.metadata().clone().unwrap_or_default();
+            meta.insert("layers".into(), layers.clone());
+            let file = serialize_f32(&views, meta).unwrap();
+            assert!(
+                CapabilityModel::from_safetensors(&file).is_err(),
+                "{layers} layers"
+            );
+        }
+    }
 }
