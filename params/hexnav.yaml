@@ -57,14 +57,14 @@ hexnav:
       refuse_unknown_after_stall: true  # with allow_unknown: a stall on the high step into an unknown cell refuses that cell to every step while it stays unknown (unseen ground the body cannot enter from one side is most often a slope or drop it fits on from none) [bool]
       drop_estimate_m: 0.8          # with allow_unknown: unknown cells this close to a stalled step and to ground reachable through seen cells are guessed at the lowest such ground, and a step down into one from a known cell beyond its gait's limit never succeeds (a ledge's unseen foot); 0 = off [m; 0 to the window edge]
       enforce_climb_limits: true    # a move the map shows beyond its gait's climb limit never succeeds, whatever the module predicts (a safety net at the limits) [bool]
-      inflation_m: 0.28             # cells with their centre this close to a wall (a cell higher than the highest step) cannot be entered [m; 0 to the window edge]
+      inflation_m: 0.28             # cells with their centre this close to a wall (a cell higher than the highest step) cannot be entered [m; 0 to 2]
       inflate_drops: false          # inflation closes the cells near a drop too (a cell more than the highest step below: a foot set over a ditch's edge goes down it) [bool]
       max_slope_deg: 0.0            # cells steeper than this cannot be entered (per axis the gentler of the two one-sided height differences: a riser is a step, not a slope); 0 = off [deg; 0 to 90]
       reset_start_ground: true      # the robot's own cell stands at the ground under the base when the map puts it farther off than the highest step [bool]
       unknown_reads_level: true     # with allow_unknown: the module reads a patch's unknown cells as level with its centre (else as filled) [bool]
       stall_timeout_s: 1.5          # a robot whose base has not moved 5 cm in this long has stalled: each first step it was commanded meanwhile (for a cycle or more) is marked failing there, with the weaker gaits, and replanned around; 0 = never [s; 0 to 3600]
       cell_hysteresis_m: 0.0        # the path's first cell stays the robot's cell while the base is this far outside it in a cell off the path (a base swaying across a cell border does not flip the plan); 0 = the cell the base is in [m; 0 to the window edge]
-      distrust_after_stalls: 1      # stalls on steps the map shows within the gait's limit into one cell before its lidar height is not trusted (planned as unknown until the robot stands in it: drift smears a ledge's top past its edge, in the ledge's shadow); 0 = never [stalls]
+      distrust_after_stalls: 1      # stalls on steps the map shows within the gait's limit into one cell before its lidar height is not trusted (planned as unknown until the robot stands in it: drift smears a ledge's top past its edge, in the ledge's shadow); 0 = never [stalls; >= 0]
       forget_stalls_on_no_path: true   # when no path is left, forget the failed steps and distrusted and refused cells and plan again (as Nav2's recovery clears its costmap) [bool]
     costmap:                        # planner.kind costmap: traversability as elevation_mapping's filters compute it
       window_radius_m: 0.3          # the filters' window around a cell [m; > 0, <= 2]
@@ -77,7 +77,7 @@ hexnav:
     timeouts:
       odom_s: 0.5                   # odometry older than this behind the newest input: stop [s; > 0, <= 3600]
       cloud_s: 1.0                  # no cloud for this long: stop [s; > 0, <= 3600]
-      plan_s: 2.0                   # hexnav run's watchdog: a plan running longer than this publishes a stop (state FAULT) and is given up [s; > 0, <= 3600]
+      plan_s: 2.0                   # hexnav run's watchdog: a batch of inputs (a plan) running longer than this publishes a stop (state FAULT), and its plan is given up [s; > 0, <= 3600]
     gaits:                          # triangle gaits, in the order of the capability weights
       step_length_m: [0.1, 0.2, 0.3]  # horizontal distance per tripod cycle [m; each > 0, <= 10; 1 to 8 gaits]
       step_height_m: [0.3, 0.2, 0.1]  # foot lift [m; each 0 to 10]

@@ -273,6 +273,7 @@ fn hexnav_plans_for_a_cyclone_dds_robot_stack() {
 /// `hexnav run` on `domain` with `HEXNAV_FAULT=fault` and `extra` node
 /// arguments (after `--ros-args`).
 fn node_with_fault(domain: &str, fault: &str, extra: &[&str]) -> Reaper {
+    // Backtraces on: printing one must not delay the stop.
     let mut args = vec![
         "-v",
         "run",
@@ -292,6 +293,7 @@ fn node_with_fault(domain: &str, fault: &str, extra: &[&str]) -> Reaper {
             .env("ROS_DOMAIN_ID", domain)
             .env("ROS_LOCALHOST_ONLY", "1")
             .env("HEXNAV_FAULT", fault)
+            .env("RUST_BACKTRACE", "1")
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
@@ -333,8 +335,9 @@ fn unix_ns_after(text: &str, marker: &str) -> Option<u128> {
 }
 
 /// A panic in the Navigator's thread: the Cyclone peer receives a stop (an
-/// empty GaitPlan) and a FAULT status within 100 ms, and the node exits on
-/// its own, non-zero, so that `respawn` restarts it.
+/// empty GaitPlan) and a FAULT status within 100 ms of the panic, whatever
+/// the panic hook prints (the test runs with backtraces on), and the node
+/// exits on its own, non-zero, so that `respawn` restarts it.
 #[test]
 fn a_planner_panic_stops_the_robot_within_100_ms_and_exits_non_zero() {
     let Some(python) = python_with_cyclonedds() else {
@@ -373,10 +376,10 @@ fn a_planner_panic_stops_the_robot_within_100_ms_and_exits_non_zero() {
             .is_some_and(|r| r.contains("panicked") && r.contains("injected fault")),
         "{context}"
     );
-    let caught = unix_ns_after(&node_err, "caught at unix ").expect("the panic's time");
+    let panicked = unix_ns_after(&node_err, "a panic at unix ").expect("the panic's time");
     let received = stop["unix_ns"].as_u64().expect("stop time") as u128;
-    let ms = (received as f64 - caught as f64) / 1e6;
-    eprintln!("panic caught -> stop received over Cyclone: {ms:.1} ms");
+    let ms = (received as f64 - panicked as f64) / 1e6;
+    eprintln!("panic -> stop received over Cyclone: {ms:.1} ms");
     assert!((0.0..100.0).contains(&ms), "{ms:.1} ms\n{context}");
 }
 

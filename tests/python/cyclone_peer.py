@@ -245,6 +245,23 @@ def xy(pose) -> "list[float]":
     return [round(pose.position.x, 4), round(pose.position.y, 4)]
 
 
+def poll_plans(path_r, gait_r, counts, path, gait, stop_ns):
+    """Takes the Path and GaitPlan samples waiting: the newest non-empty
+    of each, and the time of the first empty GaitPlan after a non-empty one
+    (a stop)."""
+    for s in take_valid(path_r):
+        counts["path"] += 1
+        if s.poses:
+            path = s
+    for s in take_valid(gait_r):
+        counts["gait_plan"] += 1
+        if s.commands:
+            gait = s
+        elif gait is not None and stop_ns is None:
+            stop_ns = time.time_ns()
+    return path, gait, stop_ns
+
+
 def run(args) -> int:
     dp = DomainParticipant(args.domain)
 
@@ -255,8 +272,9 @@ def run(args) -> int:
     odom_w = DataWriter(dp, topic("odom", Odometry), qos(False, depth=10))
     points_w = DataWriter(dp, topic("points", PointCloud2), qos(False, depth=5))
     goal_w = DataWriter(dp, topic("goal_pose", PoseStamped), qos(True, depth=10))
-    path_r = DataReader(dp, topic("hexnav/path", Path), qos(True, True, 1))
-    gait_r = DataReader(dp, topic("hexnav/gait_plan", GaitPlan), qos(True, True, 1))
+    # Deep enough that a plan and the stop right after it both arrive.
+    path_r = DataReader(dp, topic("hexnav/path", Path), qos(True, True, 32))
+    gait_r = DataReader(dp, topic("hexnav/gait_plan", GaitPlan), qos(True, True, 32))
     status_r = DataReader(dp, topic("hexnav/status", NavigatorStatus), qos(True, depth=10))
 
     tf_static_w.write(
@@ -339,14 +357,7 @@ def run(args) -> int:
             last_goal_sent = now
             log(f"goal sent ({goals_sent}) at {now - start:.2f} s")
 
-        for s in take_valid(path_r):
-            counts["path"] += 1
-            path = s
-        for s in take_valid(gait_r):
-            counts["gait_plan"] += 1
-            if plan is not None and not s.commands and stop_ns is None:
-                stop_ns = time.time_ns()
-            gait = s
+        path, gait, stop_ns = poll_plans(path_r, gait_r, counts, path, gait, stop_ns)
         for s in take_valid(status_r):
             counts["status"] += 1
             if status is None or (s.state, s.reason) != (status.state, status.reason):
@@ -354,7 +365,7 @@ def run(args) -> int:
                 log(f"status {name}: {s.reason!r}")
             status = s
 
-        if path is not None and path.poses and gait is not None and gait.commands and plan is None:
+        if path is not None and gait is not None and plan is None:
             plan = {
                 "elapsed_s": round(time.monotonic() - start, 3),
                 "goals_sent": goals_sent,
@@ -396,12 +407,12 @@ def run(args) -> int:
             log(f"plan received at {now - start:.2f} s; waiting for a stop")
 
         tick += period
-        while plan is not None and stop_ns is None and time.monotonic() < tick:
-            if any(not s.commands for s in take_valid(gait_r)):
-                stop_ns = time.time_ns()
-            else:
-                time.sleep(0.002)
-        if stop_ns is not None:
+        # Waiting for a stop: the readers polled every 2 ms, so that its
+        # arrival time is taken within 2 ms.
+        while args.until_stop and stop_ns is None and time.monotonic() < tick:
+            path, gait, stop_ns = poll_plans(path_r, gait_r, counts, path, gait, stop_ns)
+            time.sleep(0.002)
+        if stop_ns is not None and plan is not None:
             time.sleep(0.05)  # the status published beside it
             for s in take_valid(status_r):
                 status = s

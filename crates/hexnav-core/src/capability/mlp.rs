@@ -130,6 +130,8 @@ impl Mlp {
             "{n} inputs of width {} expected",
             self.inputs()
         );
+        let widest = self.layers.iter().map(|l| l.outputs).max().unwrap_or(0);
+        assert!(n.checked_mul(widest).is_some(), "{n} rows overflow");
         let mut x = input.to_vec();
         let last = self.layers.len().saturating_sub(1);
         for (li, layer) in self.layers.iter().enumerate() {
@@ -139,8 +141,9 @@ impl Mlp {
             }
             // SAFETY: `x` holds n x layer.inputs values (the assertion above
             // for the first layer, `Mlp::new`'s width check for the others),
-            // `weight` outputs x inputs (`Dense::new`) and `y` n x outputs,
-            // matching the dimensions and strides given.
+            // `weight` outputs x inputs (`Dense::new`) and `y` n x outputs
+            // (no product overflows: the assertions above), matching the
+            // dimensions and strides given.
             unsafe {
                 matrixmultiply::sgemm(
                     n,

@@ -13,7 +13,8 @@ mod rasterise;
 pub use rasterise::*;
 
 /// `floor` as an integer without a libm call (x86-64's baseline has no
-/// SSE4.1 `roundsd`); saturates like `as` for huge or NaN inputs.
+/// SSE4.1 `roundsd`), clamped to +-2^52; NaN gives 0 (callers that take
+/// outside coordinates check finiteness first).
 #[inline]
 fn floor_i64(v: f64) -> i64 {
     // Clamped to +-2^52 (and NaN to 0) so that index arithmetic on it

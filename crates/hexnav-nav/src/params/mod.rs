@@ -394,8 +394,8 @@ pub struct Timeouts {
     pub odom_s: f64,
     /// No cloud for this long stops the robot [s].
     pub cloud_s: f64,
-    /// The live node's watchdog: a Navigator call (a plan) running longer
-    /// than this publishes a stop and gives the plan up [s].
+    /// The live node's watchdog: a batch of inputs (a plan) running longer
+    /// than this publishes a stop and its plan is given up [s].
     pub plan_s: f64,
 }
 
@@ -537,7 +537,7 @@ mod tests {
                 "grid: {max_fused_points: 4294967295}",
                 "grid.max_fused_points",
             ),
-            ("planner: {inflation_m: 1e9}", "planner.inflation_m"),
+            ("planner: {inflation_m: 2.5}", "planner.inflation_m"),
             ("planner: {fill_unknown_m: 41}", "planner.fill_unknown_m"),
             ("planner: {max_slope_deg: 91}", "planner.max_slope_deg"),
             ("planner: {max_sweeps: 100000000}", "planner.max_sweeps"),

@@ -19,6 +19,8 @@ const MAX_OFFSET_M: f64 = 100.0;
 const MAX_PERIOD_S: f64 = 3600.0;
 /// Largest step length, step height, rise or foot reach [m].
 const MAX_GAIT_M: f64 = 10.0;
+/// Largest `planner.inflation_m` [m].
+const MAX_INFLATION_M: f64 = 2.0;
 /// Most gaits a table may hold.
 const MAX_GAITS: usize = 8;
 
@@ -232,10 +234,17 @@ impl PlannerParams {
             ("planner.inpaint_m", p.inpaint_m),
             ("planner.drop_estimate_m", p.drop_estimate_m),
             ("planner.cell_hysteresis_m", p.cell_hysteresis_m),
-            ("planner.inflation_m", p.inflation_m),
         ] {
             in_range(name, v, 0.0, edge)?;
         }
+        // Inflation tests every cell against the square of cells within
+        // it: at most 2 m (Nav2's inflation radii are a metre or two).
+        in_range(
+            "planner.inflation_m",
+            p.inflation_m,
+            0.0,
+            edge.min(MAX_INFLATION_M),
+        )?;
         in_range("planner.max_slope_deg", p.max_slope_deg, 0.0, 90.0)?;
         Ok(())
     }

@@ -21,21 +21,6 @@ pub(super) struct InboxState {
 }
 
 impl InboxState {
-    /// The latest arrival stamp in the batch (0 if none).
-    pub(super) fn latest_ns(&self) -> u64 {
-        let queued = self.queue.iter().map(|(t, _)| *t).max();
-        [
-            queued,
-            self.cloud.as_ref().map(|c| c.0),
-            self.tick,
-            self.stop,
-        ]
-        .into_iter()
-        .flatten()
-        .max()
-        .unwrap_or(0)
-    }
-
     pub(super) fn is_empty(&self) -> bool {
         self.queue.is_empty()
             && self.cloud.is_none()
@@ -55,6 +40,9 @@ pub(super) struct Inbox {
     pub(super) cancel: Arc<AtomicBool>,
     /// The Navigator's thread ended on a fault: the intake stops too.
     pub(super) failed: AtomicBool,
+    /// The node's ROS time at the latest intake event [ns], for the stamp
+    /// of a stop the Navigator did not make.
+    pub(super) ros_now: Arc<AtomicU64>,
 }
 
 impl Inbox {

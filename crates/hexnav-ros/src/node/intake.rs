@@ -70,6 +70,7 @@ impl Subscriptions {
                         count.store(node.subscription_count(topic), Ordering::Relaxed);
                     }
                     let now = ros_now(node);
+                    inbox.ros_now.store(now, Ordering::Relaxed);
                     if now > 0 {
                         inbox.with(|s| s.tick = Some(now));
                     }
@@ -78,6 +79,7 @@ impl Subscriptions {
                 _ = &mut shutdown => break,
             };
             let now = ros_now(node);
+            inbox.ros_now.store(now, Ordering::Relaxed);
             match result {
                 None => {
                     tracing::error!("the {topic} subscription ended");

@@ -43,12 +43,13 @@ use hexnav_nav::NavError;
 mod inbox;
 mod intake;
 mod outputs;
+mod supervise;
 mod worker;
 
 use inbox::*;
 use intake::Subscriptions;
 pub use outputs::*;
-pub use worker::Fault;
+pub use supervise::Fault;
 use worker::*;
 
 /// How the node is started.
@@ -183,8 +184,7 @@ pub async fn run(
 
     let mut worker = Worker::new(nav, outputs, &topics, &params.frames.odom);
     worker.fault = fault;
-    let limit = Duration::from_secs_f64(params.timeouts.plan_s);
-    let (worker, watchdog) = worker.spawn(&inbox, limit, clock)?;
+    let (worker, watchdog) = worker.spawn(&inbox, params.timeouts.plan_s, clock)?;
 
     let (received, malformed) = subs
         .intake(&node, t, &inbox, &reader_counts, tick, shutdown)

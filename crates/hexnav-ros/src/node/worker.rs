@@ -1,168 +1,11 @@
 //! The Navigator's thread: it takes what the inbox holds, runs the
-//! Navigator and publishes what comes out, timing cloud to plan.
-//!
-//! # Supervision
-//! Each batch of inputs runs under `catch_unwind`: a panic in the
-//! Navigator publishes a stop (an empty GaitPlan and Path, a zero Twist
-//! when `cmd_vel` is on) and a FAULT status naming it, at once, and ends
-//! the thread; the node then exits non-zero, so that a launch file's
-//! `respawn` restarts it. A watchdog thread watches each batch: one
-//! running longer than `timeouts.plan_s` raises the cancel flag (the plan
-//! is given up) and publishes the same stop, so the robot never walks a
-//! plan its planner has stopped answering for.
+//! Navigator and publishes what comes out, timing cloud to plan; each batch
+//! under `catch_unwind` and the watchdog (`supervise.rs`).
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::PoisonError;
 
+use super::supervise::*;
 use super::*;
-use hexnav_msgs::builtin_interfaces::Time;
-use hexnav_msgs::std_msgs::Header;
-
-/// A fault injected into the Navigator's thread, for the tests of its
-/// supervision (`hexnav run` takes one from `HEXNAV_FAULT`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Fault {
-    /// Panic in the first batch after the first plan.
-    PanicAfterFirstPlan,
-    /// Block for this long in the first batch after the first plan.
-    StallAfterFirstPlan(Duration),
-}
-
-impl std::str::FromStr for Fault {
-    type Err = String;
-
-    /// `panic-after-first-plan` or `stall-after-first-plan:SECONDS`.
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.split_once(':') {
-            None if s == "panic-after-first-plan" => Ok(Fault::PanicAfterFirstPlan),
-            Some(("stall-after-first-plan", secs)) => secs
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite() && (0.0..=3600.0).contains(v))
-                .map(|v| Fault::StallAfterFirstPlan(Duration::from_secs_f64(v)))
-                .ok_or_else(|| format!("{secs:?} is not a number of seconds in [0, 3600]")),
-            _ => Err(format!(
-                "{s:?}: expected panic-after-first-plan or stall-after-first-plan:SECONDS"
-            )),
-        }
-    }
-}
-
-/// The output side and the summary, shared by the Navigator's thread and
-/// the watchdog.
-pub(super) struct Sink {
-    pub(super) out: Outputs,
-    pub(super) summary: NodeSummary,
-}
-
-/// Locks `m` even if a panic poisoned it (the outputs stay usable for a
-/// stop).
-pub(super) fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(PoisonError::into_inner)
-}
-
-impl Sink {
-    /// Publishes a stop and a FAULT status saying `reason`, stamped `now`.
-    pub(super) fn fault_stop(&mut self, now: u64, frame: &str, reason: &str) {
-        let header = Header {
-            stamp: Time::from_nanos(now),
-            frame_id: frame.to_string(),
-        };
-        let s = &mut self.summary;
-        let o = &mut self.out;
-        let stop = GaitPlan {
-            header: header.clone(),
-            commands: Vec::new(),
-            poses: Vec::new(),
-        };
-        if let Some(p) = &mut o.cmd_vel {
-            p.send(s, twist_of(&stop, o.cycle_s));
-        }
-        o.gait.send(s, stop);
-        o.path.send(
-            s,
-            Path {
-                header: header.clone(),
-                poses: Vec::new(),
-            },
-        );
-        o.status.send(
-            s,
-            NavigatorStatus {
-                header,
-                state: NavigatorStatus::FAULT,
-                reason: reason.to_string(),
-                distance_to_goal_m: f32::NAN,
-                ..NavigatorStatus::default()
-            },
-        );
-        s.final_state = NavigatorStatus::state_name(NavigatorStatus::FAULT).to_string();
-        s.faults.push(reason.to_string());
-    }
-}
-
-/// What the watchdog sees of the batch in hand.
-#[derive(Default)]
-pub(super) struct Watch {
-    /// When the batch began (the node's clock, ns; 0 = idle).
-    started_ns: AtomicU64,
-    /// The batch's ROS time, for the stop's stamp.
-    ros_now: AtomicU64,
-    /// The watchdog has stopped the robot for this batch.
-    tripped: AtomicBool,
-    /// The Navigator's thread has ended.
-    done: AtomicBool,
-}
-
-/// Nanoseconds since `clock`, at least 1.
-fn since(clock: Instant) -> u64 {
-    (clock.elapsed().as_nanos() as u64).max(1)
-}
-
-impl Watch {
-    fn begin(&self, clock: Instant, ros_now: u64) {
-        self.ros_now.store(ros_now, Ordering::Relaxed);
-        self.tripped.store(false, Ordering::Relaxed);
-        self.started_ns.store(since(clock), Ordering::Release);
-    }
-
-    fn end(&self) {
-        self.started_ns.store(0, Ordering::Release);
-    }
-
-    /// Checks every 10 ms until the Navigator's thread ends: a batch past
-    /// `limit` gives its plan up and stops the robot, once.
-    pub(super) fn run(&self, clock: Instant, limit: Duration, ctx: WatchContext) {
-        while !self.done.load(Ordering::Acquire) {
-            std::thread::sleep(Duration::from_millis(10));
-            let started = self.started_ns.load(Ordering::Acquire);
-            if started == 0 || self.tripped.load(Ordering::Relaxed) {
-                continue;
-            }
-            let busy = Duration::from_nanos(since(clock).saturating_sub(started));
-            if busy <= limit {
-                continue;
-            }
-            self.tripped.store(true, Ordering::Relaxed);
-            ctx.cancel.store(true, Ordering::Relaxed);
-            let reason = format!(
-                "planning has run {:.2} s, past timeouts.plan_s ({:.2} s): stopped, the plan given up",
-                busy.as_secs_f64(),
-                limit.as_secs_f64()
-            );
-            tracing::error!("{reason}");
-            let now = self.ros_now.load(Ordering::Relaxed) + busy.as_nanos() as u64;
-            lock(&ctx.sink).fault_stop(now, &ctx.frame, &reason);
-        }
-    }
-}
-
-/// What the watchdog needs besides the watch.
-pub(super) struct WatchContext {
-    pub(super) sink: Arc<Mutex<Sink>>,
-    pub(super) cancel: Arc<AtomicBool>,
-    pub(super) frame: String,
-}
 
 pub(super) struct Worker {
     pub(super) nav: Navigator,
@@ -173,18 +16,12 @@ pub(super) struct Worker {
     /// The odom frame, for a fault's stop.
     pub(super) frame: String,
     pub(super) fault: Option<Fault>,
+    pub(super) watch: Arc<Watch>,
+    /// The node's ROS time, kept by the intake [ns].
+    pub(super) clock: Arc<AtomicU64>,
 }
 
 pub(super) const MAX_LATENCY_SAMPLES: usize = 1 << 20;
-
-/// A panic's message.
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "a panic without a message".into())
-}
 
 impl Worker {
     /// A worker for `nav`, publishing on `out`, its summary naming `topics`.
@@ -201,35 +38,40 @@ impl Worker {
             unplanned_cloud: None,
             frame: frame.to_string(),
             fault: None,
+            watch: Arc::new(Watch::default()),
+            clock: Arc::new(AtomicU64::new(0)),
         }
     }
 
     /// Starts the Navigator's thread on `inbox` and its watchdog (a batch
-    /// longer than `limit` stops the robot); their handles.
+    /// longer than `limit_s` stops the robot); their handles.
     pub(super) fn spawn(
-        self,
+        mut self,
         inbox: &Arc<Inbox>,
-        limit: Duration,
+        limit_s: f64,
         clock: Instant,
     ) -> std::io::Result<(
         std::thread::JoinHandle<NodeSummary>,
         std::thread::JoinHandle<()>,
     )> {
-        let watch = Arc::new(Watch::default());
+        install_panic_hook();
+        self.clock = Arc::clone(&inbox.ros_now);
+        self.watch.set_limit(limit_s);
         let context = WatchContext {
             sink: Arc::clone(&self.sink),
             cancel: Arc::clone(&inbox.cancel),
             frame: self.frame.clone(),
+            clock: Arc::clone(&self.clock),
         };
-        let watched = Arc::clone(&watch);
+        let watched = Arc::clone(&self.watch);
         let watchdog = std::thread::Builder::new()
             .name("hexnav-watchdog".into())
-            .spawn(move || watched.run(clock, limit, context))?;
+            .spawn(move || watched.run(clock, context))?;
         let inbox = Arc::clone(inbox);
-        let ended = Arc::clone(&watch);
+        let ended = Arc::clone(&self.watch);
         let worker = std::thread::Builder::new()
             .name("hexnav-navigator".into())
-            .spawn(move || self.run(inbox, watch, clock))
+            .spawn(move || self.run(inbox, clock))
             .inspect_err(|_| ended.done.store(true, Ordering::Release))?;
         Ok((worker, watchdog))
     }
@@ -239,10 +81,13 @@ impl Worker {
     pub(super) fn emit(&mut self, outputs: Vec<Output>) -> bool {
         let mut planned = false;
         let mut sink = lock(&self.sink);
+        // A batch the watchdog stopped publishes no plan after the stop.
+        let tripped = self.watch.tripped();
         let Sink { out: o, summary: s } = &mut *sink;
         o.flush(s);
         for output in outputs {
             match output {
+                Output::Path(_) | Output::GaitPlan(_) if tripped => {}
                 Output::Path(m) => {
                     planned = true;
                     o.path.send(s, m);
@@ -295,15 +140,14 @@ impl Worker {
         }
         match self.fault.take() {
             Some(Fault::PanicAfterFirstPlan) => {
+                tracing::warn!("injected fault: a panic at unix {} ns", unix_ns());
                 panic!("injected fault: a panic after the first plan")
             }
             Some(Fault::StallAfterFirstPlan(d)) => {
                 tracing::warn!(
                     "injected fault: a stall of {:.2} s from unix {} ns",
                     d.as_secs_f64(),
-                    std::time::SystemTime::now()
-                        .duration_since(std::time::UNIX_EPOCH)
-                        .map_or(0, |t| t.as_nanos())
+                    unix_ns()
                 );
                 std::thread::sleep(d);
             }
@@ -314,8 +158,10 @@ impl Worker {
     /// Runs one batch; true once the node is stopping.
     fn batch(&mut self, work: InboxState) -> bool {
         if let Some(p) = work.params {
-            if let Err(e) = self.nav.set_params(p) {
-                tracing::warn!("parameters not applied: {e}");
+            let limit_s = p.timeouts.plan_s;
+            match self.nav.set_params(p) {
+                Ok(()) => self.watch.set_limit(limit_s),
+                Err(e) => tracing::warn!("parameters not applied: {e}"),
             }
         }
         self.inject();
@@ -356,34 +202,37 @@ impl Worker {
         false
     }
 
-    pub(super) fn run(
-        mut self,
-        inbox: Arc<Inbox>,
-        watch: Arc<Watch>,
-        clock: Instant,
-    ) -> NodeSummary {
+    pub(super) fn run(mut self, inbox: Arc<Inbox>, clock: Instant) -> NodeSummary {
+        let stopped = Arc::new(AtomicBool::new(false));
+        PANIC_STOP.with(|cell| {
+            *cell.borrow_mut() = Some(PanicStop {
+                sink: Arc::clone(&self.sink),
+                frame: self.frame.clone(),
+                clock: Arc::clone(&self.clock),
+                stopped: Arc::clone(&stopped),
+            })
+        });
+        let watch = Arc::clone(&self.watch);
         while let Some(work) = inbox.take() {
-            let now = work.latest_ns();
-            watch.begin(clock, now);
+            watch.begin(clock);
             let result = catch_unwind(AssertUnwindSafe(|| self.batch(work)));
             watch.end();
             match result {
                 Ok(false) => {}
                 Ok(true) => break,
                 Err(payload) => {
-                    let caught = std::time::SystemTime::now()
-                        .duration_since(std::time::UNIX_EPOCH)
-                        .map_or(0, |d| d.as_nanos());
                     let reason = format!("the Navigator panicked: {}", panic_message(&*payload));
-                    lock(&self.sink).fault_stop(now, &self.frame, &reason);
-                    tracing::error!(
-                        "{reason} (caught at unix {caught} ns); stop published, the node exits"
-                    );
+                    if !stopped.load(Ordering::Acquire) {
+                        let now = self.clock.load(Ordering::Relaxed);
+                        lock(&self.sink).fault_stop(now, &self.frame, &reason);
+                    }
+                    tracing::error!("{reason}; stop published, the node exits");
                     inbox.fail();
                     break;
                 }
             }
         }
+        PANIC_STOP.with(|cell| cell.borrow_mut().take());
         watch.done.store(true, Ordering::Release);
         let mut s = std::mem::take(&mut lock(&self.sink).summary);
         s.plans = self.nav.counters().plans;
