@@ -3,6 +3,11 @@
 
 use super::*;
 
+/// Most odometry, goal and transform messages waiting for the Navigator's
+/// thread (a minute of 50 Hz odometry and 100 Hz transforms); clouds wait
+/// one at a time, the newest.
+pub(super) const MAX_QUEUED: usize = 10_000;
+
 /// One input for the Navigator thread, stamped on arrival.
 pub(super) enum Queued {
     Odometry(Box<Odometry>),
@@ -17,6 +22,8 @@ pub(super) struct InboxState {
     pub(super) tick: Option<u64>,
     pub(super) params: Option<Params>,
     pub(super) superseded: u64,
+    /// Queued inputs dropped, oldest first, past [`MAX_QUEUED`].
+    pub(super) overflowed: u64,
     pub(super) stop: Option<u64>,
 }
 
@@ -57,7 +64,15 @@ impl Inbox {
         if matches!(q, Queued::Goal(_)) {
             self.cancel.store(true, Ordering::Relaxed);
         }
-        self.with(|s| s.queue.push((now, q)));
+        self.with(|s| {
+            if s.queue.len() >= MAX_QUEUED {
+                // A Navigator this far behind (a plan the watchdog is
+                // stopping): the oldest input goes, counted.
+                s.queue.remove(0);
+                s.overflowed += 1;
+            }
+            s.queue.push((now, q))
+        });
     }
 
     /// The Navigator's thread has failed (it published a stop).
@@ -88,13 +103,31 @@ impl Inbox {
         while s.is_empty() {
             s = self.ready.wait(s).ok()?;
         }
-        let superseded = s.superseded;
+        let (superseded, overflowed) = (s.superseded, s.overflowed);
         let taken = std::mem::take(&mut *s);
         s.superseded = superseded;
+        s.overflowed = overflowed;
         // What raised the flag is in this batch now.
         if taken.stop.is_none() {
             self.cancel.store(false, Ordering::Relaxed);
         }
         Some(taken)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_queue_keeps_the_newest_inputs_within_its_bound() {
+        let inbox = Inbox::default();
+        for i in 0..MAX_QUEUED as u64 + 5 {
+            inbox.push(i + 1, Queued::Odometry(Box::default()));
+        }
+        let taken = inbox.take().expect("work");
+        assert_eq!(taken.queue.len(), MAX_QUEUED);
+        assert_eq!(taken.queue.first().map(|q| q.0), Some(6), "the oldest went");
+        assert_eq!(inbox.state.lock().unwrap().overflowed, 5);
     }
 }

@@ -86,6 +86,9 @@ pub struct NodeSummary {
     pub malformed: BTreeMap<String, SkipEntry>,
     /// Clouds replaced by a newer one before the Navigator took them.
     pub clouds_superseded: u64,
+    /// Odometry, goal and transform messages dropped (oldest first) because
+    /// 10,000 were waiting for the Navigator's thread.
+    pub inputs_overflowed: u64,
     /// Inputs the Navigator skipped, by kind.
     pub skipped: BTreeMap<String, SkipEntry>,
     /// Messages published, per output topic.

@@ -237,7 +237,11 @@ impl Worker {
         let mut s = std::mem::take(&mut lock(&self.sink).summary);
         s.plans = self.nav.counters().plans;
         s.plans_cancelled = self.nav.counters().cancelled;
-        s.clouds_superseded = inbox.state.lock().map(|st| st.superseded).unwrap_or(0);
+        (s.clouds_superseded, s.inputs_overflowed) = inbox
+            .state
+            .lock()
+            .map(|st| (st.superseded, st.overflowed))
+            .unwrap_or((0, 0));
         let mut l: Vec<f64> = self.latencies.iter().map(|&x| f64::from(x)).collect();
         l.sort_by(f64::total_cmp);
         s.latency_ms_p50 = percentile(&l, 0.5);
