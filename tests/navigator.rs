@@ -177,19 +177,23 @@ fn goal_outside_the_window_is_clipped_and_reported() {
     assert!(x > 7.5, "ends at x = {x}");
 }
 
+/// The recording's first odometry message.
+fn first_odometry(rec: &[(u64, &'static str, DemoMessage)]) -> hexnav::msgs::nav_msgs::Odometry {
+    rec.iter()
+        .find_map(|(_, _, m)| match m {
+            DemoMessage::Odometry(o) => Some(o.as_ref().clone()),
+            _ => None,
+        })
+        .expect("the recording holds odometry")
+}
+
 /// Bad poses and frames are skipped with a reason, and nothing breaks.
 #[test]
 fn bad_odometry_and_goal_frames_are_skipped() {
     let mut nav = navigator();
     let rec = demo::recording(0.5, 1_000_000_000);
     run(&mut nav, &rec);
-    let mut odom = rec
-        .iter()
-        .find_map(|(_, _, m)| match m {
-            DemoMessage::Odometry(o) => Some(o.clone()),
-            _ => None,
-        })
-        .unwrap();
+    let mut odom = first_odometry(&rec);
     odom.pose.pose.orientation.w = 0.0;
     let out = nav.handle(2_000_000_000, Input::Odometry(&odom));
     assert!(out.iter().any(|o| matches!(
@@ -265,13 +269,7 @@ fn huge_poses_and_clouds_above_the_cap_are_skipped() {
         fused_before,
         "the big cloud was fused"
     );
-    let mut odom = rec
-        .iter()
-        .find_map(|(_, _, m)| match m {
-            DemoMessage::Odometry(o) => Some(o.clone()),
-            _ => None,
-        })
-        .unwrap();
+    let mut odom = first_odometry(&rec);
     odom.header.stamp = hexnav::msgs::builtin_interfaces::Time::from_nanos(60_000_000_000);
     odom.pose.pose.position.x = -1e300;
     let out = nav.handle(60_000_000_000, Input::Odometry(&odom));

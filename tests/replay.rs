@@ -271,7 +271,10 @@ fn unusable_inputs_are_counted_and_skipped() {
     let skipped = &summary["skipped"];
     assert_eq!(skipped["bad point cloud"]["count"], 4, "{skipped}");
     // The absurd width is past filters.max_cloud_points before decoding.
-    assert_eq!(skipped["cloud above the point cap"]["count"], 1, "{skipped}");
+    assert_eq!(
+        skipped["cloud above the point cap"]["count"], 1,
+        "{skipped}"
+    );
     assert_eq!(skipped["undecodable message"]["count"], 1, "{skipped}");
     assert_eq!(skipped["bad odometry pose"]["count"], 2, "{skipped}");
     // The good clouds still planned.

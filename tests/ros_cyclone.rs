@@ -334,25 +334,36 @@ fn unix_ns_after(text: &str, marker: &str) -> Option<u128> {
         .ok()
 }
 
-/// A panic in the Navigator's thread: the Cyclone peer receives a stop (an
-/// empty GaitPlan) and a FAULT status within 100 ms of the panic, whatever
-/// the panic hook prints (the test runs with backtraces on), and the node
-/// exits on its own, non-zero, so that `respawn` restarts it.
-#[test]
-fn a_planner_panic_stops_the_robot_within_100_ms_and_exits_non_zero() {
-    let Some(python) = python_with_cyclonedds() else {
-        return;
-    };
-    let Some(uri) = cyclone_uri() else { return };
-    let domain = "62";
-    let mut node = node_with_fault(domain, "panic-after-first-plan", &[]);
+/// A fault run's end: the Cyclone peer's stop and how the node ended.
+struct FaultRun {
+    /// The stop the peer received: `unix_ns` and `status`.
+    stop: serde_json::Value,
+    node_status: Option<ExitStatus>,
+    node_out: String,
+    node_err: String,
+    /// Everything both printed, for failure messages.
+    context: String,
+}
+
+/// Runs `hexnav run` with `fault` (and `extra` node arguments) beside the
+/// Cyclone peer on `domain` until the peer has a plan and then a stop,
+/// which must carry a FAULT status; then `finish` ends the node (and may
+/// look at it first). `None` when Cyclone is unavailable.
+fn fault_run(
+    domain: &str,
+    fault: &str,
+    extra: &[&str],
+    finish: impl FnOnce(&mut Reaper) -> Option<ExitStatus>,
+) -> Option<FaultRun> {
+    let python = python_with_cyclonedds()?;
+    let uri = cyclone_uri()?;
+    let mut node = node_with_fault(domain, fault, extra);
     let node_io = capture(node.child());
     let mut peer = peer_until_stop(&python, &uri, domain);
     let peer_io = capture(peer.child());
     let peer_status = peer.wait_for(Duration::from_secs(24));
     drop(peer);
-    // No SIGTERM: the node must end by itself.
-    let node_status = node.wait_for(Duration::from_secs(5));
+    let node_status = finish(&mut node);
     drop(node);
     let ((peer_out, peer_err), (node_out, node_err)) = (peer_io.join(), node_io.join());
     let context = format!(
@@ -362,23 +373,53 @@ fn a_planner_panic_stops_the_robot_within_100_ms_and_exits_non_zero() {
         peer_status.is_some_and(|s| s.success()),
         "no stop\n{context}"
     );
-    assert!(
-        node_status.is_some_and(|s| !s.success()),
-        "the node did not exit non-zero by itself within 5 s\n{context}"
-    );
     let got: serde_json::Value =
         serde_json::from_str(peer_out.lines().last().unwrap_or_default()).expect("peer JSON");
-    let stop = &got["stop"];
+    let stop = got["stop"].clone();
     assert_eq!(stop["status"]["state"], "FAULT", "{context}");
+    Some(FaultRun {
+        stop,
+        node_status,
+        node_out,
+        node_err,
+        context,
+    })
+}
+
+impl FaultRun {
+    /// From the node's log of the fault (`marker` then unix ns) to the
+    /// peer's receipt of the stop [ms].
+    fn stop_after_ms(&self, marker: &str) -> f64 {
+        let fault = unix_ns_after(&self.node_err, marker).expect("the fault's time");
+        let received = self.stop["unix_ns"].as_u64().expect("stop time") as u128;
+        (received as f64 - fault as f64) / 1e6
+    }
+}
+
+/// A panic in the Navigator's thread: the Cyclone peer receives a stop (an
+/// empty GaitPlan) and a FAULT status within 100 ms of the panic, whatever
+/// the panic hook prints (the test runs with backtraces on), and the node
+/// exits on its own, non-zero, so that `respawn` restarts it.
+#[test]
+fn a_planner_panic_stops_the_robot_within_100_ms_and_exits_non_zero() {
+    // No SIGTERM: the node must end by itself.
+    let Some(run) = fault_run("62", "panic-after-first-plan", &[], |node| {
+        node.wait_for(Duration::from_secs(5))
+    }) else {
+        return;
+    };
+    let context = &run.context;
     assert!(
-        stop["status"]["reason"]
+        run.node_status.is_some_and(|s| !s.success()),
+        "the node did not exit non-zero by itself within 5 s\n{context}"
+    );
+    assert!(
+        run.stop["status"]["reason"]
             .as_str()
             .is_some_and(|r| r.contains("panicked") && r.contains("injected fault")),
         "{context}"
     );
-    let panicked = unix_ns_after(&node_err, "a panic at unix ").expect("the panic's time");
-    let received = stop["unix_ns"].as_u64().expect("stop time") as u128;
-    let ms = (received as f64 - panicked as f64) / 1e6;
+    let ms = run.stop_after_ms("a panic at unix ");
     eprintln!("panic -> stop received over Cyclone: {ms:.1} ms");
     assert!((0.0..100.0).contains(&ms), "{ms:.1} ms\n{context}");
 }
@@ -388,51 +429,30 @@ fn a_planner_panic_stops_the_robot_within_100_ms_and_exits_non_zero() {
 /// on SIGTERM afterwards) with the fault in its summary.
 #[test]
 fn a_plan_past_the_watchdog_limit_stops_the_robot_and_the_node_lives_on() {
-    let Some(python) = python_with_cyclonedds() else {
-        return;
-    };
-    let Some(uri) = cyclone_uri() else { return };
-    let domain = "63";
-    let mut node = node_with_fault(
-        domain,
+    let mut alive = false;
+    let Some(run) = fault_run(
+        "63",
         "stall-after-first-plan:2",
         &["-p", "timeouts.plan_s:=0.5"],
-    );
-    let node_io = capture(node.child());
-    let node_pid = node.child().id();
-    let mut peer = peer_until_stop(&python, &uri, domain);
-    let peer_io = capture(peer.child());
-    let peer_status = peer.wait_for(Duration::from_secs(24));
-    drop(peer);
-    // Past the stall, then stopped as a launch system stops it.
-    std::thread::sleep(Duration::from_secs(2));
-    let alive = node.child().try_wait().expect("try_wait").is_none();
-    let term = Command::new("kill")
-        .args(["-TERM", &node_pid.to_string()])
-        .status();
-    let node_status = node.wait_for(Duration::from_secs(5));
-    drop(node);
-    let ((peer_out, peer_err), (node_out, node_err)) = (peer_io.join(), node_io.join());
-    let context = format!(
-        "peer: {peer_status:?}\n{peer_out}\n{peer_err}\nnode: {node_status:?}\n{node_out}\n{node_err}"
-    );
-    assert!(
-        peer_status.is_some_and(|s| s.success()),
-        "no stop\n{context}"
-    );
+        |node| {
+            // Past the stall, then stopped as a launch system stops it.
+            std::thread::sleep(Duration::from_secs(2));
+            alive = node.child().try_wait().expect("try_wait").is_none();
+            let pid = node.child().id().to_string();
+            let term = Command::new("kill").args(["-TERM", &pid]).status();
+            assert!(term.is_ok_and(|s| s.success()), "kill -TERM failed");
+            node.wait_for(Duration::from_secs(5))
+        },
+    ) else {
+        return;
+    };
+    let context = &run.context;
     assert!(alive, "the node ended after the overrun\n{context}");
-    assert!(term.is_ok_and(|s| s.success()), "{context}");
-    assert!(node_status.is_some_and(|s| s.success()), "{context}");
-    let got: serde_json::Value =
-        serde_json::from_str(peer_out.lines().last().unwrap_or_default()).expect("peer JSON");
-    let stop = &got["stop"];
-    assert_eq!(stop["status"]["state"], "FAULT", "{context}");
-    let stalled = unix_ns_after(&node_err, "a stall of 2.00 s from unix ").expect("stall time");
-    let received = stop["unix_ns"].as_u64().expect("stop time") as u128;
-    let ms = (received as f64 - stalled as f64) / 1e6;
+    assert!(run.node_status.is_some_and(|s| s.success()), "{context}");
+    let ms = run.stop_after_ms("a stall of 2.00 s from unix ");
     eprintln!("stall began -> stop received over Cyclone: {ms:.1} ms (limit 500 ms)");
     assert!((500.0..600.0).contains(&ms), "{ms:.1} ms\n{context}");
-    let summary: serde_json::Value = serde_json::from_str(&node_out).expect("summary");
+    let summary: serde_json::Value = serde_json::from_str(&run.node_out).expect("summary");
     assert_eq!(
         summary["faults"].as_array().map(Vec::len),
         Some(1),
