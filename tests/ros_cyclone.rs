@@ -151,25 +151,7 @@ fn hexnav_plans_for_a_cyclone_dds_robot_stack() {
     let started = Instant::now();
     let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
 
-    let mut node = Reaper(Some(
-        Command::new(env!("CARGO_BIN_EXE_hexnav"))
-            .args([
-                "-v",
-                "run",
-                "--localhost-only",
-                "--duration",
-                "25",
-                "--json",
-            ])
-            .current_dir(repo)
-            .env("ROS_DOMAIN_ID", DOMAIN)
-            .env("ROS_LOCALHOST_ONLY", "1")
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("start hexnav run"),
-    ));
+    let mut node = hexnav_run(DOMAIN, &[], &[]);
     let node_io = capture(node.child());
     let node_pid = node.child().id();
 
@@ -270,10 +252,9 @@ fn hexnav_plans_for_a_cyclone_dds_robot_stack() {
     eprintln!("passed in {:.1?}", started.elapsed());
 }
 
-/// `hexnav run` on `domain` with `HEXNAV_FAULT=fault` and `extra` node
-/// arguments (after `--ros-args`).
-fn node_with_fault(domain: &str, fault: &str, extra: &[&str]) -> Reaper {
-    // Backtraces on: printing one must not delay the stop.
+/// `hexnav run` for 25 s on `domain`, loopback only, with `env` set and
+/// `extra` node arguments (after `--ros-args`).
+fn hexnav_run(domain: &str, env: &[(&str, &str)], extra: &[&str]) -> Reaper {
     let mut args = vec![
         "-v",
         "run",
@@ -286,20 +267,27 @@ fn node_with_fault(domain: &str, fault: &str, extra: &[&str]) -> Reaper {
         args.push("--ros-args");
         args.extend_from_slice(extra);
     }
-    Reaper(Some(
-        Command::new(env!("CARGO_BIN_EXE_hexnav"))
-            .args(&args)
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .env("ROS_DOMAIN_ID", domain)
-            .env("ROS_LOCALHOST_ONLY", "1")
-            .env("HEXNAV_FAULT", fault)
-            .env("RUST_BACKTRACE", "1")
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("start hexnav run"),
-    ))
+    let mut command = Command::new(env!("CARGO_BIN_EXE_hexnav"));
+    command
+        .args(&args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("ROS_DOMAIN_ID", domain)
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .envs(env.iter().copied())
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    Reaper(Some(command.spawn().expect("start hexnav run")))
+}
+
+/// `hexnav run` with `HEXNAV_FAULT=fault`, backtraces on (printing one
+/// must not delay the stop).
+fn node_with_fault(domain: &str, fault: &str, extra: &[&str]) -> Reaper {
+    hexnav_run(
+        domain,
+        &[("HEXNAV_FAULT", fault), ("RUST_BACKTRACE", "1")],
+        extra,
+    )
 }
 
 /// The Cyclone peer on `domain`, waiting for a plan and then for a stop.
