@@ -325,12 +325,7 @@ pub fn learning_curves_png(curves: &[Curve], title: &str) -> Result<RgbImage, Dr
         .max(2);
     render::picture(WIDTH, HEIGHT, |root| {
         root.fill(&WHITE)?;
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, (SANS, 24))
-            .margin(20)
-            .x_label_area_size(55)
-            .y_label_area_size(80)
-            .build_cartesian_2d(1..last_epoch, error_axis())?;
+        let mut chart = framed(root, title).build_cartesian_2d(1..last_epoch, error_axis())?;
         chart
             .configure_mesh()
             .x_desc("epoch")
@@ -362,6 +357,20 @@ pub fn learning_curves_png(curves: &[Curve], title: &str) -> Result<RgbImage, Dr
     })
 }
 
+/// The plots' frame: the title, margins and room for the axis labels.
+fn framed<'a, 'b, 'c>(
+    root: &'a render::Area<'c>,
+    title: &'b str,
+) -> ChartBuilder<'a, 'b, BitMapBackend<'c>> {
+    let mut builder = ChartBuilder::on(root);
+    builder
+        .caption(title, (SANS, 24))
+        .margin(20)
+        .x_label_area_size(55)
+        .y_label_area_size(80);
+    builder
+}
+
 /// One measured series (`(x, y)` points in order) as a line with a dot per
 /// point, 960 x 600: for figures over time (the soak's memory).
 pub fn series_png(
@@ -379,12 +388,7 @@ pub fn series_png(
     let y_max = finite.iter().map(|p| p.1).fold(1.0, f64::max) * 1.1;
     render::picture(WIDTH, HEIGHT, |root| {
         root.fill(&WHITE)?;
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, (SANS, 24))
-            .margin(20)
-            .x_label_area_size(55)
-            .y_label_area_size(80)
-            .build_cartesian_2d(0.0..x_max, 0.0..y_max)?;
+        let mut chart = framed(root, title).build_cartesian_2d(0.0..x_max, 0.0..y_max)?;
         chart
             .configure_mesh()
             .x_desc(x_desc)
