@@ -37,6 +37,7 @@ hexnav:
       body_box_m: [-0.35, 0.35, -0.3, 0.3, -0.4, 0.3]  # robot body in base frame: x_min, x_max, y_min, y_max, z_min, z_max [m; each within +-100]
       height_band_m: [-3.0, 1.5]    # keep points with height relative to base in [low, high] [m; each within +-1000]
       max_cloud_points: 1000000     # a cloud of more points (width x height) is skipped and counted, not fused [points; 1 to 268435456]
+      odom_jump_m: 1.0              # consecutive odometry poses farther apart are a jump (a reset, a relocalisation): height map, pose history and plan dropped, the robot stopped until the map is rebuilt; 0 = never [m; 0 to 1000]
     planner:
       kind: cin                     # what plans: cin (capability module + value iteration) | rule (exact |dh| <= climb-limit kernels, no module) | costmap (Nav2-style: traversability filters + Dijkstra, as NavFn) [mode]
       weights: params/capability-hexapod.safetensors  # capability module weights (safetensors) [path]
@@ -78,12 +79,14 @@ hexnav:
       odom_s: 0.5                   # odometry older than this behind the newest input: stop [s; > 0, <= 3600]
       cloud_s: 1.0                  # no cloud for this long: stop [s; > 0, <= 3600]
       plan_s: 2.0                   # hexnav run's watchdog: a batch of inputs (a plan) running longer than this publishes a stop (state FAULT), and its plan is given up [s; > 0, <= 3600]
+      cloud_age_s: 1.0              # a cloud stamped this far behind the clock is too old to plan on: skipped and counted (with cloud_s, the robot stops) [s; > 0, <= 3600]
     gaits:                          # triangle gaits, in the order of the capability weights
       step_length_m: [0.1, 0.2, 0.3]  # horizontal distance per tripod cycle [m; each > 0, <= 10; 1 to 8 gaits]
       step_height_m: [0.3, 0.2, 0.1]  # foot lift [m; each 0 to 10]
       rise_m: [0.3, 0.2, 0.1]         # body rise per cycle [m; each 0 to 10]
       cycle_s: 0.5                    # one tripod cycle's duration, for topics.cmd_vel and the stall check (a step commanded this long in a stall is blamed) [s; > 0, <= 3600]
       foot_reach_m: 0.0               # how far the feet step ahead of the body's centre: a move is walked with the highest-lifting gait of the moves ahead whose step lies within this reach of the body during it; 0 = each move its own gait [m; 0 to 10]
-    lidar:                          # base_from_lidar when /tf_static has none
+    lidar:                          # base_from_lidar when /tf_static and /tf have none, if from_params
       xyz_m: [0.0, 0.0, 0.3]        # lidar origin in the base frame [m; each within +-100]
       rpy_rad: [0.0, 0.0, 0.0]      # lidar roll, pitch, yaw in the base frame [rad; each within +-100]
+      from_params: false            # use xyz_m / rpy_rad for a cloud whose frame has no transform to the base; false: such a cloud is skipped and counted

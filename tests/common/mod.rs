@@ -2,6 +2,9 @@
 //! it said when an assertion fails.
 #![allow(dead_code)]
 
+#[cfg(unix)]
+pub mod cyclone;
+
 use std::process::{Command, Output};
 
 /// Runs `hexnav ARGS...` to completion.

@@ -226,6 +226,11 @@ impl TransformTree {
         );
     }
 
+    /// Forgets every transform from `/tf`, keeping those from `/tf_static`.
+    pub fn clear_dynamic(&mut self) {
+        self.edges.retain(|_, (_, _, is_static)| *is_static);
+    }
+
     /// `target_from_source`, by walking both frames up to a common ancestor.
     pub fn lookup(&self, target: &str, source: &str) -> Option<Isometry3<f64>> {
         let (target, source) = (frame(target), frame(source));

@@ -21,6 +21,13 @@ impl Navigator {
             }
         };
         let stamp = stamp_or(&msg.header.stamp, now_ns);
+        let jump = self.params.filters.odom_jump_m;
+        if let Some((last_stamp, last)) = self.odom.latest() {
+            let moved = (pose.translation.vector - last.translation.vector).norm();
+            if stamp >= last_stamp && jump > 0.0 && moved > jump {
+                self.odometry_jumped(now_ns, moved, out);
+            }
+        }
         if !self.odom.push(stamp, pose) {
             out.push(backwards(
                 SkipKind::OdometryStampBackwards,
@@ -53,18 +60,60 @@ impl Navigator {
         }
     }
 
-    pub(super) fn on_goal(&mut self, msg: &PoseStamped, out: &mut Vec<Output>) {
+    /// Odometry moved `moved_m` between two messages: a reset or a
+    /// relocalisation. What was built in the old frame goes, and the robot
+    /// stops until clouds rebuild the map around the new pose.
+    fn odometry_jumped(&mut self, now_ns: u64, moved_m: f64, out: &mut Vec<Output>) {
+        self.forget_frame();
+        self.counters.resets += 1;
+        let reason = format!(
+            "odometry jumped {moved_m:.2} m (above filters.odom_jump_m {} m): height map, \
+             pose history and plan dropped; waiting for a cloud",
+            self.params.filters.odom_jump_m
+        );
+        self.stale_key = "cloud".into();
+        self.stop(now_ns, StatusMsg::STALE_INPUT, reason, out);
+    }
+
+    /// The clock went back `back_ns` (a bag played in a loop, a simulator
+    /// reset): every stamp held is from the future now. As tf2 does, the
+    /// pose history and `/tf` transforms go; the map and plan go with them.
+    pub(super) fn time_jumped(&mut self, now_ns: u64, back_ns: u64, out: &mut Vec<Output>) {
+        self.forget_frame();
+        self.tree.clear_dynamic();
+        self.last_odom_ns = None;
+        self.counters.resets += 1;
+        let reason = format!(
+            "the clock jumped back {:.2} s: pose history, transforms, height map and plan \
+             dropped; waiting for odometry and a cloud",
+            back_ns as f64 / 1e9
+        );
+        self.stale_key = "odometry+cloud".into();
+        self.stop(now_ns, StatusMsg::STALE_INPUT, reason, out);
+    }
+
+    /// Drops what was built in the odom frame as it was: the grid (made
+    /// again at the next odometry), the plan, the walk and the stall memory
+    /// (global cells), the poses and the cloud stamps.
+    fn forget_frame(&mut self) {
+        self.odom.clear();
+        self.grid = None;
+        self.plan = None;
+        self.walking = None;
+        self.failed.clear();
+        self.disproved.clear();
+        self.refused.clear();
+        self.last_cloud_ns = None;
+        self.last_cloud_stamp_ns = None;
+        self.dirty = false;
+    }
+
+    pub(super) fn on_goal(&mut self, now_ns: u64, msg: &PoseStamped, out: &mut Vec<Output>) {
         let frame = msg.header.frame_id.trim_start_matches('/');
         let odom_frame = self.params.frames.odom.trim_start_matches('/');
         let pose = match isometry_from_pose(&msg.pose) {
             Ok(p) => p,
-            Err(e) => {
-                out.push(Output::Skipped {
-                    kind: SkipKind::BadGoal,
-                    reason: e.to_string(),
-                });
-                return;
-            }
+            Err(e) => return self.reject_goal(now_ns, e.to_string(), out),
         };
         let odom_from_frame = if frame.is_empty() || frame == odom_frame {
             Some(Isometry3::identity())
@@ -74,11 +123,8 @@ impl Navigator {
             self.tree.lookup(odom_frame, frame)
         };
         let Some(odom_from_frame) = odom_from_frame else {
-            out.push(Output::Skipped {
-                kind: SkipKind::BadGoal,
-                reason: format!("no transform from goal frame '{frame}' to '{odom_frame}'"),
-            });
-            return;
+            let reason = format!("no transform from goal frame '{frame}' to '{odom_frame}'");
+            return self.reject_goal(now_ns, reason, out);
         };
         let p = (odom_from_frame * pose).translation.vector;
         self.goal = Some(Goal {
@@ -89,12 +135,20 @@ impl Navigator {
         self.goal_changed = true;
     }
 
+    /// A goal that cannot be used: skipped and counted, and a status
+    /// saying so (as Nav2 rejects a goal); the goal in hand, if any, stays.
+    fn reject_goal(&mut self, now_ns: u64, reason: String, out: &mut Vec<Output>) {
+        let status = self.status(now_ns, format!("goal rejected: {reason}"), 0.0, 0, None);
+        out.push(Output::Skipped {
+            kind: SkipKind::BadGoal,
+            reason,
+        });
+        out.push(Output::Status(status));
+    }
+
     pub(super) fn on_cloud(&mut self, now_ns: u64, msg: &PointCloud2, out: &mut Vec<Output>) {
-        let stamp = stamp_or(&msg.header.stamp, now_ns);
-        if self.last_cloud_stamp_ns.is_some_and(|last| stamp < last) {
-            out.push(backwards(SkipKind::CloudStampBackwards, stamp, "cloud"));
-            return;
-        }
+        // Above the cap first: whatever its stamp, it is counted as what
+        // it is.
         let points = u64::from(msg.width) * u64::from(msg.height);
         let cap = self.params.filters.max_cloud_points;
         if points > cap {
@@ -103,6 +157,29 @@ impl Navigator {
                 reason: format!("{points} points, above filters.max_cloud_points {cap}"),
             });
             return;
+        }
+        let stamp = stamp_or(&msg.header.stamp, now_ns);
+        match self.last_cloud_stamp_ns {
+            Some(last) if stamp < last => {
+                return out.push(backwards(SkipKind::CloudStampBackwards, stamp, "cloud"));
+            }
+            Some(last) if stamp == last => {
+                return out.push(Output::Skipped {
+                    kind: SkipKind::DuplicateCloud,
+                    reason: format!("stamp {:.3} s was fused already", stamp as f64 / 1e9),
+                });
+            }
+            _ => {}
+        }
+        let age_s = now_ns.saturating_sub(stamp) as f64 / 1e9;
+        if age_s > self.params.timeouts.cloud_age_s {
+            return out.push(Output::Skipped {
+                kind: SkipKind::StaleCloud,
+                reason: format!(
+                    "stamped {age_s:.2} s ago, above timeouts.cloud_age_s {} s",
+                    self.params.timeouts.cloud_age_s
+                ),
+            });
         }
         let decoder = match CloudLayout::of(msg).decoder() {
             Ok(d) => d,
@@ -130,9 +207,20 @@ impl Navigator {
         let base_from_lidar = if lidar_frame == base_frame {
             Isometry3::identity()
         } else {
-            self.tree
-                .lookup(base_frame, lidar_frame)
-                .unwrap_or(self.base_from_lidar_default)
+            match self.tree.lookup(base_frame, lidar_frame) {
+                Some(t) => t,
+                None if self.params.lidar.from_params => self.base_from_lidar_default,
+                None => {
+                    return out.push(Output::Skipped {
+                        kind: SkipKind::NoTransformForCloud,
+                        reason: format!(
+                            "no transform from '{lidar_frame}' to '{base_frame}' on /tf or \
+                             /tf_static (set lidar.from_params: true to use lidar.xyz_m and \
+                             lidar.rpy_rad)"
+                        ),
+                    });
+                }
+            }
         };
         let Some(grid) = self.grid.as_mut() else {
             return; // unreachable: odometry exists, so the grid does

@@ -88,6 +88,13 @@ pub enum SkipKind {
     BadGoal,
     /// A cloud of more points than `filters.max_cloud_points`.
     CloudTooLarge,
+    /// A cloud with the stamp of one already fused (a duplicate).
+    DuplicateCloud,
+    /// A cloud stamped more than `timeouts.cloud_age_s` behind the clock.
+    StaleCloud,
+    /// A cloud in a frame with no transform to the base (and
+    /// `lidar.from_params` off).
+    NoTransformForCloud,
 }
 
 impl SkipKind {
@@ -102,6 +109,9 @@ impl SkipKind {
             SkipKind::BadTransform => "bad transform",
             SkipKind::BadGoal => "unusable goal",
             SkipKind::CloudTooLarge => "cloud above the point cap",
+            SkipKind::DuplicateCloud => "duplicate cloud",
+            SkipKind::StaleCloud => "cloud too old",
+            SkipKind::NoTransformForCloud => "no transform for the cloud's frame",
         }
     }
 }
@@ -184,6 +194,8 @@ pub struct Counters {
     pub cancelled: usize,
     /// Times the stall memory was forgotten because it left no path.
     pub stall_resets: usize,
+    /// Times the map was dropped for a jump of odometry or of the clock.
+    pub resets: usize,
 }
 
 /// The sans-IO navigation core.
@@ -207,6 +219,8 @@ pub struct Navigator {
     last_cloud_ns: Option<u64>,
     last_cloud_stamp_ns: Option<u64>,
     last_odom_ns: Option<u64>,
+    /// The newest `now` handed in [ns] (one much smaller is a clock jump).
+    last_now_ns: Option<u64>,
     dirty: bool,
     state: u8,
     last_reason: String,
@@ -324,6 +338,7 @@ impl Navigator {
             last_cloud_ns: None,
             last_cloud_stamp_ns: None,
             last_odom_ns: None,
+            last_now_ns: None,
             dirty: false,
             state: StatusMsg::IDLE,
             last_reason: String::new(),
@@ -434,6 +449,18 @@ impl Navigator {
     /// time, ROS time or sim time) and returns what to publish.
     pub fn handle(&mut self, now_ns: u64, input: Input<'_>) -> Vec<Output> {
         let mut out = Vec::new();
+        // A clock that went back further than the staleness limits (a bag
+        // played in a loop); a smaller step back costs at most that long.
+        let t = &self.params.timeouts;
+        let tolerance_ns = (t.odom_s.min(t.cloud_s) * 1e9) as u64;
+        match self.last_now_ns {
+            Some(last) if now_ns.saturating_add(tolerance_ns) < last => {
+                self.time_jumped(now_ns, last - now_ns, &mut out);
+                self.last_now_ns = Some(now_ns);
+            }
+            Some(last) if now_ns < last => {}
+            _ => self.last_now_ns = Some(now_ns),
+        }
         match input {
             Input::Odometry(msg) => self.on_odometry(now_ns, msg, &mut out),
             Input::Transforms { msg, is_static } => {
@@ -450,7 +477,7 @@ impl Navigator {
                     }
                 }
             }
-            Input::Goal(msg) => self.on_goal(msg, &mut out),
+            Input::Goal(msg) => self.on_goal(now_ns, msg, &mut out),
             Input::Cloud(msg) => self.on_cloud(now_ns, msg, &mut out),
             Input::Tick => {}
         }

@@ -164,6 +164,11 @@ pub struct Filters {
     /// counted, not fused: the node's work per cloud stays bounded
     /// [points].
     pub max_cloud_points: u64,
+    /// Two consecutive odometry poses farther apart than this are a jump
+    /// (a reset to the origin, a relocalisation), not a walk: the height
+    /// map, the pose history and the plan are dropped and the robot stops
+    /// until the map is rebuilt; 0 = never [m].
+    pub odom_jump_m: f64,
 }
 
 impl Default for Filters {
@@ -174,6 +179,7 @@ impl Default for Filters {
             body_box_m: [-0.35, 0.35, -0.3, 0.3, -0.4, 0.3],
             height_band_m: [-3.0, 1.5],
             max_cloud_points: 1_000_000,
+            odom_jump_m: 1.0,
         }
     }
 }
@@ -397,6 +403,10 @@ pub struct Timeouts {
     /// The live node's watchdog: a batch of inputs (a plan) running longer
     /// than this publishes a stop and its plan is given up [s].
     pub plan_s: f64,
+    /// A cloud whose stamp is this far behind the clock is too old to plan
+    /// on: it is skipped and counted (a delayed link; with `cloud_s` the
+    /// robot stops) [s].
+    pub cloud_age_s: f64,
 }
 
 impl Default for Timeouts {
@@ -405,6 +415,7 @@ impl Default for Timeouts {
             odom_s: 0.5,
             cloud_s: 1.0,
             plan_s: 2.0,
+            cloud_age_s: 1.0,
         }
     }
 }
@@ -454,6 +465,10 @@ pub struct LidarExtrinsic {
     pub xyz_m: [f64; 3],
     /// Lidar orientation in the base frame: roll, pitch, yaw [rad].
     pub rpy_rad: [f64; 3],
+    /// Use `xyz_m` and `rpy_rad` when no transform from the cloud's frame
+    /// to the base arrives; off, such a cloud is skipped and counted (a
+    /// wrong mounting would put every height off).
+    pub from_params: bool,
 }
 
 impl Default for LidarExtrinsic {
@@ -461,6 +476,7 @@ impl Default for LidarExtrinsic {
         Self {
             xyz_m: [0.0, 0.0, 0.3],
             rpy_rad: [0.0, 0.0, 0.0],
+            from_params: false,
         }
     }
 }

@@ -139,6 +139,7 @@ impl Filters {
                 ),
             ));
         }
+        in_range("filters.odom_jump_m", f.odom_jump_m, 0.0, MAX_RANGE_M)?;
         let hb = f.height_band_m;
         if hb.iter().any(|v| !within(*v, MAX_RANGE_M)) || hb[0] >= hb[1] {
             return Err(invalid(
@@ -258,6 +259,8 @@ impl Timeouts {
         in_range("timeouts.cloud_s", self.cloud_s, 0.0, MAX_PERIOD_S)?;
         positive("timeouts.plan_s", self.plan_s)?;
         in_range("timeouts.plan_s", self.plan_s, 0.0, MAX_PERIOD_S)?;
+        positive("timeouts.cloud_age_s", self.cloud_age_s)?;
+        in_range("timeouts.cloud_age_s", self.cloud_age_s, 0.0, MAX_PERIOD_S)?;
         Ok(())
     }
 }

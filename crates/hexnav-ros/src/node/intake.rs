@@ -10,6 +10,38 @@ pub(super) struct Subscriptions {
     goal: ros2_client::Subscription<PoseStamped>,
     tf: ros2_client::Subscription<TFMessage>,
     tf_static: ros2_client::Subscription<TFMessage>,
+    /// `/clock` (`rosgraph_msgs/Clock`, as ROS 2 publishes it) with
+    /// `use_sim_time`.
+    clock: Option<ros2_client::Subscription<Clock>>,
+}
+
+/// The node's ROS time: the system clock, or the newest `/clock` message
+/// with `use_sim_time` (0 until one arrives).
+#[derive(Default)]
+pub(super) struct RosClock {
+    sim: Option<AtomicU64>,
+}
+
+impl RosClock {
+    pub(super) fn new(use_sim_time: bool) -> Self {
+        Self {
+            sim: use_sim_time.then(AtomicU64::default),
+        }
+    }
+
+    /// Now [ns].
+    pub(super) fn now(&self) -> u64 {
+        match &self.sim {
+            Some(t) => t.load(Ordering::Relaxed),
+            None => u64::try_from(super::supervise::unix_ns()).unwrap_or(u64::MAX),
+        }
+    }
+
+    fn set(&self, t: &hexnav_msgs::builtin_interfaces::Time) {
+        if let Some(sim) = &self.sim {
+            sim.store(t.to_nanos(), Ordering::Relaxed);
+        }
+    }
 }
 
 /// Messages received per topic, and those that did not decode.
@@ -17,8 +49,18 @@ type IntakeCounts = (BTreeMap<String, u64>, BTreeMap<String, SkipEntry>);
 
 impl Subscriptions {
     /// Subscribes to every input topic with its QoS.
-    pub(super) fn open(node: &mut ros2_client::Node, t: &Topics) -> anyhow::Result<Self> {
+    pub(super) fn open(
+        node: &mut ros2_client::Node,
+        t: &Topics,
+        clock: &RosClock,
+    ) -> anyhow::Result<Self> {
+        let sim = clock.sim.is_some();
         Ok(Self {
+            clock: if sim {
+                Some(dds::subscription(node, "/clock", &dds::best_effort(1))?)
+            } else {
+                None
+            },
             points: dds::subscription(node, &t.points, &dds::sensor_data())?,
             odom: dds::subscription(node, &t.odom, &dds::best_effort(50))?,
             goal: dds::subscription(node, &t.goal, &dds::reliable(10))?,
@@ -33,6 +75,7 @@ impl Subscriptions {
     pub(super) async fn intake(
         &self,
         node: &ros2_client::Node,
+        clock: &RosClock,
         t: &Topics,
         inbox: &Inbox,
         reader_counts: &[(String, Arc<AtomicUsize>)],
@@ -51,6 +94,11 @@ impl Subscriptions {
         futures::pin_mut!(tf);
         let tf_static = self.tf_static.async_stream();
         futures::pin_mut!(tf_static);
+        let sim_clock = match &self.clock {
+            Some(c) => c.async_stream().left_stream(),
+            None => futures::stream::pending().right_stream(),
+        };
+        futures::pin_mut!(sim_clock);
         let mut ticks = tokio::time::interval(tick);
         ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
         tokio::pin!(shutdown);
@@ -61,6 +109,12 @@ impl Subscriptions {
                 m = goal.next() => (&t.goal, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Goal(m))))),
                 m = tf.next() => (&t.tf, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Transforms(m, false))))),
                 m = tf_static.next() => (&t.tf_static, m.map(|r| r.map(|(m, _)| Intake::Q(Queued::Transforms(m, true))))),
+                m = sim_clock.next() => {
+                    if let Some(Ok((c, _))) = m {
+                        clock.set(&c.clock);
+                    }
+                    continue;
+                }
                 _ = ticks.tick() => {
                     if inbox.has_failed() {
                         tracing::error!("the Navigator's thread failed: the node stops");
@@ -69,7 +123,7 @@ impl Subscriptions {
                     for (topic, count) in reader_counts {
                         count.store(node.subscription_count(topic), Ordering::Relaxed);
                     }
-                    let now = ros_now(node);
+                    let now = clock.now();
                     inbox.ros_now.store(now, Ordering::Relaxed);
                     if now > 0 {
                         inbox.with(|s| s.tick = Some(now));
@@ -78,7 +132,7 @@ impl Subscriptions {
                 }
                 _ = &mut shutdown => break,
             };
-            let now = ros_now(node);
+            let now = clock.now();
             inbox.ros_now.store(now, Ordering::Relaxed);
             match result {
                 None => {

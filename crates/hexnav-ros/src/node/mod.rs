@@ -32,6 +32,7 @@ use hexnav_msgs::geometry_msgs::{PoseStamped, Twist, Vector3};
 use hexnav_msgs::grid_map_msgs::GridMap;
 use hexnav_msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
 use hexnav_msgs::nav_msgs::{Odometry, Path};
+use hexnav_msgs::rosgraph_msgs::Clock;
 use hexnav_msgs::sensor_msgs::PointCloud2;
 use hexnav_msgs::tf2_msgs::TFMessage;
 use hexnav_nav::names::resolve_and_remap;
@@ -47,7 +48,7 @@ mod supervise;
 mod worker;
 
 use inbox::*;
-use intake::Subscriptions;
+use intake::{RosClock, Subscriptions};
 pub use outputs::*;
 pub use supervise::Fault;
 use worker::*;
@@ -98,6 +99,11 @@ pub struct NodeSummary {
     pub held_back: BTreeMap<String, u64>,
     /// Publishes that failed, per output topic.
     pub publish_errors: BTreeMap<String, SkipEntry>,
+    /// Clouds fused into the height map.
+    pub clouds_fused: usize,
+    /// Times the height map was dropped for a jump of odometry or of the
+    /// clock.
+    pub resets: usize,
     /// Plans computed.
     pub plans: usize,
     /// Plans given up in flight for a newer goal (or shutdown).
@@ -119,6 +125,27 @@ pub struct NodeSummary {
     /// True if the Navigator's thread panicked (the node then exits
     /// non-zero).
     pub panicked: bool,
+    /// The process's resident memory at the end and at its peak [MB]
+    /// (Linux `VmRSS`, `VmHWM`; absent elsewhere).
+    pub rss_mb: Option<f64>,
+    /// Peak resident memory [MB].
+    pub peak_rss_mb: Option<f64>,
+}
+
+/// `VmRSS` and `VmHWM` of this process [MB], where `/proc` has them.
+fn memory_mb() -> (Option<f64>, Option<f64>) {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let field = |name: &str| {
+        let line = status.lines().find(|l| l.starts_with(name))?;
+        let kb: f64 = line[name.len()..]
+            .trim()
+            .trim_end_matches("kB")
+            .trim()
+            .parse()
+            .ok()?;
+        Some(kb / 1024.0)
+    };
+    (field("VmRSS:"), field("VmHWM:"))
 }
 
 /// The topics of node `name` in `ns` after resolution and remapping.
@@ -129,10 +156,6 @@ pub fn resolve_topics(
     remaps: &[Remap],
 ) -> Result<Topics, NavError> {
     topics.map_names(|n| resolve_and_remap(n, ns, name, remaps))
-}
-
-fn ros_now(node: &ros2_client::Node) -> u64 {
-    node.time_now().to_nanos().max(0) as u64
 }
 
 /// Runs the node until `shutdown` completes; then publishes a stop and
@@ -168,7 +191,8 @@ pub async fn run(
     let spinning = dds::Spinning::start(&mut node)?;
 
     let t = &topics;
-    let subs = Subscriptions::open(&mut node, t)?;
+    let ros_clock = RosClock::new(use_sim_time);
+    let subs = Subscriptions::open(&mut node, t, &ros_clock)?;
     let outputs = Outputs::open(&mut node, t, params.gaits.cycle_s)?;
     let reader_counts = outputs.reader_counts();
     tracing::info!(
@@ -190,10 +214,10 @@ pub async fn run(
     let (worker, watchdog) = worker.spawn(&inbox, params.timeouts.plan_s, clock)?;
 
     let (received, malformed) = subs
-        .intake(&node, t, &inbox, &reader_counts, tick, shutdown)
+        .intake(&node, &ros_clock, t, &inbox, &reader_counts, tick, shutdown)
         .await;
     // Shutdown: the Navigator thread publishes a stop and ends.
-    let now = ros_now(&node);
+    let now = ros_clock.now();
     inbox.stop(now);
     let mut summary = worker
         .join()
@@ -204,6 +228,7 @@ pub async fn run(
     }
     summary.received = received;
     summary.malformed = malformed;
+    (summary.rss_mb, summary.peak_rss_mb) = memory_mb();
     // Let the stop reach reliable readers before the writers go.
     tokio::time::sleep(Duration::from_millis(200)).await;
     spinning.stop(&node).await;

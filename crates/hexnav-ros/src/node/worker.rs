@@ -155,6 +155,22 @@ impl Worker {
         }
     }
 
+    /// Hands the cloud (if any) to the Navigator; its arrival time [ns]
+    /// (0 without one).
+    fn fuse(&mut self, cloud: Option<(u64, Instant, PointCloud2)>) -> u64 {
+        let Some((now, arrived, cloud)) = cloud else {
+            return 0;
+        };
+        let before = self.nav.counters().plans;
+        let fused = self.nav.counters().clouds;
+        let outputs = self.nav.handle(now, Input::Cloud(&cloud));
+        if self.nav.counters().clouds > fused {
+            self.unplanned_cloud = Some(arrived);
+        }
+        self.emit_timed(outputs, before);
+        now
+    }
+
     /// Runs one batch; true once the node is stopping.
     fn batch(&mut self, work: InboxState) -> bool {
         if let Some(p) = work.params {
@@ -165,7 +181,15 @@ impl Worker {
             }
         }
         self.inject();
+        // In arrival order: the queued inputs, the newest cloud among them
+        // where it came, then the tick (never before what it follows).
+        let mut cloud = work.cloud;
+        let mut latest = 0;
         for (now, q) in work.queue {
+            if cloud.as_ref().is_some_and(|c| c.0 <= now) {
+                latest = latest.max(self.fuse(cloud.take()));
+            }
+            latest = latest.max(now);
             let before = self.nav.counters().plans;
             let outputs = match &q {
                 Queued::Odometry(m) => self.nav.handle(now, Input::Odometry(m)),
@@ -180,18 +204,10 @@ impl Worker {
             };
             self.emit_timed(outputs, before);
         }
-        if let Some((now, arrived, cloud)) = work.cloud {
-            let before = self.nav.counters().plans;
-            let fused = self.nav.counters().clouds;
-            let outputs = self.nav.handle(now, Input::Cloud(&cloud));
-            if self.nav.counters().clouds > fused {
-                self.unplanned_cloud = Some(arrived);
-            }
-            self.emit_timed(outputs, before);
-        }
+        latest = latest.max(self.fuse(cloud));
         if let Some(now) = work.tick {
             let before = self.nav.counters().plans;
-            let outputs = self.nav.handle(now, Input::Tick);
+            let outputs = self.nav.handle(now.max(latest), Input::Tick);
             self.emit_timed(outputs, before);
         }
         if let Some(now) = work.stop {
@@ -236,6 +252,8 @@ impl Worker {
         watch.done.store(true, Ordering::Release);
         let mut s = std::mem::take(&mut lock(&self.sink).summary);
         s.plans = self.nav.counters().plans;
+        s.clouds_fused = self.nav.counters().clouds;
+        s.resets = self.nav.counters().resets;
         s.plans_cancelled = self.nav.counters().cancelled;
         (s.clouds_superseded, s.inputs_overflowed) = inbox
             .state
