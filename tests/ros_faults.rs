@@ -86,6 +86,9 @@ fn scenario(domain: &str, fault: &str, extra: &[&str]) -> Option<Scenario> {
         node_status.is_some_and(|s| s.success()),
         "the node did not exit 0 on SIGTERM after the fault\n{context}"
     );
+    if std::env::var_os("HEXNAV_SHOW_EVENTS").is_some() {
+        eprintln!("{context}");
+    }
     let got: Value = serde_json::from_str(peer_out.lines().last().unwrap_or_default())
         .unwrap_or_else(|e| panic!("peer JSON: {e}\n{context}"));
     let summary: Value = serde_json::from_str(&node_out)
@@ -319,8 +322,8 @@ fn an_odometry_jump_and_a_reset_stop_the_robot_and_it_replans_from_there() {
 
 /// No `base_link -> lidar` at all: clouds are skipped and counted, no
 /// plan. The transform on `/tf`: a plan, the ground at 0. The mounting
-/// changes (0.5 m to 0.3 m): the new transform is used, the ground stays
-/// at 0.
+/// changes (0.5 m to 0.3 m) and the lidar sees farther: the new transform
+/// is used, the ground stays at 0 (with the old one it would read 0.2 m).
 #[test]
 fn a_missing_then_changing_lidar_transform_is_skipped_then_followed() {
     let Some(s) = scenario("106", "tf", &[]) else {
@@ -380,7 +383,7 @@ fn the_clock_jumping_back_stops_the_robot_and_the_node_plans_again() {
     s.report("stop; then plans again", (stop - at) * 1e3);
 }
 
-/// Clouds of 40,401 points at up to 100 Hz for 3 s, each one planned on
+/// Clouds at 100 Hz for 3 s, each one planned on
 /// (`planner.replan_period_s` 0), more than the node can plan: the newest
 /// cloud wins (older ones not yet planned on are dropped, counted), every
 /// cloud is accounted for, and a new goal is still planned within a

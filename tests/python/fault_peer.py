@@ -19,10 +19,12 @@ publishes is recorded with its time. Faults:
 - ``tf``: no transform at all for 3 s (this fault starts at once, not after
   a plan), clouds from a lidar 0.5 m up; then ``base_link -> lidar`` on
   ``/tf`` at 0.5 m; at 6 s the clouds pause, at 6.1 s the transform
-  changes to 0.3 m, and at 6.4 s the clouds come back to match.
+  changes to 0.3 m, and at 6.4 s the clouds come back to match, over
+  10 x 10 m of ground instead of 6 x 6 (most of the map is then seen only
+  through the new transform).
 - ``clock``: stamps and ``/clock`` (rosgraph_msgs/Clock) in simulated time;
   at 0.5 s the clock jumps back 10 s (a bag played in a loop).
-- ``burst``: for 3 s clouds of 40,401 points at 100 Hz.
+- ``burst``: for 3 s clouds (and odometry) at 100 Hz.
 - ``huge-cloud``: one cloud of 2,000,000 points (x, y, z as int8: 6 MB),
   from a second participant about 1 s in.
 - ``goal-flood``: goals at 100 Hz for 2 s around a circle, the last at B.
@@ -243,6 +245,7 @@ class Peer:
         self.clouds = {}
         self.sim_offset_ns = 0  # sim time = wall - offset (clock fault)
         self.paused = False  # no clouds (tf fault)
+        self.half_m = 3.0  # the ground seen: a square this far each way
 
     # -- time and sending ------------------------------------------------
 
@@ -257,9 +260,9 @@ class Peer:
         log(f"{self.rel():.2f} s: {what}")
 
     def cloud_data(self):
-        key = self.lidar_z
+        key = (self.lidar_z, self.half_m)
         if key not in self.clouds:
-            self.clouds[key] = ground_cloud(self.lidar_z)
+            self.clouds[key] = ground_cloud(self.lidar_z, half_m=self.half_m)
         return self.clouds[key]
 
     def later(self, delay_s: float, writer, msg) -> None:
@@ -426,8 +429,9 @@ class Peer:
         def clouds(z):
             def go():
                 self.lidar_z = z
+                self.half_m = 5.0
                 self.paused = False
-                self.note(f"clouds from a lidar {z} m up")
+                self.note(f"clouds from a lidar {z} m up, 10 x 10 m of ground")
             return go
 
         def pause():
@@ -453,12 +457,7 @@ class Peer:
         return [(0.5, back)]
 
     def steps_burst(self):
-        big = ground_cloud(cp.LIDAR_Z_M, count=40_401)
-        self.clouds[cp.LIDAR_Z_M] = big
-        def end():
-            self.clouds[cp.LIDAR_Z_M] = ground_cloud(cp.LIDAR_Z_M)
-            self.note("burst ends")
-        return [(0.0, lambda: self.note(f"clouds of {big[0]} points at 100 Hz")), (3.0, end)]
+        return [(0.0, lambda: self.note("clouds and odometry at 100 Hz")), (3.0, lambda: self.note("burst ends"))]
 
     def steps_huge_cloud(self):
         # Sent by a second process (its own participant): writing 32 MB
