@@ -179,6 +179,7 @@ fn main() {
         use_sim_time: false,
         tick: Duration::from_millis(50),
         fault: None,
+        autostart: true,
     };
     let runtime = dds::runtime().unwrap();
     runtime.block_on(async move {

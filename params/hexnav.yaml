@@ -79,7 +79,7 @@ hexnav:
       odom_s: 0.5                   # odometry older than this behind the newest input: stop [s; > 0, <= 3600]
       cloud_s: 1.0                  # no cloud for this long: stop [s; > 0, <= 3600]
       plan_s: 2.0                   # hexnav run's watchdog: a batch of inputs (a plan) running longer than this publishes a stop (state FAULT), and its plan is given up [s; > 0, <= 3600]
-      cloud_age_s: 1.0              # a cloud stamped this far behind the clock is too old to plan on: skipped and counted (with cloud_s, the robot stops) [s; > 0, <= 3600]
+      cloud_age_s: 1.0              # a cloud stamped this far behind the clock is too old to plan on: skipped and counted (with cloud_s, the robot stops); 0 = no check (a recording played on wall time) [s; 0 to 3600]
     gaits:                          # triangle gaits, in the order of the capability weights
       step_length_m: [0.1, 0.2, 0.3]  # horizontal distance per tripod cycle [m; each > 0, <= 10; 1 to 8 gaits]
       step_height_m: [0.3, 0.2, 0.1]  # foot lift [m; each 0 to 10]

@@ -304,3 +304,117 @@ fn a_plan_past_the_watchdog_limit_stops_the_robot_and_the_node_lives_on() {
     );
     assert_eq!(summary["panicked"], false, "{context}");
 }
+
+/// The managed node driven from Cyclone DDS as `ros2 lifecycle set` would:
+/// with `--autostart false` it waits unconfigured and publishes nothing
+/// (nor while inactive); `activate` brings a plan; `deactivate` a stop and
+/// silence; a transition not open is refused; `shutdown` ends the node,
+/// exit 0, by itself. Each transition is reported on `~/transition_event`.
+#[test]
+fn lifecycle_transitions_from_cyclone_gate_the_outputs() {
+    let Some(python) = python_with_cyclonedds() else {
+        return;
+    };
+    let Some(uri) = cyclone_uri() else { return };
+    let domain = "64";
+    let mut node = hexnav_run_args(domain, &[], &["--autostart", "false"], &[]);
+    let node_io = capture(node.child());
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut client = Reaper(Some(
+        Command::new(&python)
+            .arg(repo.join("tests/python/lifecycle_client.py"))
+            .args(["--domain", domain])
+            .env("CYCLONEDDS_URI", &uri)
+            .env("ROS_DOMAIN_ID", domain)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start lifecycle_client.py"),
+    ));
+    let client_io = capture(client.child());
+    let client_status = client.wait_for(Duration::from_secs(40));
+    drop(client);
+    // No signal: the lifecycle's shutdown must end the node.
+    let node_status = node.wait_for(Duration::from_secs(5));
+    drop(node);
+    let ((out, err), (node_out, node_err)) = (client_io.join(), node_io.join());
+    let context = format!(
+        "client: {client_status:?}\n{out}\n{err}\nnode: {node_status:?}\n{node_out}\n{node_err}"
+    );
+    assert!(client_status.is_some_and(|s| s.success()), "{context}");
+    assert!(
+        node_status.is_some_and(|s| s.success()),
+        "the node did not exit 0 after the lifecycle shutdown\n{context}"
+    );
+    let got: serde_json::Value =
+        serde_json::from_str(out.lines().last().unwrap_or_default()).expect("client JSON");
+    let is = |k: &str, v: serde_json::Value| assert_eq!(got[k], v, "{k}\n{context}");
+    use serde_json::json;
+    is("state_0", json!("unconfigured"));
+    is(
+        "transitions_0",
+        json!(["configure", "unconfigured_shutdown"]),
+    );
+    is(
+        "unconfigured",
+        json!({"outputs": 0, "plans": 0, "stops": 0}),
+    );
+    is("configure", json!(true));
+    is("state_1", json!("inactive"));
+    is("inactive", json!({"outputs": 0, "plans": 0, "stops": 0}));
+    is("deactivate_from_inactive", json!(false));
+    is("activate", json!(true));
+    is("state_2", json!("active"));
+    assert!(
+        got["plan_after_activate_s"]
+            .as_f64()
+            .is_some_and(|s| s < 5.0),
+        "no plan once active\n{context}"
+    );
+    is("deactivate", json!(true));
+    is("stop_on_deactivate", json!(true));
+    is("plans_after_deactivate", json!(0));
+    is("state_3", json!("inactive"));
+    is("cleanup", json!(true));
+    is("state_4", json!("unconfigured"));
+    is("shutdown", json!(true));
+    let events: Vec<(String, String)> = got["events"]
+        .as_array()
+        .expect("events")
+        .iter()
+        .map(|e| {
+            (
+                e["from"].as_str().unwrap().into(),
+                e["to"].as_str().unwrap().into(),
+            )
+        })
+        .collect();
+    let want = [
+        ("unconfigured", "configuring"),
+        ("configuring", "inactive"),
+        ("inactive", "activating"),
+        ("activating", "active"),
+        ("active", "deactivating"),
+        ("deactivating", "inactive"),
+        ("inactive", "cleaningup"),
+        ("cleaningup", "unconfigured"),
+        ("unconfigured", "shuttingdown"),
+        ("shuttingdown", "finalized"),
+    ];
+    let want: Vec<(String, String)> = want
+        .iter()
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+        .collect();
+    assert_eq!(events, want, "{context}");
+    let summary: serde_json::Value = serde_json::from_str(&node_out).expect("summary");
+    assert_eq!(summary["lifecycle_state"], "finalized", "{context}");
+    assert!(
+        summary["ignored_inactive"].as_u64().unwrap_or(0) > 0,
+        "{context}"
+    );
+    eprintln!(
+        "lifecycle: plan {:.2} s after activate",
+        got["plan_after_activate_s"].as_f64().unwrap_or(f64::NAN)
+    );
+}

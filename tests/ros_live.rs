@@ -251,9 +251,20 @@ impl<'de> serde::Deserialize<'de> for Truncated {
 #[test]
 fn malformed_cdr_is_counted_and_skipped_and_planning_goes_on() {
     let domain = 72;
+    // The bag's stamps are its recording's and the node is on wall time:
+    // no age check (timeouts.cloud_age_s 0).
     let node = spawn(
         domain,
-        &["run", "--localhost-only", "--duration", "12", "--json"],
+        &[
+            "run",
+            "--localhost-only",
+            "--duration",
+            "12",
+            "--json",
+            "--ros-args",
+            "-p",
+            "timeouts.cloud_age_s:=0.0",
+        ],
     );
     // Garbage on every input topic first, from a participant of our own.
     let runtime = dds::runtime().unwrap();
@@ -352,9 +363,20 @@ fn malformed_cdr_is_counted_and_skipped_and_planning_goes_on() {
 #[test]
 fn stopped_odometry_gives_a_stop_and_stale_input() {
     let domain = 73;
+    // On wall time (the clock must run on after the bag ends), so the
+    // recording's stamps get no age check.
     let node = spawn(
         domain,
-        &["run", "--localhost-only", "--duration", "10", "--json"],
+        &[
+            "run",
+            "--localhost-only",
+            "--duration",
+            "10",
+            "--json",
+            "--ros-args",
+            "-p",
+            "timeouts.cloud_age_s:=0.0",
+        ],
     );
     let bag = root().join("bags/wall_step");
     let player = spawn(

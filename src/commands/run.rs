@@ -33,6 +33,13 @@ use super::{emit, CliError};
 /// ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST or --localhost-only keep all DDS
 /// traffic on 127.0.0.1.
 ///
+/// It is a managed (lifecycle) node, as Nav2's servers are: the
+/// lifecycle_msgs services `~/change_state`, `~/get_state`,
+/// `~/get_available_states`, `~/get_available_transitions`,
+/// `~/get_transition_graph` and the topic `~/transition_event`. With
+/// `--autostart` (the default) it configures and activates itself;
+/// `deactivate` publishes a stop and silences it, `shutdown` ends it (exit 0).
+///
 /// Ctrl-C or SIGTERM publishes a stop, leaves the graph and prints a summary.
 ///
 /// Example: hexnav run --ros-args -r __ns:=/robot1 -r points:=/velodyne_points
@@ -48,6 +55,12 @@ pub struct RunArgs {
     /// Print the exit summary as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Configure and activate at start. With `--autostart false` the node
+    /// is a managed node waiting unconfigured: `ros2 lifecycle set /hexnav
+    /// configure`, then `activate` (a Nav2 lifecycle manager does both); it
+    /// publishes only while active.
+    #[arg(long, value_name = "BOOL", default_value_t = true, action = clap::ArgAction::Set)]
+    pub autostart: bool,
     /// `--ros-args ...`: remapping, namespace, parameters (see above).
     #[arg(
         trailing_var_arg = true,
@@ -120,6 +133,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         use_sim_time: s.use_sim_time,
         tick: Duration::from_millis(50),
         fault: injected_fault()?,
+        autostart: args.autostart,
     };
     let runtime = hexnav::ros::dds::runtime()?;
     let duration = args.duration;

@@ -129,6 +129,11 @@ pub fn xy(v: &serde_json::Value) -> (f64, f64) {
 /// `hexnav run` for up to 60 s on `domain`, loopback only, with `env` set and
 /// `extra` node arguments (after `--ros-args`).
 pub fn hexnav_run(domain: &str, env: &[(&str, &str)], extra: &[&str]) -> Reaper {
+    hexnav_run_args(domain, env, &[], extra)
+}
+
+/// [`hexnav_run`] with `own` arguments of `hexnav run` too.
+pub fn hexnav_run_args(domain: &str, env: &[(&str, &str)], own: &[&str], extra: &[&str]) -> Reaper {
     let mut args = vec![
         "-v",
         "run",
@@ -137,6 +142,7 @@ pub fn hexnav_run(domain: &str, env: &[(&str, &str)], extra: &[&str]) -> Reaper 
         "60",
         "--json",
     ];
+    args.extend_from_slice(own);
     if !extra.is_empty() {
         args.push("--ros-args");
         args.extend_from_slice(extra);

@@ -222,6 +222,7 @@ class Peer:
         self.args = args
         self.rng = random.Random(args.seed)
         dp = DomainParticipant(args.domain)
+        self.dp = dp
 
         def topic(name, kind):
             return Topic(dp, f"rt/{name}", kind)

@@ -7,6 +7,8 @@
 //!   same validation a parameter file gets.
 //! - [`dds`]: participants on the domain (loopback only when asked), QoS
 //!   profiles, typed topics.
+//! - [`lifecycle`]: the managed-node state machine (pure) and the
+//!   `lifecycle_msgs` wire types.
 //! - [`node`]: `hexnav run` — subscriptions, the Navigator on its own
 //!   thread, publishers, one `tokio::select!` loop.
 //! - [`peer`]: the other side of the wire for `hexnav play` and the
@@ -17,6 +19,7 @@
 
 pub mod args;
 pub mod dds;
+pub mod lifecycle;
 pub mod node;
 pub mod parameters;
 pub mod peer;

@@ -82,6 +82,7 @@ impl Navigator {
         self.forget_frame();
         self.tree.clear_dynamic();
         self.last_odom_ns = None;
+        self.goal_stamp_ns = None;
         self.counters.resets += 1;
         let reason = format!(
             "the clock jumped back {:.2} s: pose history, transforms, height map and plan \
@@ -126,6 +127,15 @@ impl Navigator {
             let reason = format!("no transform from goal frame '{frame}' to '{odom_frame}'");
             return self.reject_goal(now_ns, reason, out);
         };
+        let stamp = stamp_or(&msg.header.stamp, now_ns);
+        if self.goal_stamp_ns.is_some_and(|last| stamp < last) {
+            let reason = format!(
+                "stamp {:.3} s is older than the goal in hand's (delivered out of order)",
+                stamp as f64 / 1e9
+            );
+            return self.reject_goal(now_ns, reason, out);
+        }
+        self.goal_stamp_ns = Some(stamp);
         let p = (odom_from_frame * pose).translation.vector;
         self.goal = Some(Goal {
             x: p.x,
@@ -172,12 +182,18 @@ impl Navigator {
             _ => {}
         }
         let age_s = now_ns.saturating_sub(stamp) as f64 / 1e9;
-        if age_s > self.params.timeouts.cloud_age_s {
+        let limit_s = self.params.timeouts.cloud_age_s;
+        if limit_s > 0.0 && age_s > limit_s {
+            let hint = if age_s > 3600.0 {
+                " (stamps of another clock: a recording played without its /clock? \
+                 -p use_sim_time:=true, or timeouts.cloud_age_s: 0 for no check)"
+            } else {
+                ""
+            };
             return out.push(Output::Skipped {
                 kind: SkipKind::StaleCloud,
                 reason: format!(
-                    "stamped {age_s:.2} s ago, above timeouts.cloud_age_s {} s",
-                    self.params.timeouts.cloud_age_s
+                    "stamped {age_s:.2} s ago, above timeouts.cloud_age_s {limit_s} s{hint}"
                 ),
             });
         }

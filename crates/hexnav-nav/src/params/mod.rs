@@ -405,7 +405,7 @@ pub struct Timeouts {
     pub plan_s: f64,
     /// A cloud whose stamp is this far behind the clock is too old to plan
     /// on: it is skipped and counted (a delayed link; with `cloud_s` the
-    /// robot stops) [s].
+    /// robot stops); 0 = no check (a recording played on wall time) [s].
     pub cloud_age_s: f64,
 }
 

@@ -259,7 +259,6 @@ impl Timeouts {
         in_range("timeouts.cloud_s", self.cloud_s, 0.0, MAX_PERIOD_S)?;
         positive("timeouts.plan_s", self.plan_s)?;
         in_range("timeouts.plan_s", self.plan_s, 0.0, MAX_PERIOD_S)?;
-        positive("timeouts.cloud_age_s", self.cloud_age_s)?;
         in_range("timeouts.cloud_age_s", self.cloud_age_s, 0.0, MAX_PERIOD_S)?;
         Ok(())
     }

@@ -15,8 +15,18 @@ pub(super) enum Queued {
     Transforms(TFMessage, bool),
 }
 
+/// Work for the Navigator's thread from a lifecycle transition.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Command {
+    /// A fresh Navigator from the parameters in use (configure, cleanup).
+    Rebuild,
+    /// Forget the goal and plan (deactivate, shutdown).
+    Forget,
+}
+
 #[derive(Default)]
 pub(super) struct InboxState {
+    pub(super) commands: Vec<Command>,
     pub(super) queue: Vec<(u64, Queued)>,
     pub(super) cloud: Option<(u64, Instant, PointCloud2)>,
     pub(super) tick: Option<u64>,
@@ -30,6 +40,7 @@ pub(super) struct InboxState {
 impl InboxState {
     pub(super) fn is_empty(&self) -> bool {
         self.queue.is_empty()
+            && self.commands.is_empty()
             && self.cloud.is_none()
             && self.tick.is_none()
             && self.params.is_none()
@@ -50,6 +61,10 @@ pub(super) struct Inbox {
     /// The node's ROS time at the latest intake event [ns], for the stamp
     /// of a stop the Navigator did not make.
     pub(super) ros_now: Arc<AtomicU64>,
+    /// The lifecycle state is active: odometry, clouds and goals are taken.
+    pub(super) active: AtomicBool,
+    /// Inputs not taken because the node was not active.
+    pub(super) ignored: AtomicU64,
 }
 
 impl Inbox {
@@ -58,6 +73,16 @@ impl Inbox {
             f(&mut s);
         }
         self.ready.notify_one();
+    }
+
+    /// False (and the input counted) when the node is not active:
+    /// odometry, clouds and goals wait for `activate`; transforms do not.
+    pub(super) fn takes(&self, q: Option<&Queued>) -> bool {
+        if matches!(q, Some(Queued::Transforms(..))) || self.active.load(Ordering::Acquire) {
+            return true;
+        }
+        self.ignored.fetch_add(1, Ordering::Relaxed);
+        false
     }
 
     pub(super) fn push(&self, now: u64, q: Queued) {

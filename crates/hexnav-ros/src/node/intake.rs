@@ -147,8 +147,9 @@ impl Subscriptions {
                 Some(Ok(msg)) => {
                     *received.entry(topic.clone()).or_default() += 1;
                     match msg {
-                        Intake::Cloud(c) => inbox.cloud(now, c),
-                        Intake::Q(q) => inbox.push(now, q),
+                        Intake::Cloud(c) if inbox.takes(None) => inbox.cloud(now, c),
+                        Intake::Q(q) if inbox.takes(Some(&q)) => inbox.push(now, q),
+                        _ => {}
                     }
                 }
             }

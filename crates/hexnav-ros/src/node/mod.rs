@@ -43,6 +43,7 @@ use hexnav_nav::NavError;
 
 mod inbox;
 mod intake;
+mod lifecycle;
 mod outputs;
 mod supervise;
 mod worker;
@@ -74,6 +75,10 @@ pub struct NodeConfig {
     /// A fault to inject into the Navigator's thread (tests of its
     /// supervision); `None` in use.
     pub fault: Option<Fault>,
+    /// Configure and activate at start (the managed node's transitions
+    /// made by the node itself); off, it waits unconfigured for
+    /// `~/change_state`.
+    pub autostart: bool,
 }
 
 /// What a node run did (printed on exit by `hexnav run`).
@@ -130,6 +135,12 @@ pub struct NodeSummary {
     pub rss_mb: Option<f64>,
     /// Peak resident memory [MB].
     pub peak_rss_mb: Option<f64>,
+    /// The managed node's state at the end (`unconfigured`, `inactive`,
+    /// `active`, `finalized`).
+    pub lifecycle_state: String,
+    /// Odometry, cloud and goal messages ignored because the node was not
+    /// active.
+    pub ignored_inactive: u64,
 }
 
 /// `VmRSS` and `VmHWM` of this process [MB], where `/proc` has them.
@@ -158,8 +169,8 @@ pub fn resolve_topics(
     topics.map_names(|n| resolve_and_remap(n, ns, name, remaps))
 }
 
-/// Runs the node until `shutdown` completes; then publishes a stop and
-/// leaves the graph cleanly.
+/// Runs the node until `shutdown` completes (or a lifecycle `shutdown`);
+/// then publishes a stop and leaves the graph cleanly.
 pub async fn run(
     config: NodeConfig,
     shutdown: impl std::future::Future<Output = ()>,
@@ -174,13 +185,13 @@ pub async fn run(
         use_sim_time,
         tick,
         fault,
+        autostart,
     } = config;
     let topics = resolve_topics(&params.topics, &namespace, &name, &remaps)?;
     let clock = Instant::now();
     let inbox = Arc::new(Inbox::default());
-    let nav = Navigator::new(params.clone(), model)?
-        .with_timer(move || clock.elapsed().as_nanos() as u64)
-        .with_cancel(Arc::clone(&inbox.cancel));
+    let rebuild = navigators(model, clock, Arc::clone(&inbox.cancel));
+    let nav = rebuild(params.clone())?;
 
     let options = node_options(&params, &inbox);
     let mut node = dds::node(domain, &namespace, &name, options)?;
@@ -194,7 +205,75 @@ pub async fn run(
     let ros_clock = RosClock::new(use_sim_time);
     let subs = Subscriptions::open(&mut node, t, &ros_clock)?;
     let outputs = Outputs::open(&mut node, t, params.gaits.cycle_s)?;
+    let services = lifecycle::Services::open(&mut node)?;
     let reader_counts = outputs.reader_counts();
+    log_start(&node, domain, t);
+
+    let mut worker = Worker::new(nav, outputs, &topics, &params.frames.odom);
+    worker.fault = fault;
+    worker.rebuild = Some(rebuild);
+    let mut managed = lifecycle::Managed {
+        machine: crate::lifecycle::Machine::default(),
+        inbox: Arc::clone(&inbox),
+        sink: Arc::clone(&worker.sink),
+        frame: params.frames.odom.clone(),
+    };
+    let (worker, watchdog) = worker.spawn(&inbox, params.timeouts.plan_s, clock)?;
+    if autostart {
+        managed.autostart(&services);
+    }
+
+    // The intake until shutdown (a signal, or the lifecycle's), the
+    // lifecycle services beside it until the intake ends.
+    let finalized = tokio::sync::Notify::new();
+    let done = tokio::sync::Notify::new();
+    let stop = async {
+        tokio::select! {
+            _ = shutdown => {}
+            _ = finalized.notified() => tracing::info!("lifecycle: finalized, the node exits"),
+        }
+    };
+    let intake = async {
+        let counts = subs
+            .intake(&node, &ros_clock, t, &inbox, &reader_counts, tick, stop)
+            .await;
+        done.notify_one();
+        counts
+    };
+    let ((received, malformed), ()) =
+        tokio::join!(intake, managed.serve(&services, &finalized, &done));
+    // Shutdown: the Navigator thread publishes a stop and ends.
+    inbox.stop(ros_clock.now());
+    let mut summary = worker
+        .join()
+        .map_err(|_| anyhow::anyhow!("the navigator thread panicked"))?;
+    summary.panicked = inbox.has_failed();
+    if watchdog.join().is_err() {
+        tracing::error!("the watchdog thread panicked");
+    }
+    summary.received = received;
+    summary.malformed.extend(malformed);
+    summary.ignored_inactive = inbox.ignored.load(Ordering::Relaxed);
+    (summary.rss_mb, summary.peak_rss_mb) = memory_mb();
+    // Let the stop reach reliable readers before the writers go.
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    spinning.stop(&node).await;
+    drop((subs, services));
+    drop(node);
+    Ok(summary)
+}
+
+/// Navigators with `model`, timed from `clock`, cancelled by `cancel`.
+fn navigators(model: CapabilityModel, clock: Instant, cancel: Arc<AtomicBool>) -> Rebuild {
+    Box::new(move |params| {
+        let cancel = Arc::clone(&cancel);
+        Ok(Navigator::new(params, model.clone())?
+            .with_timer(move || clock.elapsed().as_nanos() as u64)
+            .with_cancel(cancel))
+    })
+}
+
+fn log_start(node: &ros2_client::Node, domain: Domain, t: &Topics) {
     tracing::info!(
         "node {} on domain {}{}: {} -> {}, {}",
         node.fully_qualified_name(),
@@ -208,33 +287,6 @@ pub async fn run(
         t.path,
         t.gait_plan
     );
-
-    let mut worker = Worker::new(nav, outputs, &topics, &params.frames.odom);
-    worker.fault = fault;
-    let (worker, watchdog) = worker.spawn(&inbox, params.timeouts.plan_s, clock)?;
-
-    let (received, malformed) = subs
-        .intake(&node, &ros_clock, t, &inbox, &reader_counts, tick, shutdown)
-        .await;
-    // Shutdown: the Navigator thread publishes a stop and ends.
-    let now = ros_clock.now();
-    inbox.stop(now);
-    let mut summary = worker
-        .join()
-        .map_err(|_| anyhow::anyhow!("the navigator thread panicked"))?;
-    summary.panicked = inbox.has_failed();
-    if watchdog.join().is_err() {
-        tracing::error!("the watchdog thread panicked");
-    }
-    summary.received = received;
-    summary.malformed = malformed;
-    (summary.rss_mb, summary.peak_rss_mb) = memory_mb();
-    // Let the stop reach reliable readers before the writers go.
-    tokio::time::sleep(Duration::from_millis(200)).await;
-    spinning.stop(&node).await;
-    drop(subs);
-    drop(node);
-    Ok(summary)
 }
 
 /// The node's options: every parameter declared, and checked on set by the

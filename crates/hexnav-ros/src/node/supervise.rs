@@ -61,6 +61,9 @@ pub(super) fn unix_ns() -> u128 {
 pub(super) struct Sink {
     pub(super) out: Outputs,
     pub(super) summary: NodeSummary,
+    /// Outputs on (the lifecycle state is active): off, the Navigator's
+    /// outputs are dropped (a fault's stop still goes out).
+    pub(super) active: bool,
 }
 
 /// Locks `m` even if a panic poisoned it (the outputs stay usable for a
@@ -72,6 +75,13 @@ pub(super) fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 impl Sink {
     /// Publishes a stop and a FAULT status saying `reason`, stamped `now`.
     pub(super) fn fault_stop(&mut self, now: u64, frame: &str, reason: &str) {
+        self.stop(now, frame, NavigatorStatus::FAULT, reason);
+        self.summary.faults.push(reason.to_string());
+    }
+
+    /// Publishes a stop (empty GaitPlan and Path, a zero Twist when
+    /// `cmd_vel` is on) and a status in `state` saying `reason`.
+    pub(super) fn stop(&mut self, now: u64, frame: &str, state: u8, reason: &str) {
         let header = Header {
             stamp: Time::from_nanos(now),
             frame_id: frame.to_string(),
@@ -98,14 +108,13 @@ impl Sink {
             s,
             NavigatorStatus {
                 header,
-                state: NavigatorStatus::FAULT,
+                state,
                 reason: reason.to_string(),
                 distance_to_goal_m: f32::NAN,
                 ..NavigatorStatus::default()
             },
         );
-        s.final_state = NavigatorStatus::state_name(NavigatorStatus::FAULT).to_string();
-        s.faults.push(reason.to_string());
+        s.final_state = NavigatorStatus::state_name(state).to_string();
     }
 }
 

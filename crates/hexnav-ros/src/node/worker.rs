@@ -19,7 +19,18 @@ pub(super) struct Worker {
     pub(super) watch: Arc<Watch>,
     /// The node's ROS time, kept by the intake [ns].
     pub(super) clock: Arc<AtomicU64>,
+    /// A fresh Navigator (lifecycle configure and cleanup).
+    pub(super) rebuild: Option<Rebuild>,
+    /// `/tf_static` as received, handed to a rebuilt Navigator (its
+    /// publishers send it once).
+    pub(super) statics: Vec<TFMessage>,
 }
+
+/// Makes a Navigator from parameters.
+pub(super) type Rebuild = Box<dyn Fn(Params) -> Result<Navigator, hexnav_core::CoreError> + Send>;
+
+/// The most `/tf_static` messages kept for a rebuilt Navigator.
+const MAX_STATICS: usize = 1000;
 
 pub(super) const MAX_LATENCY_SAMPLES: usize = 1 << 20;
 
@@ -33,13 +44,19 @@ impl Worker {
         };
         Self {
             nav,
-            sink: Arc::new(Mutex::new(Sink { out, summary })),
+            sink: Arc::new(Mutex::new(Sink {
+                out,
+                summary,
+                active: false,
+            })),
             latencies: Vec::new(),
             unplanned_cloud: None,
             frame: frame.to_string(),
             fault: None,
             watch: Arc::new(Watch::default()),
             clock: Arc::new(AtomicU64::new(0)),
+            rebuild: None,
+            statics: Vec::new(),
         }
     }
 
@@ -83,11 +100,23 @@ impl Worker {
         let mut sink = lock(&self.sink);
         // A batch the watchdog stopped publishes no plan after the stop.
         let tripped = self.watch.tripped();
-        let Sink { out: o, summary: s } = &mut *sink;
-        o.flush(s);
+        let Sink {
+            out: o,
+            summary: s,
+            active,
+        } = &mut *sink;
+        let active = *active;
+        if active {
+            o.flush(s);
+        }
         for output in outputs {
             match output {
                 Output::Path(_) | Output::GaitPlan(_) if tripped => {}
+                Output::Path(_)
+                | Output::GaitPlan(_)
+                | Output::HeightMap(_)
+                | Output::Status(_)
+                    if !active => {}
                 Output::Path(m) => {
                     planned = true;
                     o.path.send(s, m);
@@ -155,6 +184,33 @@ impl Worker {
         }
     }
 
+    /// A lifecycle transition's work on the Navigator.
+    fn command(&mut self, c: Command) {
+        let now = self.clock.load(Ordering::Relaxed);
+        match c {
+            Command::Forget => {
+                let outputs = self.nav.shutdown(now, "deactivated");
+                self.emit(outputs);
+            }
+            Command::Rebuild => {
+                let Some(rebuild) = &self.rebuild else { return };
+                match rebuild(self.nav.params().clone()) {
+                    Ok(nav) => {
+                        self.nav = nav;
+                        for m in &self.statics {
+                            let input = Input::Transforms {
+                                msg: m,
+                                is_static: true,
+                            };
+                            self.nav.handle(now, input);
+                        }
+                    }
+                    Err(e) => tracing::error!("lifecycle: the Navigator not rebuilt: {e}"),
+                }
+            }
+        }
+    }
+
     /// Hands the cloud (if any) to the Navigator; its arrival time [ns]
     /// (0 without one).
     fn fuse(&mut self, cloud: Option<(u64, Instant, PointCloud2)>) -> u64 {
@@ -180,6 +236,9 @@ impl Worker {
                 Err(e) => tracing::warn!("parameters not applied: {e}"),
             }
         }
+        for c in work.commands {
+            self.command(c);
+        }
         self.inject();
         // In arrival order: the queued inputs, the newest cloud among them
         // where it came, then the tick (never before what it follows).
@@ -194,13 +253,18 @@ impl Worker {
             let outputs = match &q {
                 Queued::Odometry(m) => self.nav.handle(now, Input::Odometry(m)),
                 Queued::Goal(m) => self.nav.handle(now, Input::Goal(m)),
-                Queued::Transforms(m, is_static) => self.nav.handle(
-                    now,
-                    Input::Transforms {
-                        msg: m,
-                        is_static: *is_static,
-                    },
-                ),
+                Queued::Transforms(m, is_static) => {
+                    if *is_static && self.statics.len() < MAX_STATICS {
+                        self.statics.push(m.clone());
+                    }
+                    self.nav.handle(
+                        now,
+                        Input::Transforms {
+                            msg: m,
+                            is_static: *is_static,
+                        },
+                    )
+                }
             };
             self.emit_timed(outputs, before);
         }
