@@ -1,7 +1,7 @@
 //! The Navigator's own reactions to faulty inputs, sans IO (the same
 //! faults over DDS are `ros_faults.rs`): duplicate and stale clouds, a
 //! cloud with no transform to the base, a jump of odometry or of the
-//! clock, a goal older than the goal in hand.
+//! clock.
 
 use std::path::PathBuf;
 
@@ -164,27 +164,4 @@ fn the_clock_going_back_drops_poses_transforms_and_map() {
     assert!(!skipped(&out, SkipKind::OdometryStampBackwards), "{out:?}");
     assert!(nav.current_plan().is_some());
     let _ = rec;
-}
-
-#[test]
-fn a_goal_older_than_the_goal_in_hand_is_rejected_with_a_status() {
-    let (mut nav, rec) = planning(Params::default());
-    let goal = rec
-        .iter()
-        .find_map(|(_, _, m)| match m {
-            DemoMessage::Goal(g) => Some(g.clone()),
-            _ => None,
-        })
-        .unwrap();
-    let mut older = goal.clone();
-    older.header.stamp = Time::from_nanos(goal.header.stamp.to_nanos() - S / 10);
-    older.pose.position.x += 1.0;
-    let out = nav.handle(2 * S, Input::Goal(&older));
-    assert!(skipped(&out, SkipKind::BadGoal), "{out:?}");
-    let s = status(&out).unwrap();
-    assert!(s.reason.contains("goal rejected"), "{}", s.reason);
-    assert!(
-        (s.goal.x - goal.pose.position.x).abs() < 1e-9,
-        "the goal in hand stays"
-    );
 }

@@ -1385,6 +1385,8 @@ const LAUNCH_ARGUMENTS: &[&str] = &[
     "use_sim_time",
     "rviz",
     "hexnav_bin",
+    "autostart",
+    "respawn",
 ];
 
 fn lint_launch(text: &str) -> Vec<String> {
@@ -2177,8 +2179,8 @@ fn launch_rules_catch_a_launch_file_that_does_not_run_hexnav() {
             "'--params-file'",
         ),
         (
-            "hexnav_bin, 'run', '--ros-args'",
-            "hexnav_bin, '--ros-args'",
+            "hexnav_bin, 'run', '--autostart'",
+            "hexnav_bin, '--autostart'",
             "'run'",
         ),
         ("ExecuteProcess(\n", "Node(\n", "ExecuteProcess("),

@@ -27,7 +27,7 @@ publishes is recorded with its time. Faults:
 - ``burst``: for 3 s clouds (and odometry) at 100 Hz.
 - ``huge-cloud``: one cloud of 2,000,000 points (x, y, z as int8: 6 MB),
   from a second participant about 1 s in.
-- ``goal-flood``: goals at 100 Hz for 2 s around a circle, the last at B.
+- ``goal-flood``: goals at 100 Hz for 2 s along y = -2, the last at B.
 - ``bad-goal-frame``: a goal at B in frame ``map``, which has no transform.
 - ``bad-poses``: odometry with NaN, then at x = -1e300; goals with NaN and at
   x = 1e300.
@@ -477,8 +477,9 @@ class Peer:
         steps = []
         n = 200
         for i in range(n):
-            angle = 2 * math.pi * (i + 1) / n  # the last at angle 2 pi ... shifted to B below
-            x, y = 2 * math.cos(angle + math.pi / 2), 2 * math.sin(angle + math.pi / 2)
+            # Along y = -2 from x = 2 to x = -2, every one 4 m or more from
+            # B; the last is B itself.
+            x, y = (2 - 4 * i / (n - 2), -2.0) if i < n - 1 else GOAL_B
             steps.append((0.5 + i * 0.01, lambda x=x, y=y: self.send_goal(x, y)))
         steps.append((0.5, lambda: self.note(f"{n} goals at 100 Hz, the last at B")))
         steps.append((0.5 + n * 0.01, lambda: self.note("flood ends")))

@@ -18,6 +18,11 @@ Launch arguments:
                 (the repository's params/hexnav.yaml: every default)
   use_sim_time  stamp with /clock (bag playback, simulators), default false
   hexnav_bin    the hexnav executable, default `hexnav` (on PATH)
+  autostart     configure and activate the managed node at start, default
+                true; false leaves it unconfigured for a lifecycle manager
+                (`ros2 lifecycle set /hexnav configure`, then `activate`)
+  respawn       start hexnav again if it exits (a planner panic exits 1
+                after publishing a stop), default false
   rviz          also start RViz2 with <share>/config/hexnav.rviz, default false
   rviz_config   the RViz2 configuration, default <share>/config/hexnav.rviz
   foxglove      also start foxglove_bridge (ws://localhost:8765) for
@@ -42,6 +47,8 @@ def generate_launch_description():
     params_file = LaunchConfiguration('params_file')
     use_sim_time = LaunchConfiguration('use_sim_time')
     hexnav_bin = LaunchConfiguration('hexnav_bin')
+    autostart = LaunchConfiguration('autostart')
+    respawn = LaunchConfiguration('respawn')
 
     arguments = [
         DeclareLaunchArgument(
@@ -58,6 +65,12 @@ def generate_launch_description():
             'hexnav_bin', default_value='hexnav',
             description='The hexnav executable (a path, or a name on PATH)'),
         DeclareLaunchArgument(
+            'autostart', default_value='true', choices=['true', 'false'],
+            description='Configure and activate hexnav at start (false: wait for a lifecycle manager)'),
+        DeclareLaunchArgument(
+            'respawn', default_value='false', choices=['true', 'false'],
+            description='Start hexnav again when it exits'),
+        DeclareLaunchArgument(
             'rviz', default_value='false', choices=['true', 'false'],
             description='Also start RViz2 with the hexnav view'),
         DeclareLaunchArgument(
@@ -72,7 +85,7 @@ def generate_launch_description():
     # the DDS graph and prints its summary.
     hexnav = ExecuteProcess(
         cmd=[
-            hexnav_bin, 'run', '--ros-args',
+            hexnav_bin, 'run', '--autostart', autostart, '--ros-args',
             '-r', ['__ns:=', namespace],
             '--params-file', params_file,
             '-p', ['use_sim_time:=', use_sim_time],
@@ -80,6 +93,7 @@ def generate_launch_description():
         name='hexnav',
         output='screen',
         sigterm_timeout='5',
+        respawn=respawn,
     )
 
     # The RViz2 view names its topics relative (points, hexnav/path, ...), so

@@ -82,7 +82,6 @@ impl Navigator {
         self.forget_frame();
         self.tree.clear_dynamic();
         self.last_odom_ns = None;
-        self.goal_stamp_ns = None;
         self.counters.resets += 1;
         let reason = format!(
             "the clock jumped back {:.2} s: pose history, transforms, height map and plan \
@@ -127,15 +126,6 @@ impl Navigator {
             let reason = format!("no transform from goal frame '{frame}' to '{odom_frame}'");
             return self.reject_goal(now_ns, reason, out);
         };
-        let stamp = stamp_or(&msg.header.stamp, now_ns);
-        if self.goal_stamp_ns.is_some_and(|last| stamp < last) {
-            let reason = format!(
-                "stamp {:.3} s is older than the goal in hand's (delivered out of order)",
-                stamp as f64 / 1e9
-            );
-            return self.reject_goal(now_ns, reason, out);
-        }
-        self.goal_stamp_ns = Some(stamp);
         let p = (odom_from_frame * pose).translation.vector;
         self.goal = Some(Goal {
             x: p.x,
@@ -156,28 +146,29 @@ impl Navigator {
         out.push(Output::Status(status));
     }
 
-    pub(super) fn on_cloud(&mut self, now_ns: u64, msg: &PointCloud2, out: &mut Vec<Output>) {
-        // Above the cap first: whatever its stamp, it is counted as what
-        // it is.
+    /// The cloud's stamp, or why it is skipped before decoding: above the
+    /// point cap (first: whatever its stamp, it is counted as what it is),
+    /// older than the newest fused, a duplicate of it, or too old.
+    fn admit_cloud(&self, now_ns: u64, msg: &PointCloud2) -> Result<u64, (SkipKind, String)> {
+        let skip = |kind, reason| (kind, reason);
         let points = u64::from(msg.width) * u64::from(msg.height);
         let cap = self.params.filters.max_cloud_points;
         if points > cap {
-            out.push(Output::Skipped {
-                kind: SkipKind::CloudTooLarge,
-                reason: format!("{points} points, above filters.max_cloud_points {cap}"),
-            });
-            return;
+            let reason = format!("{points} points, above filters.max_cloud_points {cap}");
+            return Err(skip(SkipKind::CloudTooLarge, reason));
         }
         let stamp = stamp_or(&msg.header.stamp, now_ns);
         match self.last_cloud_stamp_ns {
             Some(last) if stamp < last => {
-                return out.push(backwards(SkipKind::CloudStampBackwards, stamp, "cloud"));
+                let reason = format!(
+                    "stamp {:.3} s is older than the previous cloud",
+                    stamp as f64 / 1e9
+                );
+                return Err(skip(SkipKind::CloudStampBackwards, reason));
             }
             Some(last) if stamp == last => {
-                return out.push(Output::Skipped {
-                    kind: SkipKind::DuplicateCloud,
-                    reason: format!("stamp {:.3} s was fused already", stamp as f64 / 1e9),
-                });
+                let reason = format!("stamp {:.3} s was fused already", stamp as f64 / 1e9);
+                return Err(skip(SkipKind::DuplicateCloud, reason));
             }
             _ => {}
         }
@@ -190,13 +181,39 @@ impl Navigator {
             } else {
                 ""
             };
-            return out.push(Output::Skipped {
-                kind: SkipKind::StaleCloud,
-                reason: format!(
-                    "stamped {age_s:.2} s ago, above timeouts.cloud_age_s {limit_s} s{hint}"
-                ),
-            });
+            let reason =
+                format!("stamped {age_s:.2} s ago, above timeouts.cloud_age_s {limit_s} s{hint}");
+            return Err(skip(SkipKind::StaleCloud, reason));
         }
+        Ok(stamp)
+    }
+
+    /// `base_from_lidar` for a cloud in `lidar_frame`: from the transforms,
+    /// or the parameters when `lidar.from_params`; else a skip.
+    fn base_from_lidar(&self, lidar_frame: &str) -> Result<Isometry3<f64>, (SkipKind, String)> {
+        let lidar_frame = lidar_frame.trim_start_matches('/');
+        let base_frame = self.params.frames.base.trim_start_matches('/');
+        if lidar_frame == base_frame {
+            return Ok(Isometry3::identity());
+        }
+        match self.tree.lookup(base_frame, lidar_frame) {
+            Some(t) => Ok(t),
+            None if self.params.lidar.from_params => Ok(self.base_from_lidar_default),
+            None => Err((
+                SkipKind::NoTransformForCloud,
+                format!(
+                    "no transform from '{lidar_frame}' to '{base_frame}' on /tf or /tf_static \
+                     (set lidar.from_params: true to use lidar.xyz_m and lidar.rpy_rad)"
+                ),
+            )),
+        }
+    }
+
+    pub(super) fn on_cloud(&mut self, now_ns: u64, msg: &PointCloud2, out: &mut Vec<Output>) {
+        let stamp = match self.admit_cloud(now_ns, msg) {
+            Ok(stamp) => stamp,
+            Err((kind, reason)) => return out.push(Output::Skipped { kind, reason }),
+        };
         let decoder = match CloudLayout::of(msg).decoder() {
             Ok(d) => d,
             Err(e) => {
@@ -218,25 +235,9 @@ impl Navigator {
                 return;
             }
         };
-        let lidar_frame = msg.header.frame_id.trim_start_matches('/');
-        let base_frame = self.params.frames.base.trim_start_matches('/');
-        let base_from_lidar = if lidar_frame == base_frame {
-            Isometry3::identity()
-        } else {
-            match self.tree.lookup(base_frame, lidar_frame) {
-                Some(t) => t,
-                None if self.params.lidar.from_params => self.base_from_lidar_default,
-                None => {
-                    return out.push(Output::Skipped {
-                        kind: SkipKind::NoTransformForCloud,
-                        reason: format!(
-                            "no transform from '{lidar_frame}' to '{base_frame}' on /tf or \
-                             /tf_static (set lidar.from_params: true to use lidar.xyz_m and \
-                             lidar.rpy_rad)"
-                        ),
-                    });
-                }
-            }
+        let base_from_lidar = match self.base_from_lidar(&msg.header.frame_id) {
+            Ok(t) => t,
+            Err((kind, reason)) => return out.push(Output::Skipped { kind, reason }),
         };
         let Some(grid) = self.grid.as_mut() else {
             return; // unreachable: odometry exists, so the grid does

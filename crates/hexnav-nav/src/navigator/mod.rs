@@ -213,8 +213,6 @@ pub struct Navigator {
     tree: TransformTree,
     base_from_lidar_default: Isometry3<f64>,
     goal: Option<Goal>,
-    /// The stamp of the goal in hand [ns]: an older goal is refused.
-    goal_stamp_ns: Option<u64>,
     goal_changed: bool,
     cache: PatchCache,
     plan: Option<CurrentPlan>,
@@ -334,7 +332,6 @@ impl Navigator {
             odom: PoseHistory::new(keep),
             tree: TransformTree::new(),
             goal: None,
-            goal_stamp_ns: None,
             goal_changed: false,
             cache: PatchCache::new(),
             plan: None,
@@ -573,7 +570,6 @@ impl Navigator {
     pub fn shutdown(&mut self, now_ns: u64, reason: &str) -> Vec<Output> {
         let mut out = Vec::new();
         self.goal = None;
-        self.goal_stamp_ns = None;
         self.plan = None;
         self.stop(now_ns, StatusMsg::IDLE, reason.to_string(), &mut out);
         out

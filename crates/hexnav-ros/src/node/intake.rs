@@ -13,6 +13,8 @@ pub(super) struct Subscriptions {
     /// `/clock` (`rosgraph_msgs/Clock`, as ROS 2 publishes it) with
     /// `use_sim_time`.
     clock: Option<ros2_client::Subscription<Clock>>,
+    /// The node's ROS time.
+    pub(super) ros_clock: RosClock,
 }
 
 /// The node's ROS time: the system clock, or the newest `/clock` message
@@ -44,6 +46,29 @@ impl RosClock {
     }
 }
 
+/// A tick: the output reader counts and the inbox's clock refreshed, a
+/// tick for the Navigator; false once the Navigator's thread has failed.
+fn on_tick(
+    node: &ros2_client::Node,
+    clock: &RosClock,
+    inbox: &Inbox,
+    reader_counts: &[(String, Arc<AtomicUsize>)],
+) -> bool {
+    if inbox.has_failed() {
+        tracing::error!("the Navigator's thread failed: the node stops");
+        return false;
+    }
+    for (topic, count) in reader_counts {
+        count.store(node.subscription_count(topic), Ordering::Relaxed);
+    }
+    let now = clock.now();
+    inbox.ros_now.store(now, Ordering::Relaxed);
+    if now > 0 {
+        inbox.with(|s| s.tick = Some(now));
+    }
+    true
+}
+
 /// Messages received per topic, and those that did not decode.
 type IntakeCounts = (BTreeMap<String, u64>, BTreeMap<String, SkipEntry>);
 
@@ -52,10 +77,11 @@ impl Subscriptions {
     pub(super) fn open(
         node: &mut ros2_client::Node,
         t: &Topics,
-        clock: &RosClock,
+        use_sim_time: bool,
     ) -> anyhow::Result<Self> {
-        let sim = clock.sim.is_some();
+        let sim = use_sim_time;
         Ok(Self {
+            ros_clock: RosClock::new(use_sim_time),
             clock: if sim {
                 Some(dds::subscription(node, "/clock", &dds::best_effort(1))?)
             } else {
@@ -75,13 +101,13 @@ impl Subscriptions {
     pub(super) async fn intake(
         &self,
         node: &ros2_client::Node,
-        clock: &RosClock,
         t: &Topics,
         inbox: &Inbox,
         reader_counts: &[(String, Arc<AtomicUsize>)],
         tick: Duration,
         shutdown: impl std::future::Future<Output = ()>,
     ) -> IntakeCounts {
+        let clock = &self.ros_clock;
         let mut received: BTreeMap<String, u64> = BTreeMap::new();
         let mut malformed: BTreeMap<String, SkipEntry> = BTreeMap::new();
         let points = self.points.async_stream();
@@ -116,17 +142,8 @@ impl Subscriptions {
                     continue;
                 }
                 _ = ticks.tick() => {
-                    if inbox.has_failed() {
-                        tracing::error!("the Navigator's thread failed: the node stops");
+                    if !on_tick(node, clock, inbox, reader_counts) {
                         break;
-                    }
-                    for (topic, count) in reader_counts {
-                        count.store(node.subscription_count(topic), Ordering::Relaxed);
-                    }
-                    let now = clock.now();
-                    inbox.ros_now.store(now, Ordering::Relaxed);
-                    if now > 0 {
-                        inbox.with(|s| s.tick = Some(now));
                     }
                     continue;
                 }

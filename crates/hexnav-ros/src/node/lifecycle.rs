@@ -92,6 +92,16 @@ pub(super) struct Managed {
 }
 
 impl Managed {
+    /// Unconfigured, acting on `inbox` and `sink`.
+    pub(super) fn new(inbox: &Arc<Inbox>, sink: &Arc<Mutex<Sink>>, frame: &str) -> Self {
+        Self {
+            machine: Machine::default(),
+            inbox: Arc::clone(inbox),
+            sink: Arc::clone(sink),
+            frame: frame.to_string(),
+        }
+    }
+
     /// Asks for transition `id` (as `~/change_state` would); true if made.
     pub(super) fn change(
         &mut self,

@@ -49,7 +49,7 @@ mod supervise;
 mod worker;
 
 use inbox::*;
-use intake::{RosClock, Subscriptions};
+use intake::Subscriptions;
 pub use outputs::*;
 pub use supervise::Fault;
 use worker::*;
@@ -202,8 +202,7 @@ pub async fn run(
     let spinning = dds::Spinning::start(&mut node)?;
 
     let t = &topics;
-    let ros_clock = RosClock::new(use_sim_time);
-    let subs = Subscriptions::open(&mut node, t, &ros_clock)?;
+    let subs = Subscriptions::open(&mut node, t, use_sim_time)?;
     let outputs = Outputs::open(&mut node, t, params.gaits.cycle_s)?;
     let services = lifecycle::Services::open(&mut node)?;
     let reader_counts = outputs.reader_counts();
@@ -212,12 +211,7 @@ pub async fn run(
     let mut worker = Worker::new(nav, outputs, &topics, &params.frames.odom);
     worker.fault = fault;
     worker.rebuild = Some(rebuild);
-    let mut managed = lifecycle::Managed {
-        machine: crate::lifecycle::Machine::default(),
-        inbox: Arc::clone(&inbox),
-        sink: Arc::clone(&worker.sink),
-        frame: params.frames.odom.clone(),
-    };
+    let mut managed = lifecycle::Managed::new(&inbox, &worker.sink, &params.frames.odom);
     let (worker, watchdog) = worker.spawn(&inbox, params.timeouts.plan_s, clock)?;
     if autostart {
         managed.autostart(&services);
@@ -235,7 +229,7 @@ pub async fn run(
     };
     let intake = async {
         let counts = subs
-            .intake(&node, &ros_clock, t, &inbox, &reader_counts, tick, stop)
+            .intake(&node, t, &inbox, &reader_counts, tick, stop)
             .await;
         done.notify_one();
         counts
@@ -243,7 +237,25 @@ pub async fn run(
     let ((received, malformed), ()) =
         tokio::join!(intake, managed.serve(&services, &finalized, &done));
     // Shutdown: the Navigator thread publishes a stop and ends.
-    inbox.stop(ros_clock.now());
+    inbox.stop(subs.ros_clock.now());
+    let summary = summarise(worker, watchdog, &inbox, received, malformed)?;
+    // Let the stop reach reliable readers before the writers go.
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    spinning.stop(&node).await;
+    drop((subs, services));
+    drop(node);
+    Ok(summary)
+}
+
+/// The Navigator's thread's summary, once it and the watchdog have ended,
+/// with what the intake counted.
+fn summarise(
+    worker: std::thread::JoinHandle<NodeSummary>,
+    watchdog: std::thread::JoinHandle<()>,
+    inbox: &Inbox,
+    received: BTreeMap<String, u64>,
+    malformed: BTreeMap<String, SkipEntry>,
+) -> anyhow::Result<NodeSummary> {
     let mut summary = worker
         .join()
         .map_err(|_| anyhow::anyhow!("the navigator thread panicked"))?;
@@ -255,11 +267,6 @@ pub async fn run(
     summary.malformed.extend(malformed);
     summary.ignored_inactive = inbox.ignored.load(Ordering::Relaxed);
     (summary.rss_mb, summary.peak_rss_mb) = memory_mb();
-    // Let the stop reach reliable readers before the writers go.
-    tokio::time::sleep(Duration::from_millis(200)).await;
-    spinning.stop(&node).await;
-    drop((subs, services));
-    drop(node);
     Ok(summary)
 }
 
