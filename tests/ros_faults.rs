@@ -423,7 +423,8 @@ fn a_two_million_point_cloud_is_skipped_and_counted() {
     s.report("skipped; plan to a new goal", ms);
 }
 
-/// 200 goals at 100 Hz: each new goal gives up the plan in flight, and the
+/// 200 goals at 100 Hz: each new goal gives up the plan in flight, only
+/// the last goal of each batch is planned (the others counted), and the
 /// last goal is planned within a second of the flood's end; no plan for an
 /// older goal comes after it.
 #[test]
@@ -440,6 +441,7 @@ fn a_flood_of_goals_ends_in_a_plan_to_the_last_one() {
         assert!(near(xy(&e["last"]), GOAL_B), "{e}\n{}", s.context);
     }
     assert!(s.summary["received"]["/goal_pose"].as_u64().unwrap_or(0) >= 100);
+    assert!(s.count("goals_superseded") > 0, "{}", s.context);
     s.report("plan to the last goal", (plan - end).max(0.0) * 1e3);
 }
 

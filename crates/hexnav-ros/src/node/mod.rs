@@ -92,6 +92,8 @@ pub struct NodeSummary {
     pub malformed: BTreeMap<String, SkipEntry>,
     /// Clouds replaced by a newer one before the Navigator took them.
     pub clouds_superseded: u64,
+    /// Goals not planned because a newer one came in the same batch.
+    pub goals_superseded: u64,
     /// Odometry, goal and transform messages dropped (oldest first) because
     /// 10,000 were waiting for the Navigator's thread.
     pub inputs_overflowed: u64,

@@ -244,7 +244,14 @@ impl Worker {
         // where it came, then the tick (never before what it follows).
         let mut cloud = work.cloud;
         let mut latest = 0;
-        for (now, q) in work.queue {
+        // Only the batch's last goal is planned: the ones before it are
+        // moot (as a cloud is by a newer one), and counted.
+        let last_goal = work.queue.iter().rposition(|q| matches!(q.1, Queued::Goal(_)));
+        for (i, (now, q)) in work.queue.into_iter().enumerate() {
+            if matches!(q, Queued::Goal(_)) && last_goal.is_some_and(|last| i < last) {
+                lock(&self.sink).summary.goals_superseded += 1;
+                continue;
+            }
             if cloud.as_ref().is_some_and(|c| c.0 <= now) {
                 latest = latest.max(self.fuse(cloud.take()));
             }
