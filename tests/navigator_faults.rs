@@ -93,10 +93,13 @@ fn a_duplicate_cloud_and_one_older_than_the_age_limit_are_skipped() {
     for (age_s, skip) in [(1.0, true), (0.0, false)] {
         let mut params = Params::default();
         params.timeouts.cloud_age_s = age_s;
+        params.timeouts.odom_s = 2.0; // the pose at 1.6 s is still held
         let (mut nav, _) = planning(params);
+        let fused = nav.counters().clouds;
         let late = demo::cloud(Time::from_nanos(16 * S / 10), 0.2);
         let out = nav.handle(3 * S, Input::Cloud(&late));
         assert_eq!(skipped(&out, SkipKind::StaleCloud), skip, "{out:?}");
+        assert_eq!(nav.counters().clouds, fused + usize::from(!skip), "{out:?}");
     }
 }
 
@@ -140,6 +143,19 @@ fn an_odometry_jump_drops_the_map_and_stops_until_a_cloud_comes() {
     let out = nav.handle(2 * S + S / 10, Input::Odometry(&odom));
     assert!(!stops(&out));
     assert_eq!(nav.counters().resets, 1);
+    // An old message far away is a stamp gone backwards, not a jump.
+    let mut stale = odom.clone();
+    stale.header.stamp = Time::from_nanos(S);
+    stale.pose.pose.position.x -= 5.0;
+    let out = nav.handle(2 * S + S / 5, Input::Odometry(&stale));
+    assert!(skipped(&out, SkipKind::OdometryStampBackwards), "{out:?}");
+    assert_eq!(nav.counters().resets, 1);
+    // A cloud (from the robot's new place) plans again.
+    let cloud = demo::cloud(Time::from_nanos(2 * S + S / 10), 0.1);
+    let fused = nav.counters().clouds;
+    nav.handle(2 * S + S / 5, Input::Cloud(&cloud));
+    assert_eq!(nav.counters().clouds, fused + 1);
+    assert!(nav.current_plan().is_some() || nav.state() == NavigatorStatus::NO_PATH);
 }
 
 #[test]
@@ -148,7 +164,7 @@ fn the_clock_going_back_drops_poses_transforms_and_map() {
     // Back less than the staleness limits (0.5 s): nothing happens.
     let out = nav.handle(S + S / 4, Input::Tick);
     assert!(!stops(&out) && nav.counters().resets == 0, "{out:?}");
-    // Back 10 s (a bag played again from its start).
+    // Back 1 s, more than the limits (a bag played again from its start).
     let out = nav.handle(S / 2, Input::Tick);
     assert!(stops(&out), "{out:?}");
     assert!(status(&out).unwrap().reason.contains("clock jumped back"));

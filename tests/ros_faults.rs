@@ -219,7 +219,8 @@ fn dropped_clouds_and_odometry_lose_no_cloud_and_the_node_replans() {
 }
 
 /// Clouds and odometry 150-250 ms late (jitter reorders them): within
-/// `timeouts.cloud_age_s` the node plans on as before.
+/// `timeouts.cloud_age_s` the node plans on as before, and a cloud that
+/// comes before its odometry is not lost.
 #[test]
 fn delayed_inputs_within_the_age_limit_are_planned_on() {
     let Some(s) = scenario("102", "delay", &[]) else {
@@ -227,6 +228,13 @@ fn delayed_inputs_within_the_age_limit_are_planned_on() {
     };
     s.never_stopped();
     assert_eq!(s.skipped("cloud too old"), 0, "{}", s.context);
+    // A cloud the jitter brings before its odometry takes the newest pose.
+    assert_eq!(
+        s.skipped("no odometry at the cloud's stamp"),
+        0,
+        "{}",
+        s.context
+    );
     let ms = s.replans_to_b(2.0);
     s.report("plan to a new goal", ms);
 }
@@ -377,6 +385,11 @@ fn the_clock_jumping_back_stops_the_robot_and_the_node_plans_again() {
         stop - at <= 0.5,
         "stopped {:.2} s after the jump",
         stop - at
+    );
+    assert!(
+        s.stops_from(at).first().is_some_and(|&g| g - at <= 0.5),
+        "no empty gait plan after the jump\n{}",
+        s.context
     );
     assert!(s.count("resets") >= 1, "{}", s.context);
     s.replans_to_b(2.5);

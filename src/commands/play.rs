@@ -17,9 +17,10 @@ use super::{emit, CliError};
 /// bag's offered_qos_profiles; clouds best effort, /tf_static latched when
 /// the bag does not say), in log-time order, paced by the log times.
 /// Types hexnav has no wire struct for are counted and skipped. Feed a
-/// `hexnav run` with it: `hexnav play bags/wall_step` in one terminal,
-/// `hexnav run` in another. ROS_DOMAIN_ID and ROS_LOCALHOST_ONLY are read
-/// as the node reads them.
+/// `hexnav run` with it: `hexnav play bags/wall_step --clock` in one
+/// terminal, `hexnav run --ros-args -p use_sim_time:=true` in another (on
+/// wall time the recording's stamps are too old to plan on). ROS_DOMAIN_ID
+/// and ROS_LOCALHOST_ONLY are read as the node reads them.
 #[derive(Debug, Args)]
 pub struct PlayArgs {
     /// The recording: a bag folder (metadata.yaml + .mcap) or a bare .mcap file.

@@ -217,9 +217,11 @@ def run(args) -> dict:
     t = robot.rel()
     out["deactivate"] = ask("deactivate")
     phase("deactivated", 1.5)
+    # A plan may have crossed the request: count from the first stop on.
     gaits = [e for e in robot.events if e["topic"] == "gait" and e["t"] >= t]
-    out["stop_on_deactivate"] = bool(gaits) and gaits[0]["n"] == 0
-    out["plans_after_deactivate"] = sum(1 for e in gaits if e["n"] > 0)
+    first_stop = next((i for i, e in enumerate(gaits) if e["n"] == 0), None)
+    out["stop_on_deactivate"] = first_stop is not None
+    out["plans_after_deactivate"] = 0 if first_stop is None else sum(1 for e in gaits[first_stop:] if e["n"] > 0)
     out["state_3"] = state()
     out["cleanup"] = ask("cleanup")
     out["state_4"] = state()

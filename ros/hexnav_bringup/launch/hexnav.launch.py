@@ -22,7 +22,8 @@ Launch arguments:
                 true; false leaves it unconfigured for a lifecycle manager
                 (`ros2 lifecycle set /hexnav configure`, then `activate`)
   respawn       start hexnav again if it exits (a planner panic exits 1
-                after publishing a stop), default false
+                after publishing a stop), default false; it restarts it
+                after a lifecycle shutdown (exit 0) too
   rviz          also start RViz2 with <share>/config/hexnav.rviz, default false
   rviz_config   the RViz2 configuration, default <share>/config/hexnav.rviz
   foxglove      also start foxglove_bridge (ws://localhost:8765) for

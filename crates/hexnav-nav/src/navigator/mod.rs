@@ -445,6 +445,15 @@ impl Navigator {
         self.state
     }
 
+    /// Takes a goal as [`Input::Goal`] does (checked; rejected with a
+    /// status if unusable) without planning toward it: a newer goal is
+    /// coming (the live node's batches plan only their last goal).
+    pub fn offer_goal(&mut self, now_ns: u64, goal: &PoseStamped) -> Vec<Output> {
+        let mut out = Vec::new();
+        self.on_goal(now_ns, goal, &mut out);
+        out
+    }
+
     /// Feeds one input received at `now_ns` (the caller's clock: bag log
     /// time, ROS time or sim time) and returns what to publish.
     pub fn handle(&mut self, now_ns: u64, input: Input<'_>) -> Vec<Output> {
@@ -565,12 +574,15 @@ impl Navigator {
     }
 
     /// Publishes an empty plan (stop) and a status.
-    /// The node is going away: a stop (empty gait plan and path) and an
-    /// idle status saying why, for the robot and the visualiser.
+    /// The node is going away (or pausing): a stop (empty gait plan and
+    /// path) and an idle status saying why, for the robot and the
+    /// visualiser. Goal, plan and pose history go (odometry that resumes
+    /// after a pause is not a jump).
     pub fn shutdown(&mut self, now_ns: u64, reason: &str) -> Vec<Output> {
         let mut out = Vec::new();
         self.goal = None;
         self.plan = None;
+        self.odom.clear();
         self.stop(now_ns, StatusMsg::IDLE, reason.to_string(), &mut out);
         out
     }

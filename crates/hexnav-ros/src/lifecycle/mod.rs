@@ -178,16 +178,40 @@ impl Machine {
 
     /// Every state of the machine (`~/get_available_states`).
     pub fn states() -> Vec<State> {
-        [0, 1, 2, 3, 4, 10, 11, 12, 13, 14, 15]
-            .into_iter()
-            .map(st)
-            .collect()
+        use state::*;
+        [
+            UNKNOWN,
+            UNCONFIGURED,
+            INACTIVE,
+            ACTIVE,
+            FINALIZED,
+            CONFIGURING,
+            CLEANINGUP,
+            SHUTTINGDOWN,
+            ACTIVATING,
+            DEACTIVATING,
+            ERRORPROCESSING,
+        ]
+        .into_iter()
+        .map(st)
+        .collect()
     }
 
-    /// Every user transition (`~/get_transition_graph`): start and
-    /// transition state.
+    /// Every transition (`~/get_transition_graph`): each user transition
+    /// into its transition state, and the `*_success` and `*_failure`
+    /// transitions out of it.
     pub fn graph() -> Vec<TransitionDescription> {
-        TRANSITIONS.iter().map(|t| describe(t, t.3)).collect()
+        let mut graph: Vec<TransitionDescription> = Vec::new();
+        for t in &TRANSITIONS {
+            let step = step_of(t);
+            let failed = failure(&step.events);
+            for d in [step.events[0].clone(), step.events[1].clone(), failed] {
+                if !graph.contains(&d) {
+                    graph.push(d);
+                }
+            }
+        }
+        graph
     }
 
     /// The transitions open from here (`~/get_available_transitions`).
@@ -221,33 +245,48 @@ impl Machine {
                 names.join(", ")
             )
         })?;
-        let success = TransitionDescription {
-            transition: Transition {
-                id: t.5,
-                label: format!("{}_success", t.1.rsplit('_').next().unwrap_or(t.1)),
-            },
-            start_state: st(t.3),
-            goal_state: st(t.4),
-        };
-        Ok(Step {
-            transition: t.0,
-            events: [describe(t, t.3), success],
-        })
+        Ok(step_of(t))
     }
 
     /// The step's work ran: with `ok`, the machine is in its goal state;
     /// otherwise it goes back where it was (rcl's `*_failure`). Returns the
     /// events to publish.
     pub fn finish(&mut self, step: &Step, ok: bool) -> Vec<TransitionDescription> {
-        let [begin, mut end] = step.events.clone();
-        if !ok {
-            end.transition.id += 1;
-            end.transition.label = end.transition.label.replace("_success", "_failure");
-            end.goal_state = begin.start_state.clone();
-        }
+        let [begin, success] = step.events.clone();
+        let end = if ok { success } else { failure(&step.events) };
         self.state = end.goal_state.id;
         vec![begin, end]
     }
+}
+
+/// The step of user transition `t`: into its transition state, and out of
+/// it on success.
+fn step_of(t: &(u8, &str, u8, u8, u8, u8)) -> Step {
+    let success = TransitionDescription {
+        transition: Transition {
+            id: t.5,
+            label: format!("{}_success", t.1.rsplit('_').next().unwrap_or(t.1)),
+        },
+        start_state: st(t.3),
+        goal_state: st(t.4),
+    };
+    Step {
+        transition: t.0,
+        events: [describe(t, t.3), success],
+    }
+}
+
+/// The `*_failure` transition of a step: back to where it began, except a
+/// failed shutdown, which still ends `finalized` (as rcl's does).
+fn failure(events: &[TransitionDescription; 2]) -> TransitionDescription {
+    let [begin, success] = events;
+    let mut end = success.clone();
+    end.transition.id += 1;
+    end.transition.label = end.transition.label.replace("_success", "_failure");
+    if begin.goal_state.id != state::SHUTTINGDOWN {
+        end.goal_state = begin.start_state.clone();
+    }
+    end
 }
 
 fn describe(t: &(u8, &str, u8, u8, u8, u8), goal: u8) -> TransitionDescription {
@@ -344,6 +383,16 @@ mod tests {
     #[test]
     fn every_state_and_the_graph_are_listed() {
         assert_eq!(Machine::states().len(), 11);
-        assert_eq!(Machine::graph().len(), 7);
+        let graph = Machine::graph();
+        assert_eq!(
+            graph.len(),
+            17,
+            "7 user transitions, 5 successes, 5 failures"
+        );
+        let shutdown_failure = graph
+            .iter()
+            .find(|t| t.transition.id == 51)
+            .expect("shutdown_failure");
+        assert_eq!(shutdown_failure.goal_state.id, state::FINALIZED);
     }
 }

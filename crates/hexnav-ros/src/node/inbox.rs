@@ -29,6 +29,9 @@ pub(super) struct InboxState {
     pub(super) commands: Vec<Command>,
     pub(super) queue: Vec<(u64, Queued)>,
     pub(super) cloud: Option<(u64, Instant, PointCloud2)>,
+    /// How many queued inputs came before the cloud (its place in arrival
+    /// order).
+    pub(super) cloud_at: usize,
     pub(super) tick: Option<u64>,
     pub(super) params: Option<Params>,
     pub(super) superseded: u64,
@@ -95,8 +98,21 @@ impl Inbox {
                 // stopping): the oldest input goes, counted.
                 s.queue.remove(0);
                 s.overflowed += 1;
+                s.cloud_at = s.cloud_at.saturating_sub(1);
             }
             s.queue.push((now, q))
+        });
+    }
+
+    /// Inputs waiting are dropped (transforms kept) and `Forget` queued
+    /// after them: nothing taken while active reaches the Navigator after
+    /// a deactivate.
+    pub(super) fn forget(&self) {
+        self.with(|s| {
+            s.queue.retain(|q| matches!(q.1, Queued::Transforms(..)));
+            s.cloud = None;
+            s.cloud_at = 0;
+            s.commands.push(Command::Forget);
         });
     }
 
@@ -119,6 +135,7 @@ impl Inbox {
             if s.cloud.replace((now, Instant::now(), cloud)).is_some() {
                 s.superseded += 1;
             }
+            s.cloud_at = s.queue.len();
         });
     }
 

@@ -94,6 +94,7 @@ pub(super) struct Managed {
 impl Managed {
     /// Unconfigured, acting on `inbox` and `sink`.
     pub(super) fn new(inbox: &Arc<Inbox>, sink: &Arc<Mutex<Sink>>, frame: &str) -> Self {
+        lock(sink).summary.lifecycle_state = Machine::default().state().label;
         Self {
             machine: Machine::default(),
             inbox: Arc::clone(inbox),
@@ -141,7 +142,10 @@ impl Managed {
         true
     }
 
-    /// The work of user transition `t` (none of it can fail).
+    /// The work of user transition `t`. None of it fails: a rebuild uses
+    /// parameters and weights checked at start (a `ros2 param set` cannot
+    /// change the weights or the gait table); were it to fail, the error is
+    /// logged and the Navigator in hand stays.
     fn work(&mut self, t: u8) {
         match t {
             transition::CONFIGURE | transition::CLEANUP => {
@@ -171,7 +175,7 @@ impl Managed {
             sink.active = false;
         }
         drop(sink);
-        self.inbox.with(|s| s.commands.push(Command::Forget));
+        self.inbox.forget();
     }
 
     /// Configures and activates (`--autostart`), with their events.

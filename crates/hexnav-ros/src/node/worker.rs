@@ -21,15 +21,15 @@ pub(super) struct Worker {
     pub(super) clock: Arc<AtomicU64>,
     /// A fresh Navigator (lifecycle configure and cleanup).
     pub(super) rebuild: Option<Rebuild>,
-    /// `/tf_static` as received, handed to a rebuilt Navigator (its
-    /// publishers send it once).
-    pub(super) statics: Vec<TFMessage>,
+    /// `/tf_static` as received, the newest per child frame, handed to a
+    /// rebuilt Navigator (its publishers send it once).
+    pub(super) statics: BTreeMap<String, hexnav_msgs::geometry_msgs::TransformStamped>,
 }
 
 /// Makes a Navigator from parameters.
 pub(super) type Rebuild = Box<dyn Fn(Params) -> Result<Navigator, hexnav_core::CoreError> + Send>;
 
-/// The most `/tf_static` messages kept for a rebuilt Navigator.
+/// The most `/tf_static` child frames kept for a rebuilt Navigator.
 const MAX_STATICS: usize = 1000;
 
 pub(super) const MAX_LATENCY_SAMPLES: usize = 1 << 20;
@@ -56,7 +56,7 @@ impl Worker {
             watch: Arc::new(Watch::default()),
             clock: Arc::new(AtomicU64::new(0)),
             rebuild: None,
-            statics: Vec::new(),
+            statics: BTreeMap::new(),
         }
     }
 
@@ -184,6 +184,16 @@ impl Worker {
         }
     }
 
+    /// Keeps `/tf_static`'s transforms for a rebuilt Navigator (at most
+    /// [`MAX_STATICS`] child frames).
+    fn keep_static(&mut self, m: &TFMessage) {
+        for t in &m.transforms {
+            if self.statics.len() < MAX_STATICS || self.statics.contains_key(&t.child_frame_id) {
+                self.statics.insert(t.child_frame_id.clone(), t.clone());
+            }
+        }
+    }
+
     /// A lifecycle transition's work on the Navigator.
     fn command(&mut self, c: Command) {
         let now = self.clock.load(Ordering::Relaxed);
@@ -197,13 +207,15 @@ impl Worker {
                 match rebuild(self.nav.params().clone()) {
                     Ok(nav) => {
                         self.nav = nav;
-                        for m in &self.statics {
-                            let input = Input::Transforms {
-                                msg: m,
-                                is_static: true,
-                            };
-                            self.nav.handle(now, input);
-                        }
+                        self.unplanned_cloud = None;
+                        let msg = TFMessage {
+                            transforms: self.statics.values().cloned().collect(),
+                        };
+                        let input = Input::Transforms {
+                            msg: &msg,
+                            is_static: true,
+                        };
+                        self.nav.handle(now, input);
                     }
                     Err(e) => tracing::error!("lifecycle: the Navigator not rebuilt: {e}"),
                 }
@@ -211,11 +223,10 @@ impl Worker {
         }
     }
 
-    /// Hands the cloud (if any) to the Navigator; its arrival time [ns]
-    /// (0 without one).
-    fn fuse(&mut self, cloud: Option<(u64, Instant, PointCloud2)>) -> u64 {
+    /// Hands the cloud (if any) to the Navigator.
+    fn fuse(&mut self, cloud: Option<(u64, Instant, PointCloud2)>) {
         let Some((now, arrived, cloud)) = cloud else {
-            return 0;
+            return;
         };
         let before = self.nav.counters().plans;
         let fused = self.nav.counters().clouds;
@@ -224,7 +235,6 @@ impl Worker {
             self.unplanned_cloud = Some(arrived);
         }
         self.emit_timed(outputs, before);
-        now
     }
 
     /// Runs one batch; true once the node is stopping.
@@ -241,28 +251,29 @@ impl Worker {
         }
         self.inject();
         // In arrival order: the queued inputs, the newest cloud among them
-        // where it came, then the tick (never before what it follows).
+        // where it came, then the tick. Only the batch's last goal is
+        // planned: the ones before it are only offered (checked, kept if
+        // usable: a rejected last goal leaves the one before), and counted.
         let mut cloud = work.cloud;
-        let mut latest = 0;
-        // Only the batch's last goal is planned: the ones before it are
-        // moot (as a cloud is by a newer one), and counted.
-        let last_goal = work.queue.iter().rposition(|q| matches!(q.1, Queued::Goal(_)));
+        let last_goal = work
+            .queue
+            .iter()
+            .rposition(|q| matches!(q.1, Queued::Goal(_)));
         for (i, (now, q)) in work.queue.into_iter().enumerate() {
-            if matches!(q, Queued::Goal(_)) && last_goal.is_some_and(|last| i < last) {
-                lock(&self.sink).summary.goals_superseded += 1;
-                continue;
+            if i == work.cloud_at {
+                self.fuse(cloud.take());
             }
-            if cloud.as_ref().is_some_and(|c| c.0 <= now) {
-                latest = latest.max(self.fuse(cloud.take()));
-            }
-            latest = latest.max(now);
             let before = self.nav.counters().plans;
             let outputs = match &q {
+                Queued::Goal(m) if last_goal.is_some_and(|last| i < last) => {
+                    lock(&self.sink).summary.goals_superseded += 1;
+                    self.nav.offer_goal(now, m)
+                }
                 Queued::Odometry(m) => self.nav.handle(now, Input::Odometry(m)),
                 Queued::Goal(m) => self.nav.handle(now, Input::Goal(m)),
                 Queued::Transforms(m, is_static) => {
-                    if *is_static && self.statics.len() < MAX_STATICS {
-                        self.statics.push(m.clone());
+                    if *is_static {
+                        self.keep_static(m);
                     }
                     self.nav.handle(
                         now,
@@ -275,10 +286,10 @@ impl Worker {
             };
             self.emit_timed(outputs, before);
         }
-        latest = latest.max(self.fuse(cloud));
+        self.fuse(cloud);
         if let Some(now) = work.tick {
             let before = self.nav.counters().plans;
-            let outputs = self.nav.handle(now.max(latest), Input::Tick);
+            let outputs = self.nav.handle(now, Input::Tick);
             self.emit_timed(outputs, before);
         }
         if let Some(now) = work.stop {
