@@ -10,6 +10,9 @@ use hexnav::msgs::hexnav_msgs::{GaitPlan, NavigatorStatus};
 use hexnav::nav::navigator::{Input, Navigator, Output};
 use hexnav::nav::params::Params;
 
+mod common;
+use common::feed;
+
 fn model() -> CapabilityModel {
     let path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("params/capability-hexapod.safetensors");
@@ -18,21 +21,6 @@ fn model() -> CapabilityModel {
 
 fn navigator() -> Navigator {
     Navigator::new(Params::default(), model()).unwrap()
-}
-
-fn feed(nav: &mut Navigator, now: u64, msg: &DemoMessage) -> Vec<Output> {
-    match msg {
-        DemoMessage::Cloud(c) => nav.handle(now, Input::Cloud(c)),
-        DemoMessage::Odometry(o) => nav.handle(now, Input::Odometry(o)),
-        DemoMessage::Goal(g) => nav.handle(now, Input::Goal(g)),
-        DemoMessage::TfStatic(t) => nav.handle(
-            now,
-            Input::Transforms {
-                msg: t,
-                is_static: true,
-            },
-        ),
-    }
 }
 
 #[test]

@@ -12,6 +12,9 @@ use hexnav::msgs::hexnav_msgs::NavigatorStatus;
 use hexnav::nav::navigator::{Input, Navigator, Output, SkipKind};
 use hexnav::nav::params::Params;
 
+mod common;
+use common::feed;
+
 const S: u64 = 1_000_000_000;
 
 fn navigator(params: Params) -> Navigator {
@@ -19,21 +22,6 @@ fn navigator(params: Params) -> Navigator {
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("params/capability-hexapod.safetensors");
     let model = CapabilityModel::from_safetensors(&std::fs::read(path).unwrap()).unwrap();
     Navigator::new(params, model).unwrap()
-}
-
-fn feed(nav: &mut Navigator, now: u64, msg: &DemoMessage) -> Vec<Output> {
-    match msg {
-        DemoMessage::Cloud(c) => nav.handle(now, Input::Cloud(c)),
-        DemoMessage::Odometry(o) => nav.handle(now, Input::Odometry(o)),
-        DemoMessage::Goal(g) => nav.handle(now, Input::Goal(g)),
-        DemoMessage::TfStatic(t) => nav.handle(
-            now,
-            Input::Transforms {
-                msg: t,
-                is_static: true,
-            },
-        ),
-    }
 }
 
 /// The demo recording (half a second from 1 s) into a Navigator with

@@ -13,7 +13,7 @@
 #![cfg(unix)]
 
 use std::path::Path;
-use std::process::{Command, ExitStatus, Stdio};
+use std::process::{Command, ExitStatus};
 use std::time::{Duration, Instant};
 
 mod common;
@@ -33,25 +33,14 @@ fn hexnav_plans_for_a_cyclone_dds_robot_stack() {
     };
     let Some(uri) = cyclone_uri() else { return };
     let started = Instant::now();
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
 
     let mut node = hexnav_run(DOMAIN, &[], &[]);
     let node_io = capture(node.child());
     let node_pid = node.child().id();
 
-    let mut peer = Reaper(Some(
-        Command::new(&python)
-            .arg(repo.join("tests/python/cyclone_peer.py"))
-            .args(["--domain", DOMAIN, "--timeout", PEER_TIMEOUT_S])
-            .args(["--goal", &GOAL.0.to_string(), &GOAL.1.to_string()])
-            .env("CYCLONEDDS_URI", &uri)
-            .env("ROS_DOMAIN_ID", DOMAIN)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("start cyclone_peer.py"),
-    ));
+    let (gx, gy) = (GOAL.0.to_string(), GOAL.1.to_string());
+    let args = ["--timeout", PEER_TIMEOUT_S, "--goal", &gx, &gy];
+    let mut peer = python_peer(&python, &uri, DOMAIN, "cyclone_peer.py", &args);
     let peer_io = capture(peer.child());
     let peer_status = peer.wait_for(Duration::from_secs(24));
     let peer_took = started.elapsed();
@@ -148,25 +137,8 @@ fn node_with_fault(domain: &str, fault: &str, extra: &[&str]) -> Reaper {
 
 /// The Cyclone peer on `domain`, waiting for a plan and then for a stop.
 fn peer_until_stop(python: &Path, uri: &str, domain: &str) -> Reaper {
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
-    Reaper(Some(
-        Command::new(python)
-            .arg(repo.join("tests/python/cyclone_peer.py"))
-            .args([
-                "--domain",
-                domain,
-                "--timeout",
-                PEER_TIMEOUT_S,
-                "--until-stop",
-            ])
-            .env("CYCLONEDDS_URI", uri)
-            .env("ROS_DOMAIN_ID", domain)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("start cyclone_peer.py"),
-    ))
+    let args = ["--timeout", PEER_TIMEOUT_S, "--until-stop"];
+    python_peer(python, uri, domain, "cyclone_peer.py", &args)
 }
 
 /// The number after `marker` in `text` (the node's log of a fault's time).
@@ -319,19 +291,7 @@ fn lifecycle_transitions_from_cyclone_gate_the_outputs() {
     let domain = "64";
     let mut node = hexnav_run_args(domain, &[], &["--autostart", "false"], &[]);
     let node_io = capture(node.child());
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut client = Reaper(Some(
-        Command::new(&python)
-            .arg(repo.join("tests/python/lifecycle_client.py"))
-            .args(["--domain", domain])
-            .env("CYCLONEDDS_URI", &uri)
-            .env("ROS_DOMAIN_ID", domain)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("start lifecycle_client.py"),
-    ));
+    let mut client = python_peer(&python, &uri, domain, "lifecycle_client.py", &[]);
     let client_io = capture(client.child());
     let client_status = client.wait_for(Duration::from_secs(40));
     drop(client);

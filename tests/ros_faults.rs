@@ -14,8 +14,7 @@
 //! (failed under HEXNAV_REQUIRE_PYTHON=1).
 #![cfg(unix)]
 
-use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::sync::Mutex;
 use std::time::Duration;
 
@@ -51,19 +50,7 @@ fn scenario(domain: &str, fault: &str, extra: &[&str]) -> Option<Scenario> {
     let uri = cyclone_uri()?;
     let mut node = hexnav_run(domain, &[], extra);
     let node_io = capture(node.child());
-    let peer_script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/fault_peer.py");
-    let mut peer = Reaper(Some(
-        Command::new(&python)
-            .arg(peer_script)
-            .args(["--domain", domain, "--fault", fault])
-            .env("CYCLONEDDS_URI", &uri)
-            .env("ROS_DOMAIN_ID", domain)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("start fault_peer.py"),
-    ));
+    let mut peer = python_peer(&python, &uri, domain, "fault_peer.py", &["--fault", fault]);
     let peer_io = capture(peer.child());
     let peer_status = peer.wait_for(Duration::from_secs(50));
     drop(peer);

@@ -159,3 +159,22 @@ pub fn hexnav_run_args(domain: &str, env: &[(&str, &str)], own: &[&str], extra: 
         .stderr(Stdio::piped());
     Reaper(Some(command.spawn().expect("start hexnav run")))
 }
+
+/// `tests/python/SCRIPT ARGS...` under `python` on `domain`, Cyclone set
+/// to the loopback configuration `uri`, output piped.
+pub fn python_peer(python: &Path, uri: &str, domain: &str, script: &str, args: &[&str]) -> Reaper {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    Reaper(Some(
+        Command::new(python)
+            .arg(repo.join("tests/python").join(script))
+            .args(["--domain", domain])
+            .args(args)
+            .env("CYCLONEDDS_URI", uri)
+            .env("ROS_DOMAIN_ID", domain)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("start {script}: {e}")),
+    ))
+}

@@ -34,3 +34,25 @@ pub fn physics_base_height() -> String {
     hexnav::sim::physical::describe_robot(&mut nav, &physical);
     format!("planner.base_height_m:={}", nav.planner.base_height_m)
 }
+
+/// Hands one demo-recording message to `nav` at `now`.
+pub fn feed(
+    nav: &mut hexnav::nav::navigator::Navigator,
+    now: u64,
+    msg: &hexnav::demo::DemoMessage,
+) -> Vec<hexnav::nav::navigator::Output> {
+    use hexnav::demo::DemoMessage;
+    use hexnav::nav::navigator::Input;
+    match msg {
+        DemoMessage::Cloud(c) => nav.handle(now, Input::Cloud(c)),
+        DemoMessage::Odometry(o) => nav.handle(now, Input::Odometry(o)),
+        DemoMessage::Goal(g) => nav.handle(now, Input::Goal(g)),
+        DemoMessage::TfStatic(t) => nav.handle(
+            now,
+            Input::Transforms {
+                msg: t,
+                is_static: true,
+            },
+        ),
+    }
+}
