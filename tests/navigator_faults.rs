@@ -106,6 +106,16 @@ fn a_cloud_with_no_transform_to_the_base_is_skipped_unless_the_parameters_stand_
         let skipped = skipped(&no_tf, SkipKind::NoTransformForCloud);
         assert_eq!(skipped, !from_params, "from_params {from_params}");
         assert_eq!(nav.current_plan().is_some(), from_params);
+        // The status says the clouds came and why none was used.
+        if !from_params {
+            let reason = &status(&no_tf).expect("a status").reason;
+            assert!(
+                reason.contains("no point cloud fused: ")
+                    && reason
+                        .contains("received, all skipped (no transform for the cloud's frame: "),
+                "{reason}"
+            );
+        }
     }
 }
 

@@ -469,6 +469,43 @@ fn real_rosbags_bag_replays_without_skips() {
     assert!(!plans.last().unwrap().commands.is_empty());
 }
 
+/// A bag whose cloud topic is not the configured one: the summary says so,
+/// names the bag's PointCloud2 topics and the `-p` to pick one; with the
+/// right one, no hint. The odometry topic is there: no hint for it.
+#[test]
+fn a_bag_with_other_topic_names_says_which_to_pick() {
+    let bag = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/data/derived_realclouds_rosbags_mcap");
+    let out = scratch("hint_out");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "replay",
+            bag.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(&["--force", "--goal", "5,0"]);
+        args.extend_from_slice(extra);
+        hexnav(&args)
+    };
+    let o = run(&[]);
+    assert!(o.status.success(), "{}", text(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains(
+            "hint       the bag has no /points but has /velodyne_points, /map_cloud \
+             (sensor_msgs/msg/PointCloud2): pick one with -p topics.points:=..."
+        ),
+        "{}",
+        text(&o)
+    );
+    assert_eq!(stdout.matches("hint ").count(), 1, "{}", text(&o));
+    let o = run(&["-p", "topics.points:=/velodyne_points", "--json"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(summary.get("hints").is_none(), "{summary}");
+}
+
 /// An input topic recorded with a schema hexnav does not read (here /odom as
 /// an unknown type): its messages are counted and skipped, the rest plays.
 #[test]

@@ -298,6 +298,9 @@ fn print_summary(s: &Summary) -> anyhow::Result<()> {
             ))?;
         }
     }
+    for hint in &s.hints {
+        emit(&format!("hint       {hint}"))?;
+    }
     emit(&format!("output     {}", s.out))?;
     Ok(())
 }

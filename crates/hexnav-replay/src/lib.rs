@@ -69,6 +69,10 @@ pub struct Summary {
     pub distance_to_goal_m: Option<f64>,
     /// Skipped inputs by kind.
     pub skipped: BTreeMap<String, SkipEntry>,
+    /// What to try when the bag's topics are not the ones configured
+    /// (`-p topics.points:=/velodyne_points`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub hints: Vec<String>,
 }
 
 impl Summary {
@@ -281,7 +285,43 @@ pub fn replay(
         written
     })
     .map_err(ReplayError::Write)?;
-    Ok(stage.finish())
+    let mut summary = stage.finish();
+    summary.hints = topic_hints(reader.topics(), t);
+    Ok(summary)
+}
+
+/// For each input the Navigator needs (clouds, odometry) that the bag does
+/// not have under the configured name: the bag's topics of that type and
+/// the `-p` that would read one.
+pub fn topic_hints(topics: &[std::sync::Arc<hexnav_bag::TopicInfo>], t: &Topics) -> Vec<String> {
+    let mut hints = Vec::new();
+    for (param, name, type_name) in [
+        ("topics.points", &t.points, PointCloud2::TYPE_NAME),
+        ("topics.odom", &t.odom, Odometry::TYPE_NAME),
+    ] {
+        if topics
+            .iter()
+            .any(|tp| tp.name == *name && tp.type_name == type_name)
+        {
+            continue;
+        }
+        let others: Vec<&str> = topics
+            .iter()
+            .filter(|tp| tp.type_name == type_name)
+            .map(|tp| tp.name.as_str())
+            .collect();
+        hints.push(match others.as_slice() {
+            [] => format!("the bag has no {name} and no other {type_name} topic"),
+            [one] => {
+                format!("the bag has no {name} but has {one} ({type_name}): try -p {param}:={one}")
+            }
+            many => format!(
+                "the bag has no {name} but has {} ({type_name}): pick one with -p {param}:=...",
+                many.join(", ")
+            ),
+        });
+    }
+    hints
 }
 
 /// The reading stage: every message decoded (and emptied unless the inputs

@@ -105,6 +105,7 @@ impl Navigator {
         self.refused.clear();
         self.last_cloud_ns = None;
         self.last_cloud_stamp_ns = None;
+        self.clouds_skipped = (0, None);
         self.dirty = false;
     }
 
@@ -209,6 +210,27 @@ impl Navigator {
         }
     }
 
+    /// After a cloud: fused (the count went past `fused`), the skips are
+    /// forgotten; skipped (a skip among `out[from..]`), counted.
+    pub(super) fn note_cloud(&mut self, fused: usize, from: usize, out: &[Output]) {
+        if self.counters.clouds > fused {
+            self.clouds_skipped = (0, None);
+            return;
+        }
+        let skip = out
+            .get(from..)
+            .unwrap_or_default()
+            .iter()
+            .find_map(|o| match o {
+                Output::Skipped { kind, reason } => Some((*kind, reason.clone())),
+                _ => None,
+            });
+        if let Some(skip) = skip {
+            let n = self.clouds_skipped.0.saturating_add(1);
+            self.clouds_skipped = (n, Some(skip));
+        }
+    }
+
     pub(super) fn on_cloud(&mut self, now_ns: u64, msg: &PointCloud2, out: &mut Vec<Output>) {
         let stamp = match self.admit_cloud(now_ns, msg) {
             Ok(stamp) => stamp,
@@ -261,5 +283,45 @@ impl Navigator {
         self.last_cloud_ns = Some(now_ns);
         self.last_cloud_stamp_ns = Some(stamp);
         self.dirty = true;
+    }
+
+    /// Every stale input, each with its age and a key (a status goes out
+    /// when the set of keys changes, not on every message).
+    pub(super) fn stale_inputs(&self, now_ns: u64) -> Vec<(&'static str, String)> {
+        let t = &self.params.timeouts;
+        let age = |last: Option<u64>| last.map(|l| now_ns.saturating_sub(l) as f64 / 1e9);
+        let mut parts: Vec<(&'static str, String)> = Vec::new();
+        match age(self.last_odom_ns) {
+            None => parts.push(("odometry", "no odometry received".into())),
+            Some(a) if a > t.odom_s => parts.push((
+                "odometry",
+                format!("no odometry for {a:.2} s (limit {} s)", t.odom_s),
+            )),
+            _ => {}
+        }
+        let skipped = match &self.clouds_skipped {
+            (n, Some((kind, why))) if *n > 0 => Some(format!(
+                "{n} received, all skipped ({}: {why})",
+                kind.name()
+            )),
+            _ => None,
+        };
+        match (age(self.last_cloud_ns), skipped) {
+            (None, None) => parts.push(("cloud", "no point cloud received".into())),
+            (None, Some(s)) => parts.push(("cloud-skipped", format!("no point cloud fused: {s}"))),
+            (Some(a), None) if a > t.cloud_s => parts.push((
+                "cloud",
+                format!("no point cloud for {a:.2} s (limit {} s)", t.cloud_s),
+            )),
+            (Some(a), Some(s)) if a > t.cloud_s => parts.push((
+                "cloud-skipped",
+                format!(
+                    "no point cloud fused for {a:.2} s (limit {} s): since then {s}",
+                    t.cloud_s
+                ),
+            )),
+            _ => {}
+        }
+        parts
     }
 }

@@ -218,6 +218,9 @@ pub struct Navigator {
     plan: Option<CurrentPlan>,
     last_cloud_ns: Option<u64>,
     last_cloud_stamp_ns: Option<u64>,
+    /// Clouds skipped since the last one fused, and the latest skip's kind
+    /// and reason (for the status: "all skipped because ...").
+    clouds_skipped: (u32, Option<(SkipKind, String)>),
     last_odom_ns: Option<u64>,
     /// The newest `now` handed in [ns] (one much smaller is a clock jump).
     last_now_ns: Option<u64>,
@@ -337,6 +340,7 @@ impl Navigator {
             plan: None,
             last_cloud_ns: None,
             last_cloud_stamp_ns: None,
+            clouds_skipped: (0, None),
             last_odom_ns: None,
             last_now_ns: None,
             dirty: false,
@@ -487,7 +491,11 @@ impl Navigator {
                 }
             }
             Input::Goal(msg) => self.on_goal(now_ns, msg, &mut out),
-            Input::Cloud(msg) => self.on_cloud(now_ns, msg, &mut out),
+            Input::Cloud(msg) => {
+                let (before, fused) = (out.len(), self.counters.clouds);
+                self.on_cloud(now_ns, msg, &mut out);
+                self.note_cloud(fused, before, &out);
+            }
             Input::Tick => {}
         }
         self.step(now_ns, &mut out);
@@ -499,27 +507,7 @@ impl Navigator {
         let Some(goal) = self.goal else {
             return;
         };
-        let t = &self.params.timeouts;
-        let age = |last: Option<u64>| last.map(|l| now_ns.saturating_sub(l) as f64 / 1e9);
-        // Every stale input, each with its age; a status goes out when the
-        // set of stale inputs changes, not on every message.
-        let mut parts: Vec<(&str, String)> = Vec::new();
-        match age(self.last_odom_ns) {
-            None => parts.push(("odometry", "no odometry received".into())),
-            Some(a) if a > t.odom_s => parts.push((
-                "odometry",
-                format!("no odometry for {a:.2} s (limit {} s)", t.odom_s),
-            )),
-            _ => {}
-        }
-        match age(self.last_cloud_ns) {
-            None => parts.push(("cloud", "no point cloud received".into())),
-            Some(a) if a > t.cloud_s => parts.push((
-                "cloud",
-                format!("no point cloud for {a:.2} s (limit {} s)", t.cloud_s),
-            )),
-            _ => {}
-        }
+        let parts = self.stale_inputs(now_ns);
         if !parts.is_empty() {
             let key: Vec<&str> = parts.iter().map(|(k, _)| *k).collect();
             let key = key.join("+");
