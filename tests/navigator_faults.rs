@@ -179,3 +179,29 @@ fn the_clock_going_back_drops_poses_transforms_and_map() {
     assert!(nav.current_plan().is_some());
     let _ = rec;
 }
+
+#[test]
+fn a_cloud_stamped_by_another_clock_than_the_odometry_says_so() {
+    let (mut nav, _) = planning(Params::default());
+    // The demo's odometry is stamped near 1 s; a cloud stamped two hours
+    // later (a sensor on its own clock), arriving then.
+    let later = 2 * 3600 * S;
+    let cloud = demo::cloud(Time::from_nanos(later), 0.2);
+    let out = nav.handle(later, Input::Cloud(&cloud));
+    let reason = out
+        .iter()
+        .find_map(|o| match o {
+            Output::Skipped {
+                kind: SkipKind::NoPoseForCloud,
+                reason,
+            } => Some(reason.clone()),
+            _ => None,
+        })
+        .expect("skipped for want of a pose");
+    assert!(reason.contains("stamped by different clocks?"), "{reason}");
+    // A cloud only a little ahead of the odometry is not called that.
+    let (mut nav, _) = planning(Params::default());
+    let near = demo::cloud(Time::from_nanos(3 * S), 0.2);
+    let out = nav.handle(3 * S, Input::Cloud(&near));
+    assert!(!format!("{out:?}").contains("different clocks"), "{out:?}");
+}

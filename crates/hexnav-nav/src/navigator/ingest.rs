@@ -250,9 +250,26 @@ impl Navigator {
         let odom_from_base = match self.odom.at(stamp, hold) {
             Ok(p) => p,
             Err(e) => {
+                // Stamps an hour or more apart are two clocks, not a delay.
+                let apart_s = match &e {
+                    NavError::StampTooNew { ahead_ms, .. } => ahead_ms / 1e3,
+                    NavError::StampTooOld {
+                        stamp_ns,
+                        oldest_ns,
+                    } => oldest_ns.saturating_sub(*stamp_ns) as f64 / 1e9,
+                    _ => 0.0,
+                };
+                let reason = if apart_s >= 3600.0 {
+                    format!(
+                        "{e} (the cloud's and the odometry's stamps are {apart_s:.0} s apart: \
+                         stamped by different clocks?)"
+                    )
+                } else {
+                    e.to_string()
+                };
                 out.push(Output::Skipped {
                     kind: SkipKind::NoPoseForCloud,
-                    reason: e.to_string(),
+                    reason,
                 });
                 return;
             }

@@ -18,6 +18,7 @@ use super::transforms::{
     PoseHistory, TransformTree,
 };
 use crate::params::Params;
+use crate::NavError;
 use hexnav_core::actions::ActionSet;
 use hexnav_core::capability::CapabilityModel;
 use hexnav_core::env::CLIMB_TOLERANCE_M;
