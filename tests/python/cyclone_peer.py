@@ -213,10 +213,11 @@ def stamp_now() -> "Time":
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
-def ground_cloud_data(half_m: float = 3.0, spacing_m: float = 0.1) -> "tuple[int, bytes]":
-    """Flat ground in the lidar frame: (points, x y z float32 + 4 pad bytes each)."""
+def ground_cloud_data(half_m: float = 3.0, spacing_m: float = 0.1, lidar_z: float = LIDAR_Z_M) -> "tuple[int, bytes]":
+    """Flat ground in the frame of a lidar `lidar_z` above the base: (points,
+    x y z float32 + 4 pad bytes each)."""
     n = int(round(2 * half_m / spacing_m)) + 1
-    z = -(BASE_Z_M + LIDAR_Z_M)
+    z = -(BASE_Z_M + lidar_z)
     packer = struct.Struct("<fffxxxx")
     data = bytearray()
     for i in range(n):

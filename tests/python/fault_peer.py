@@ -49,7 +49,6 @@ import json
 import math
 import os
 import random
-import struct
 import sys
 import time
 from dataclasses import dataclass, field
@@ -117,27 +116,10 @@ def stamp_of(ns: int) -> "cp.Time":
     return cp.Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
-def ground_cloud(lidar_z: float, spacing_m: float = 0.1, half_m: float = 3.0, count: int = 0):
+def ground_cloud(lidar_z: float, half_m: float = 3.0):
     """(points, data): flat ground (z 0) seen from a lidar `lidar_z` above
-    the base; with `count`, that many points spread over the square."""
-    z = -(cp.BASE_Z_M + lidar_z)
-    packer = struct.Struct("<fffxxxx")
-    if count:
-        import numpy as np
-
-        side = math.isqrt(count - 1) + 1
-        i = np.arange(count)
-        xyz = np.zeros((count, 4), dtype="<f4")
-        xyz[:, 0] = -half_m + 2 * half_m * (i // side) / side
-        xyz[:, 1] = -half_m + 2 * half_m * (i % side) / side
-        xyz[:, 2] = z
-        return count, xyz.tobytes()
-    n = int(round(2 * half_m / spacing_m)) + 1
-    data = bytearray()
-    for i in range(n):
-        for j in range(n):
-            data += packer.pack(-half_m + i * spacing_m, -half_m + j * spacing_m, z)
-    return n * n, bytes(data)
+    the base, out to `half_m` each way."""
+    return cp.ground_cloud_data(half_m=half_m, lidar_z=lidar_z)
 
 
 def cloud_msg(stamp, points: int, data: bytes) -> "cp.PointCloud2":

@@ -107,7 +107,7 @@ impl Managed {
     pub(super) fn change(
         &mut self,
         asked: &Transition,
-        events: Option<&Publisher<TransitionEvent>>,
+        events: &Publisher<TransitionEvent>,
     ) -> bool {
         let step = match self.machine.request(asked) {
             Ok(s) => s,
@@ -126,16 +126,14 @@ impl Managed {
                 d.start_state.label,
                 d.goal_state.label
             );
-            if let Some(p) = events {
-                let event = TransitionEvent {
-                    timestamp: now,
-                    transition: d.transition,
-                    start_state: d.start_state,
-                    goal_state: d.goal_state,
-                };
-                if let Err(e) = p.publish(event) {
-                    tracing::warn!("publishing a transition event: {e}");
-                }
+            let event = TransitionEvent {
+                timestamp: now,
+                transition: d.transition,
+                start_state: d.start_state,
+                goal_state: d.goal_state,
+            };
+            if let Err(e) = events.publish(event) {
+                tracing::warn!("publishing a transition event: {e}");
             }
         }
         lock(&self.sink).summary.lifecycle_state = self.machine.state().label;
@@ -185,7 +183,7 @@ impl Managed {
                 id,
                 label: String::new(),
             };
-            self.change(&asked, Some(&services.events));
+            self.change(&asked, &services.events);
         }
     }
 
@@ -206,7 +204,7 @@ impl Managed {
         loop {
             let reply = tokio::select! {
                 r = change.next() => r.map(|r| r.map(|(id, q)| {
-                    let success = self.change(&q.transition, Some(&services.events));
+                    let success = self.change(&q.transition, &services.events);
                     services.change.send_response(id, ChangeStateResponse { success })
                 })),
                 r = get_state.next() => r.map(|r| r.map(|(id, _)| {
